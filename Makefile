@@ -1,0 +1,38 @@
+# jaxpallet: `make run` runs the main job, `make test` the tests. Both create .venv first.
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed-dev
+
+.DEFAULT_GOAL := help
+.PHONY: help venv run test test-slow lint calibrate clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+help: ## list the targets
+	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
+
+venv: $(STAMP) ## create .venv and install jaxpallet (editable) with its dev extras
+
+run: $(STAMP) ## run the main job on its default config (ARGS="key=value ..." to override)
+	$(PY) -m jaxpallet $(ARGS)
+
+test: $(STAMP) ## run the tests (slow ones excluded)
+	$(PY) -m pytest $(PYTEST_ARGS)
+
+test-slow: $(STAMP) ## run only the slow tests
+	$(PY) -m pytest -m slow $(PYTEST_ARGS)
+
+lint: $(STAMP) ## ruff check and format check
+	$(PY) -m ruff check jaxpallet tests experiments
+	$(PY) -m ruff format --check jaxpallet tests experiments
+
+calibrate: $(STAMP) ## refit the calibrated robot parameters to the paper's 3-4-5 figures
+	$(PY) -m jaxpallet.calibrate $(ARGS)
+
+clean: ## remove the virtualenv and run outputs
+	rm -rf $(VENV) outputs multirun .pytest_cache

@@ -1,0 +1,57 @@
+"""jaxpallet: minimum-energy joint trajectories for the MD1200-YJ palletizing robot.
+
+Importing jaxpallet turns on JAX's float64 mode (``jax_enable_x64``): energies,
+references and tests are float64 throughout.
+
+Public API (batched over leading axes)::
+
+    robot = jaxpallet.load_robot("md1200yj")
+    q = jaxpallet.inverse_kinematics(robot, pose)          # (..., 4) -> (..., 4)
+    pose = jaxpallet.forward_kinematics(robot, q)
+    tau = jaxpallet.inverse_dynamics(robot, q, qd, qdd)    # (..., 3) -> (..., 3), N·m
+    V = jaxpallet.potential_energy(robot, q)               # (..., 3) -> (...), J
+    E = jaxpallet.energy(robot, t, q, qd, qdd)             # (N,), (N, 3) -> Energy of (3,)
+"""
+
+import jax
+
+jax.config.update("jax_enable_x64", True)
+
+from jaxpallet.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402
+from jaxpallet.energy import ENERGY_FIELDS, Energy, Power, TimeGrid, energy, power  # noqa: E402
+from jaxpallet.errors import ConfigError, DataFileError, JaxpalletError, UnreachablePoseError  # noqa: E402
+from jaxpallet.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
+from jaxpallet.robot import JOINT_NAMES, Robot, load_robot, robot_from_config  # noqa: E402
+from jaxpallet.task import Task, joint_boundary, load_task, task_from_config  # noqa: E402
+from jaxpallet.trajectory import Motion, poly345, poly345_coefficients  # noqa: E402
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ENERGY_FIELDS",
+    "JOINT_NAMES",
+    "ConfigError",
+    "DataFileError",
+    "Energy",
+    "JaxpalletError",
+    "Motion",
+    "Power",
+    "Robot",
+    "Task",
+    "TimeGrid",
+    "UnreachablePoseError",
+    "energy",
+    "forward_kinematics",
+    "inverse_dynamics",
+    "inverse_kinematics",
+    "joint_boundary",
+    "load_robot",
+    "load_task",
+    "mass_matrix",
+    "poly345",
+    "poly345_coefficients",
+    "potential_energy",
+    "power",
+    "robot_from_config",
+    "task_from_config",
+]

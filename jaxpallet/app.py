@@ -1,0 +1,71 @@
+"""The Hydra application: ``python -m jaxpallet`` / ``jaxpallet``.
+
+A thin ``@hydra.main`` entry point around :func:`run`, a pure function of the composed
+config that dispatches on ``cfg.job``. Bad input ends the program with a one-line
+``error: ...`` on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import hydra
+from omegaconf import DictConfig
+
+from jaxpallet.errors import JaxpalletError
+from jaxpallet.robot import CONFIG_DIR
+
+
+def compose_config(overrides: Sequence[str] = (), config_name: str = "config") -> DictConfig:
+    """Compose the config tree outside ``@hydra.main`` (tests, ``python -m jaxpallet.calibrate``)."""
+    from hydra import compose, initialize_config_dir
+    from hydra.core.global_hydra import GlobalHydra
+
+    if GlobalHydra.instance().is_initialized():
+        GlobalHydra.instance().clear()
+    with initialize_config_dir(config_dir=str(CONFIG_DIR), version_base="1.3"):
+        return compose(config_name=config_name, overrides=list(overrides))
+
+
+def exit_on_error(fn: Callable[[], Any]) -> int:
+    """Run ``fn``; on bad input print one line to stderr and return 2."""
+    try:
+        fn()
+    except JaxpalletError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted: finished work is saved; rerun the same command to resume", file=sys.stderr)
+        return 130
+    return 0
+
+
+def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
+    from jaxpallet import calibrate, evaluate
+
+    return {"evaluate": evaluate.run, "calibrate": calibrate.run}
+
+
+def run(cfg: DictConfig) -> Any:
+    """Run the job ``cfg.job`` on a composed config and return its results."""
+    jobs = _jobs()
+    job = cfg.get("job")
+    if job not in jobs:
+        raise JaxpalletError(f"job = {job!r} is not one of {', '.join(sorted(jobs))}")
+    return jobs[job](cfg)
+
+
+@hydra.main(version_base="1.3", config_path=str(CONFIG_DIR), config_name="config")
+def _hydra_main(cfg: DictConfig) -> None:
+    logging.getLogger("jax._src.xla_bridge").setLevel(logging.WARNING)  # "no TPU" notices
+    status = exit_on_error(lambda: run(cfg))
+    if status:
+        sys.exit(status)
+
+
+def main() -> None:
+    """Console-script entry point."""
+    _hydra_main()

@@ -1,0 +1,344 @@
+"""Calibrate the parameters the paper leaves out against its own 3-4-5 figures (MODEL.md §6).
+
+Unknowns: the turret's I_zz, the balancing weight m_cw, the spring preload F0 and the
+winding resistance R. Targets: the paper's mechanical (Table 11), total and dissipation
+(Table 16) energies per joint on the 3-4-5 task. The fit is a bounded, weighted
+least-squares problem solved by Levenberg-Marquardt, with the Jacobian from
+``jax.jacfwd`` through the whole model (float64):
+
+    minimise ½ Σ_k (w_k (E_k(p) − E_k*) / E_k*)² + ½ Σ_j ((p_j − μ_j) / s_j)²
+
+over p inside its bounds (a logistic map keeps every iterate strictly inside them). The
+second sum is an optional Gaussian prior: the paper's figures barely depend on I_zz
+(the waist torque keeps one sign on the 3-4-5 task, so its mechanical energy is friction
+work plus coupling, whatever I_zz is), so I_zz is held near a physical estimate.
+
+The waist cannot match: its friction alone (896 J on the task, eq 26-27 as printed)
+exceeds the paper's 799 J of waist dissipation and depends on no fitted parameter. Its
+targets are given weight 0 by default and their residuals are printed beside the rest.
+
+Run ``python -m jaxpallet.calibrate`` (Hydra overrides welcome, e.g.
+``calibrate.write=false``); it writes the fitted values with provenance to the robot's
+calibration file, where :func:`jaxpallet.load_robot` reads them.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import datetime as _dt
+import os
+import sys
+import tempfile
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import yaml
+
+from jaxpallet.energy import Energy, TimeGrid, energy
+from jaxpallet.errors import ConfigError
+from jaxpallet.robot import CONFIG_DIR, JOINT_NAMES, Robot, _as_plain, robot_from_config
+from jaxpallet.task import Task, joint_boundary, task_from_config
+from jaxpallet.trajectory import poly345
+
+QUANTITIES = ("mechanical", "total", "dissipation")
+
+
+@dataclasses.dataclass(frozen=True)
+class Target:
+    """One of the paper's figures: the energy of a joint, J, with its weight."""
+
+    joint: str
+    quantity: str
+    value: float
+    weight: float
+    source: str = ""
+
+
+@dataclasses.dataclass(frozen=True)
+class Unknown:
+    """A parameter to fit, by config name, with its start value, bounds and prior."""
+
+    name: str
+    initial: float
+    lower: float
+    upper: float
+    unit: str = ""
+    prior_mean: float | None = None
+    prior_std: float | None = None
+
+
+@dataclasses.dataclass
+class CalibrationResult:
+    values: dict[str, float]
+    energy: Energy
+    targets: list[Target]
+    unknowns: list[Unknown]
+    cost: float
+    iterations: int
+    converged: bool
+
+    def rows(self) -> list[dict[str, Any]]:
+        """Paper vs model for every target: joint, quantity, paper, model, error %, weight."""
+        out = []
+        for t in self.targets:
+            model = float(getattr(self.energy, t.quantity)[JOINT_NAMES.index(t.joint)])
+            out.append(
+                {
+                    "joint": t.joint,
+                    "quantity": t.quantity,
+                    "paper": t.value,
+                    "model": model,
+                    "error_pct": 100.0 * (model - t.value) / t.value,
+                    "weight": t.weight,
+                }
+            )
+        return out
+
+
+def motion_345(robot: Robot, task: Task, samples: int) -> tuple[TimeGrid, Any]:
+    """The 3-4-5 law of a task on a midpoint grid of ``samples`` cells."""
+    q0, qf = joint_boundary(robot, task)
+    grid = TimeGrid.midpoint(task.duration, samples)
+    return grid, poly345(q0, qf, task.duration, grid.t)
+
+
+def _logistic(u, lo, hi):
+    return lo + (hi - lo) * jax.nn.sigmoid(u)
+
+
+def _logit(p, lo, hi):
+    x = np.clip((p - lo) / (hi - lo), 1e-9, 1.0 - 1e-9)
+    return float(np.log(x / (1.0 - x)))
+
+
+def calibrate(
+    robot: Robot,
+    task: Task,
+    targets: Sequence[Target],
+    unknowns: Sequence[Unknown],
+    samples: int = 1000,
+    max_iterations: int = 100,
+    tolerance: float = 1e-12,
+) -> CalibrationResult:
+    """Fit ``unknowns`` so the 3-4-5 energies of ``task`` match ``targets``.
+
+    Levenberg-Marquardt on logistic-mapped parameters (bounds hold strictly), Jacobian by
+    ``jax.jacfwd``; stops when the cost changes by less than ``tolerance`` relative.
+    """
+    names = [u.name for u in unknowns]
+    lo = jnp.array([u.lower for u in unknowns])
+    hi = jnp.array([u.upper for u in unknowns])
+    for u in unknowns:
+        if not u.lower < u.upper or not u.lower <= u.initial <= u.upper:
+            raise ConfigError(f"calibrate.unknowns.{u.name}: need lower < upper and initial inside, got {u}")
+    grid, motion = motion_345(robot, task, samples)
+    jidx = jnp.array([JOINT_NAMES.index(t.joint) for t in targets])
+    values = jnp.array([t.value for t in targets])
+    weights = jnp.array([t.weight for t in targets])
+    prior = [(i, u.prior_mean, u.prior_std) for i, u in enumerate(unknowns) if u.prior_std]
+    for t in targets:
+        if t.quantity not in QUANTITIES or t.joint not in JOINT_NAMES:
+            raise ConfigError(
+                f"calibrate target {t.joint}.{t.quantity}: joint must be one of {JOINT_NAMES}, quantity one of {QUANTITIES}"
+            )
+
+    def model(p):
+        r = robot.with_params(dict(zip(names, p, strict=True)))
+        return energy(r, grid, motion.q[:, :3], motion.qd[:, :3], motion.qdd[:, :3])
+
+    def residuals(u):
+        p = _logistic(u, lo, hi)
+        e = model(p)
+        figures = jnp.stack([getattr(e, t.quantity) for t in targets])[jnp.arange(len(targets)), jidx]
+        r = weights * (figures - values) / values
+        if prior:
+            r = jnp.concatenate([r, jnp.stack([(p[i] - m) / s for i, m, s in prior])])
+        return r
+
+    res_and_jac = jax.jit(lambda u: (residuals(u), jax.jacfwd(residuals)(u)))
+    u = jnp.array([_logit(x.initial, x.lower, x.upper) for x in unknowns])
+    r, J = res_and_jac(u)
+    cost = 0.5 * float(r @ r)
+    damping, converged, iterations = 1e-3, False, 0
+    while iterations < max_iterations:
+        iterations += 1
+        JtJ, g = J.T @ J, J.T @ r
+        step = jnp.linalg.solve(JtJ + damping * (jnp.diag(jnp.diag(JtJ)) + 1e-12 * jnp.eye(len(u))), -g)
+        r_new, J_new = res_and_jac(u + step)
+        cost_new = 0.5 * float(r_new @ r_new)
+        if np.isfinite(cost_new) and cost_new <= cost:
+            done = cost - cost_new <= tolerance * max(cost, 1e-300)
+            u, r, J, cost = u + step, r_new, J_new, cost_new
+            damping = max(damping / 3.0, 1e-9)
+            if done:
+                converged = True
+                break
+        else:
+            damping *= 4.0
+            if damping > 1e12:
+                converged = True  # no step lowers the cost: a (bounded) minimum
+                break
+    p = _logistic(u, lo, hi)
+    return CalibrationResult(
+        values={n: float(x) for n, x in zip(names, p, strict=True)},
+        energy=jax.tree_util.tree_map(np.asarray, model(p)),
+        targets=list(targets),
+        unknowns=list(unknowns),
+        cost=cost,
+        iterations=iterations,
+        converged=converged,
+    )
+
+
+# ----------------------------------------------------------------------------- reporting
+
+
+def format_table(result: CalibrationResult) -> str:
+    """A Markdown table: paper vs model per joint and quantity, with % error."""
+    lines = [
+        "| joint | quantity | paper J | model J | error % | weight |",
+        "|---|---|---:|---:|---:|---:|",
+    ]
+    for row in result.rows():
+        lines.append(
+            f"| {row['joint']} | {row['quantity']} | {row['paper']:.3f} | {row['model']:.3f} | "
+            f"{row['error_pct']:+.2f} | {row['weight']:g} |"
+        )
+    return "\n".join(lines)
+
+
+def format_values(result: CalibrationResult) -> str:
+    lines = ["| parameter | value | unit | bounds | prior |", "|---|---:|---|---|---|"]
+    for u in result.unknowns:
+        prior = f"{u.prior_mean:g} ± {u.prior_std:g}" if u.prior_std else "none"
+        lines.append(f"| {u.name} | {result.values[u.name]:.6g} | {u.unit} | [{u.lower:g}, {u.upper:g}] | {prior} |")
+    return "\n".join(lines)
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write a file so that a reader never sees half of it (write, fsync, rename)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def write_calibration(path: Path, result: CalibrationResult, robot_name: str, task: Task, samples: int) -> None:
+    """Write the fitted values and their provenance where the robot config reads them."""
+    doc = {
+        "robot": robot_name,
+        "written": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "method": (
+            "weighted least squares on relative energy errors, Levenberg-Marquardt with "
+            "jax.jacfwd, logistic bounds (jaxpallet.calibrate)"
+        ),
+        "data": (
+            f"3-4-5 law of task '{task.name}' (T = {float(task.duration):g} s), {samples} midpoint samples; "
+            "targets: Table 11 mechanical, Table 16 total and dissipation"
+        ),
+        "cost": result.cost,
+        "iterations": result.iterations,
+        "fitted": {
+            u.name: {
+                "value": result.values[u.name],
+                "unit": u.unit,
+                "source": "calibrated",
+                "bounds": [u.lower, u.upper],
+                **({"prior": [u.prior_mean, u.prior_std]} if u.prior_std else {}),
+            }
+            for u in result.unknowns
+        },
+        "residuals": [{k: (round(v, 6) if isinstance(v, float) else v) for k, v in row.items()} for row in result.rows()],
+    }
+    header = "# Written by `python -m jaxpallet.calibrate`; rerun it rather than editing by hand.\n"
+    atomic_write_text(path, header + yaml.safe_dump(doc, sort_keys=False, allow_unicode=True))
+
+
+def targets_from_config(cfg: Mapping) -> list[Target]:
+    out = []
+    for joint, quantities in cfg.items():
+        for quantity, spec in quantities.items():
+            spec = spec if isinstance(spec, Mapping) else {"value": spec}
+            out.append(Target(joint, quantity, float(spec["value"]), float(spec.get("weight", 1.0)), str(spec.get("source", ""))))
+    return out
+
+
+def unknowns_from_config(cfg: Mapping, robot_cfg: Mapping) -> list[Unknown]:
+    out = []
+    for name, spec in cfg.items():
+        section, _, key = name.rpartition(".")
+        entry = robot_cfg.get(section, {}).get(key)
+        if not isinstance(entry, Mapping):
+            raise ConfigError(f"calibrate.unknowns: the robot has no parameter {name!r}")
+        lower, upper = spec.get("bounds", entry.get("bounds", [None, None]))
+        if lower is None or upper is None:
+            raise ConfigError(f"calibrate.unknowns.{name}: no bounds in the robot config or the calibrate config")
+        out.append(
+            Unknown(
+                name=name,
+                initial=float(spec["initial"]),
+                lower=float(lower),
+                upper=float(upper),
+                unit=str(entry.get("unit", "")),
+                prior_mean=None if spec.get("prior_mean") is None else float(spec["prior_mean"]),
+                prior_std=None if spec.get("prior_std") is None else float(spec["prior_std"]),
+            )
+        )
+    return out
+
+
+def run(cfg: Any) -> dict[str, Any]:
+    """The ``calibrate`` job: fit, print the tables, write the calibration file."""
+    cfg = _as_plain(cfg)
+    robot_cfg, ccfg = cfg["robot"], cfg["calibrate"]
+    unknowns = unknowns_from_config(ccfg["unknowns"], robot_cfg)
+    start = {u.name: u.initial for u in unknowns}
+    # The fit starts from the configured initial values, not from an earlier calibration.
+    seeded = copy.deepcopy(robot_cfg)
+    for name, value in start.items():
+        section, _, key = name.rpartition(".")
+        seeded[section][key] = {**seeded[section][key], "value": value}
+    robot = robot_from_config(seeded)
+    task = task_from_config(cfg["task"])
+    samples = int(cfg.get("samples", 1000))
+    result = calibrate(robot, task, targets_from_config(ccfg["targets"]), unknowns, samples=samples)
+    print(
+        f"Calibration of {robot.name} on the 3-4-5 law of task '{task.name}' "
+        f"({result.iterations} LM iterations, cost {result.cost:.3e})"
+    )
+    print(format_values(result))
+    print()
+    print(format_table(result))
+    total = result.energy.total
+    joints = ", ".join(f"{j} {v:.2f}" for j, v in zip(JOINT_NAMES, total, strict=True))
+    print(f"\n3-4-5 total energy: {float(np.sum(total)):.2f} J ({joints})")
+    if ccfg.get("write", True):
+        path = Path(robot_cfg["calibration"])
+        path = path if path.is_absolute() else CONFIG_DIR / "robot" / path
+        write_calibration(path, result, robot.name, task, samples)
+        print(f"wrote {path}")
+    return {"values": result.values, "rows": result.rows(), "cost": result.cost, "converged": result.converged}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """``python -m jaxpallet.calibrate [hydra overrides]``."""
+    from jaxpallet.app import compose_config, exit_on_error
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    return exit_on_error(lambda: run(compose_config(["experiment=calibrate", *argv])))
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

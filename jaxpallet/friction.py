@@ -1,0 +1,84 @@
+"""Joint friction through the gear reducers (Stribeck law, eq 10, 19, 22-27, 29, 35, 36).
+
+Each shaft of a reducer has the same Stribeck law (eq 23):
+``f(ω) = (Mfc + (Mfs − Mfc) exp(−(ω/ωs)²)) sgn(ω) + σ ω``, ω that shaft's speed.
+Referred to the motor shaft, a joint's friction is the signed sum over its shafts,
+each divided by the ratio between the motor and that shaft:
+
+- shoulder, elbow (one stage n, eq 29/35): ``τ_f = f(n θ̇) + f(θ̇)/n``;
+- waist (stages n11, n12, eq 26-27 as printed):
+  ``τ_f = f(n11 n12 θ̇) + (−f(n12 θ̇) + f(θ̇)/n12)/n11``.
+
+The per-shaft signs are ``robot.drive.stage_signs`` (the printed waist minus by default).
+The joint-side friction torque is ``F_S = τ_f · n`` with the joint ratio of Table 7 (eq 36).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from jaxpallet.robot import Robot
+
+
+def sign(x: jax.Array, width: jax.Array | float | None = None) -> jax.Array:
+    """sgn(x), or ``tanh(x / width)`` when a smoothing width (same unit as x) is given."""
+    if width is None:
+        return jnp.sign(x)
+    return jnp.tanh(x / width)
+
+
+def stribeck(
+    omega: jax.Array,
+    coulomb: jax.Array,
+    static: jax.Array,
+    stribeck_velocity: jax.Array,
+    viscous: jax.Array,
+    width: jax.Array | float | None = None,
+) -> jax.Array:
+    """Stribeck friction torque on a shaft turning at ``omega`` rad/s (eq 10), N·m.
+
+    ``static`` (Mfs) is the level at ω → 0, ``coulomb`` (Mfc) the level at speed; the
+    paper's labels are swapped (MODEL.md §3). ``width`` smooths sgn (rad/s).
+    """
+    level = coulomb + (static - coulomb) * jnp.exp(-jnp.square(omega / stribeck_velocity))
+    return level * sign(omega, width) + viscous * omega
+
+
+def shaft_speed_ratios(stages: jax.Array) -> jax.Array:
+    """Speed of each shaft, motor first, per unit joint speed: (n1·…·nk, …, nk, 1)."""
+    tail = jnp.cumprod(stages[::-1])[::-1]  # n1..nk, n2..nk, ..., nk
+    return jnp.concatenate([tail, jnp.ones((1,), stages.dtype)])
+
+
+def referral_factors(stages: jax.Array) -> jax.Array:
+    """Factor that refers each shaft's torque to the motor shaft: (1, 1/n1, 1/(n1 n2), …)."""
+    head = jnp.cumprod(stages)
+    return jnp.concatenate([jnp.ones((1,), stages.dtype), 1.0 / head])
+
+
+def motor_side_friction(robot: Robot, qd: jax.Array, width: jax.Array | float | None = None) -> jax.Array:
+    """Total friction torque τ_f of each joint referred to its motor shaft, N·m.
+
+    Args:
+      qd: (3,) joint speeds θ̇1..θ̇3, rad/s.
+      width: optional sgn smoothing width on the motor shaft, rad/s (the lower shafts
+        use it scaled by their speed ratio, so the smoothing is one shape per joint).
+
+    Returns:
+      (3,) τ_f (eq 26-27, 29, 35).
+    """
+    fr, dr = robot.friction, robot.drive
+    out = []
+    for j in range(3):
+        ratios = shaft_speed_ratios(dr.stages[j])
+        omega = ratios * qd[j]
+        w = None if width is None else width * ratios / ratios[0]
+        f = stribeck(omega, fr.coulomb[j], fr.static[j], fr.stribeck_velocity[j], fr.viscous[j], w)
+        out.append(jnp.sum(dr.stage_signs[j] * referral_factors(dr.stages[j]) * f))
+    return jnp.stack(out)
+
+
+def joint_friction(robot: Robot, qd: jax.Array, width: jax.Array | float | None = None) -> jax.Array:
+    """Joint-side friction torque F_S = τ_f · n (eq 36), (3,) N·m."""
+    return motor_side_friction(robot, qd, width) * robot.drive.gear_ratio

@@ -1,0 +1,34 @@
+"""Shared fixtures. Strict JAX: float64, and implicit rank promotion is an error."""
+
+from __future__ import annotations
+
+import jax
+import pytest
+
+import jaxpallet as jp
+
+jax.config.update("jax_numpy_rank_promotion", "raise")
+
+
+@pytest.fixture(scope="session")
+def robot() -> jp.Robot:
+    """The calibrated MD1200-YJ, as `make run` uses it."""
+    return jp.load_robot("md1200yj")
+
+
+@pytest.fixture(scope="session")
+def task() -> jp.Task:
+    return jp.load_task("paper")
+
+
+@pytest.fixture(scope="session")
+def boundary(robot, task):
+    return jp.joint_boundary(robot, task)
+
+
+@pytest.fixture(scope="session")
+def motion345(robot, task, boundary):
+    """The paper's 3-4-5 motion on the default midpoint grid."""
+    q0, qf = boundary
+    grid = jp.TimeGrid.midpoint(task.duration, 1000)
+    return grid, jp.poly345(q0, qf, task.duration, grid.t)
