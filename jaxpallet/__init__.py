@@ -18,7 +18,7 @@ import jax
 jax.config.update("jax_enable_x64", True)
 
 from jaxpallet.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402
-from jaxpallet.energy import ENERGY_FIELDS, Energy, Power, TimeGrid, energy, power  # noqa: E402
+from jaxpallet.energy_model import ENERGY_FIELDS, Energy, Power, TimeGrid, energy, power  # noqa: E402
 from jaxpallet.errors import ConfigError, DataFileError, JaxpalletError, UnreachablePoseError  # noqa: E402
 from jaxpallet.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
 from jaxpallet.robot import JOINT_NAMES, Robot, load_robot, robot_from_config  # noqa: E402

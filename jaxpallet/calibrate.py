@@ -39,7 +39,7 @@ import jax.numpy as jnp
 import numpy as np
 import yaml
 
-from jaxpallet.energy import Energy, TimeGrid, energy
+from jaxpallet.energy_model import Energy, TimeGrid, energy
 from jaxpallet.errors import ConfigError
 from jaxpallet.robot import CONFIG_DIR, JOINT_NAMES, Robot, _as_plain, robot_from_config
 from jaxpallet.task import Task, joint_boundary, task_from_config

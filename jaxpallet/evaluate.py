@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from jaxpallet.energy import ENERGY_FIELDS, TimeGrid, energy
+from jaxpallet.energy_model import ENERGY_FIELDS, TimeGrid, energy
 from jaxpallet.robot import JOINT_NAMES, robot_from_config
 from jaxpallet.task import joint_boundary, task_from_config
 from jaxpallet.trajectory import poly345

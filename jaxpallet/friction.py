@@ -45,16 +45,19 @@ def stribeck(
     return level * sign(omega, width) + viscous * omega
 
 
-def shaft_speed_ratios(stages: jax.Array) -> jax.Array:
-    """Speed of each shaft, motor first, per unit joint speed: (n1·…·nk, …, nk, 1)."""
-    tail = jnp.cumprod(stages[::-1])[::-1]  # n1..nk, n2..nk, ..., nk
-    return jnp.concatenate([tail, jnp.ones((1,), stages.dtype)])
+def shafts(stages: jax.Array) -> list[tuple[jax.Array, jax.Array]]:
+    """(speed ratio, referral factor) of each shaft of a reducer, motor shaft first.
 
-
-def referral_factors(stages: jax.Array) -> jax.Array:
-    """Factor that refers each shaft's torque to the motor shaft: (1, 1/n1, 1/(n1 n2), …)."""
-    head = jnp.cumprod(stages)
-    return jnp.concatenate([jnp.ones((1,), stages.dtype), 1.0 / head])
+    For stages (n1, …, nk) from the motor side: shaft i turns at n_{i+1}·…·nk times the
+    joint speed, and its torque reaches the motor divided by n1·…·ni.
+    """
+    k = stages.shape[0]
+    out = []
+    for i in range(k + 1):
+        speed = jnp.prod(stages[i:]) if i < k else jnp.ones((), stages.dtype)
+        referral = 1.0 / jnp.prod(stages[:i]) if i > 0 else jnp.ones((), stages.dtype)
+        out.append((speed, referral))
+    return out
 
 
 def motor_side_friction(robot: Robot, qd: jax.Array, width: jax.Array | float | None = None) -> jax.Array:
@@ -71,11 +74,14 @@ def motor_side_friction(robot: Robot, qd: jax.Array, width: jax.Array | float | 
     fr, dr = robot.friction, robot.drive
     out = []
     for j in range(3):
-        ratios = shaft_speed_ratios(dr.stages[j])
-        omega = ratios * qd[j]
-        w = None if width is None else width * ratios / ratios[0]
-        f = stribeck(omega, fr.coulomb[j], fr.static[j], fr.stribeck_velocity[j], fr.viscous[j], w)
-        out.append(jnp.sum(dr.stage_signs[j] * referral_factors(dr.stages[j]) * f))
+        total = jnp.zeros((), qd.dtype)
+        parts = shafts(dr.stages[j])
+        top_speed = parts[0][0]
+        for i, (speed, referral) in enumerate(parts):
+            w = None if width is None else width * speed / top_speed
+            f = stribeck(speed * qd[j], fr.coulomb[j], fr.static[j], fr.stribeck_velocity[j], fr.viscous[j], w)
+            total = total + dr.stage_signs[j][i] * referral * f
+        out.append(total)
     return jnp.stack(out)
 
 
