@@ -1,17 +1,26 @@
 # Root config of the jaxpallet app (`python -m jaxpallet`, `jaxpallet`).
-# Groups: robot/, task/, trajectory/, experiment/. An experiment file lists only what it
-# changes (`# @package _global_`). Override anything on the command line, e.g.
-#   python -m jaxpallet task=paper samples=2000
+#
+# Groups: robot/, task/, trajectory/ (poly345, fourier), search/ (ga_paper, cma, ...),
+# experiment/ (files that list only what they change). Override on the command line:
+#   python -m jaxpallet trajectory.M=20 search=ga_paper task=paper
+#   python -m jaxpallet experiment=paper
 defaults:
   - robot: md1200yj
   - task: paper
-  - trajectory: poly345
+  - trajectory: fourier
+  - search: ga_paper
   - _self_
-  - optional experiment: null
+  - experiment: null
 
-job: evaluate          # evaluate | calibrate
-samples: 1000          # midpoint-rule cells over [t0, tf] for energy integrals
-seed: 0
+job: optimize        # optimize | calibrate
+seed: 0              # PRNG seed of every search (a run with the same seed is identical)
+# runs: a list of trajectories to compare in one output folder (see experiment/paper.yaml).
+# null: the 3-4-5 baseline and the trajectory/search configured above.
+runs: null
+resume: true         # skip runs whose records already sit in the output folder
+output_dir: null     # null: Hydra's run folder (outputs/<job>/<date_time>)
+figures: true        # write the PNG figures (paper Figures 19-26)
+baseline: "3-4-5"    # the run that reductions are measured against
 
 hydra:
   run:

@@ -44,9 +44,9 @@ def exit_on_error(fn: Callable[[], Any]) -> int:
 
 
 def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
-    from jaxpallet import calibrate, evaluate
+    from jaxpallet import calibrate, optimize
 
-    return {"evaluate": evaluate.run, "calibrate": calibrate.run}
+    return {"optimize": optimize.run, "calibrate": calibrate.run}
 
 
 def run(cfg: DictConfig) -> Any:
@@ -60,7 +60,8 @@ def run(cfg: DictConfig) -> Any:
 
 @hydra.main(version_base="1.3", config_path=str(CONFIG_DIR), config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
-    logging.getLogger("jax._src.xla_bridge").setLevel(logging.WARNING)  # "no TPU" notices
+    for noisy in ("jax._src.xla_bridge", "matplotlib"):  # "no TPU", font-cache notices
+        logging.getLogger(noisy).setLevel(logging.WARNING)
     status = exit_on_error(lambda: run(cfg))
     if status:
         sys.exit(status)

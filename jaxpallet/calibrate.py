@@ -312,7 +312,7 @@ def run(cfg: Any) -> dict[str, Any]:
         seeded[section][key] = {**seeded[section][key], "value": value}
     robot = robot_from_config(seeded)
     task = task_from_config(cfg["task"])
-    samples = int(cfg.get("samples", 1000))
+    samples = int(ccfg.get("samples", 1000))
     result = calibrate(robot, task, targets_from_config(ccfg["targets"]), unknowns, samples=samples)
     print(
         f"Calibration of {robot.name} on the 3-4-5 law of task '{task.name}' "

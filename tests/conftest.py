@@ -32,3 +32,28 @@ def motion345(robot, task, boundary):
     q0, qf = boundary
     grid = jp.TimeGrid.midpoint(task.duration, 1000)
     return grid, jp.poly345(q0, qf, task.duration, grid.t)
+
+
+class CompileCounter:
+    """Counts XLA backend compilations while active (jax.monitoring events)."""
+
+    EVENT = "/jax/core/compile/backend_compile_duration"
+
+    def __init__(self):
+        self.count = 0
+
+    def _listener(self, event, duration, **kwargs):
+        if event == self.EVENT:
+            self.count += 1
+
+    def __enter__(self):
+        jax.monitoring.register_event_duration_secs_listener(self._listener)
+        return self
+
+    def __exit__(self, *exc):
+        jax.monitoring.unregister_event_duration_listener(self._listener)
+
+
+@pytest.fixture
+def count_compiles():
+    return CompileCounter

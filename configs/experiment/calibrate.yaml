@@ -3,6 +3,7 @@
 #   python -m jaxpallet experiment=calibrate      (or python -m jaxpallet.calibrate)
 job: calibrate
 calibrate:
+  samples: 1000          # midpoint cells for the 3-4-5 energies
   write: true            # write configs/robot/<robot.calibration>
   unknowns:              # start values; bounds come from the robot config
     bodies.turret_izz:

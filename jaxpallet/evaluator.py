@@ -1,0 +1,208 @@
+"""The jit-compiled, vmap-batched energy of Fourier trajectories (the GA's fitness, eq 54).
+
+A :class:`Problem` bundles everything one evaluation needs: the robot, the constrained
+Fourier family, the time grid and its synthesis basis, and the boundary joint angles.
+:func:`trajectory_energy` is written for one decision vector; :func:`population_energy`
+maps it over a population with ``jax.vmap`` inside ``jax.jit``. Shapes depend only on the
+family's bucket and the sample count, so a search compiles once per (bucket, N), never
+per generation.
+
+Decision vectors are flat, (3 · (2 M_b − 5),): joints 1-3, each its 2 M_b − 5 free values
+(the wrist follows the 3-4-5 law and costs no energy in this model, §2.3).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+from jaxpallet import fourier as F
+from jaxpallet._pytree import field, pytree_dataclass
+from jaxpallet.energy_model import Energy, TimeGrid, energy_from_power, power
+from jaxpallet.robot import Robot
+from jaxpallet.task import Task, joint_boundary
+from jaxpallet.trajectory import Motion, poly345
+
+
+@pytree_dataclass
+class Smoothing:
+    """Widths that smooth the model for gradient-based search (0 would be exact).
+
+    sign_width: sgn(ω) → tanh(ω / w), motor-shaft rad/s; abs_width: |P| → √(P² + w²) − w, W.
+    """
+
+    sign_width: jax.Array
+    abs_width: jax.Array
+
+
+@pytree_dataclass
+class Problem:
+    """One rest-to-rest task for the Fourier law of one order M (inside a bucket)."""
+
+    robot: Robot
+    family: F.FourierFamily
+    basis: F.SynthesisBasis
+    grid: TimeGrid
+    q0: jax.Array  # (4,) joint angles at S0
+    qf: jax.Array  # (4,) joint angles at Sf
+    payload: jax.Array
+    synthesis: str = field(static=True, default="matmul")
+
+    @property
+    def dim(self) -> int:
+        """Length of a decision vector: 3 (2 M_b − 5)."""
+        return 3 * self.family.dim_per_joint
+
+    @property
+    def order(self) -> int:
+        return int(self.family.order)
+
+    def with_order(self, M: int) -> Problem:
+        """The same problem for another order inside the same bucket (no recompilation)."""
+        fam = self.family
+        return dataclasses.replace(
+            self, family=F.make_family(M, float(fam.duration), bucket=fam.bucket, scale_power=fam.scale_power)
+        )
+
+
+def make_problem(
+    robot: Robot,
+    task: Task,
+    M: int,
+    *,
+    bucket: int | None = None,
+    samples: int | None = None,
+    synthesis: str = "auto",
+    scale_power: float = 2.0,
+) -> Problem:
+    """Build the :class:`Problem` for order M of a task.
+
+    Args:
+      bucket: pad to this order (≥ M) so several M share one compiled program.
+      samples: midpoint cells; default :func:`jaxpallet.fourier.samples_for_order` of the bucket.
+      synthesis: ``"matmul"``, ``"dct"`` or ``"auto"`` (by the bucket's order).
+    """
+    q0, qf = joint_boundary(robot, task)
+    family = F.make_family(M, float(task.duration), bucket=bucket, scale_power=scale_power)
+    method = F.resolve_synthesis(synthesis, family.bucket)
+    n = int(samples) if samples else F.samples_for_order(family.bucket)
+    grid = TimeGrid.midpoint(task.duration, n)
+    return Problem(
+        robot=robot,
+        family=family,
+        basis=F.synthesis_basis(family, grid, method),
+        grid=grid,
+        q0=q0,
+        qf=qf,
+        payload=task.payload,
+        synthesis=method,
+    )
+
+
+def _joint_z(problem: Problem, z: jax.Array) -> jax.Array:
+    return z.reshape(3, problem.family.dim_per_joint)
+
+
+def coefficients(problem: Problem, z: jax.Array) -> jax.Array:
+    """Physical Fourier coefficients (3, 2 M_b + 1) of joints 1-3 for a decision vector."""
+    return F.coefficients(problem.family, _joint_z(problem, z), problem.q0[:3], problem.qf[:3])
+
+
+def motion(problem: Problem, z: jax.Array) -> Motion:
+    """q, q̇, q̈, jerk of all four joints on the problem's grid, each (N, 4)."""
+    c = coefficients(problem, z)
+    q, qd, qdd, jerk = F.synthesize(problem.family, problem.basis, c, problem.grid.size, problem.synthesis)
+    wrist = poly345(problem.q0[3:], problem.qf[3:], problem.family.duration, problem.grid.t)
+    cat = lambda a, b: jnp.concatenate([a, b], axis=-1)
+    return Motion(q=cat(q, wrist.q), qd=cat(qd, wrist.qd), qdd=cat(qdd, wrist.qdd), jerk=cat(jerk, wrist.jerk))
+
+
+def trajectory_energy(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> Energy:
+    """The :class:`Energy` (fields (3,), J) of the trajectory a decision vector encodes."""
+    c = coefficients(problem, z)
+    q, qd, qdd, _ = F.synthesize(problem.family, problem.basis, c, problem.grid.size, problem.synthesis)
+    sw = None if smoothing is None else smoothing.sign_width
+    aw = None if smoothing is None else smoothing.abs_width
+    p = power(problem.robot, q, qd, qdd, payload=problem.payload, sign_width=sw, abs_width=aw)
+    return energy_from_power(problem.grid, p)
+
+
+def total_energy(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> jax.Array:
+    """W_S, the total energy of joints 1-3 (eq 54), J: the fitness to minimise."""
+    return jnp.sum(trajectory_energy(problem, z, smoothing).total)
+
+
+def safe_fitness(value: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(fitness, valid): NaN or ±inf become +inf, flagged invalid."""
+    valid = jnp.isfinite(value)
+    return jnp.where(valid, value, jnp.inf), valid
+
+
+def population_fitness(problem: Problem, population: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Total energy of every individual: population (P, dim) → (fitness (P,), valid (P,)).
+
+    Not jitted itself: call :func:`population_energy`, or trace it inside a jitted search.
+    """
+    return safe_fitness(jax.vmap(lambda z: total_energy(problem, z))(population))
+
+
+population_energy = jax.jit(population_fitness)
+"""Jitted :func:`population_fitness`: (P, dim) → ((P,), (P,)); compiles once per shape."""
+
+
+@jax.jit
+def jerk_metrics(problem: Problem, z: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Peak |jerk| and RMS jerk per joint over the grid, each (3,) rad/s³."""
+    m = motion(problem, z)
+    j = m.jerk[:, :3]
+    rms = jnp.sqrt(problem.grid.integrate(j**2) / jnp.sum(problem.grid.weights))
+    return jnp.max(jnp.abs(j), axis=0), rms
+
+
+@jax.jit
+def fit_path(problem: Problem, target: Motion, weights: tuple[float, float, float] = (1.0, 0.0, 0.0)) -> jax.Array:
+    """The decision vector whose motion best matches ``target`` on the grid, least squares.
+
+    The motion is affine in z, so each joint is one linear least-squares problem over its
+    q, q̇, q̈ misfits (weighted by ``weights``). Whatever the fit, the result meets the
+    boundary constraints exactly.
+
+    Args:
+      target: the path to encode, sampled on the problem's grid, fields (N, ≥ 3).
+
+    Returns:
+      the flat decision vector (3 (2 M_b − 5),).
+    """
+    fam, K = problem.family, problem.family.dim_per_joint
+    w = jnp.asarray(weights)[:, None]
+
+    def channels(zj, j):  # (3, N): q, q̇, q̈ of joint j
+        c = F.coefficients(fam, zj[None], problem.q0[j : j + 1], problem.qf[j : j + 1])
+        q, qd, qdd, _ = F.synthesize(fam, problem.basis, c, problem.grid.size, problem.synthesis)
+        return w * jnp.stack([q[:, 0], qd[:, 0], qdd[:, 0]])
+
+    out = []
+    for j in range(3):
+        zero = jnp.zeros(K)
+        A = jax.jacfwd(channels)(zero, j).reshape(-1, K)
+        b = (w * jnp.stack([target.q[:, j], target.qd[:, j], target.qdd[:, j]]) - channels(zero, j)).reshape(-1)
+        sol, *_ = jnp.linalg.lstsq(A, b)
+        out.append(sol * fam.free_mask)
+    return jnp.stack(out).reshape(-1)
+
+
+def poly345_start(robot: Robot, task: Task, problem: Problem, fit_order: int = 16) -> jax.Array:
+    """The 3-4-5 path as a decision vector of ``problem``: its least-squares fit at order
+    min(M, ``fit_order``), embedded exactly into M.
+
+    The 3-4-5 path is all but inside the family already at M = 8 (its energy to 1e-9), so
+    fitting at a low order and embedding loses nothing and costs O(M) instead of O(M²N).
+    """
+    M = min(problem.order, fit_order)
+    small = problem if M == problem.order else make_problem(robot, task, M)
+    z = fit_path(small, poly345(small.q0, small.qf, small.family.duration, small.grid.t))
+    if small is problem:
+        return z
+    return F.embed(small.family, problem.family, _joint_z(small, z), problem.q0[:3], problem.qf[:3]).reshape(-1)

@@ -1,0 +1,113 @@
+"""The Hydra config tree and app."""
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import jaxpallet as jp
+from jaxpallet import optimize
+from jaxpallet.app import compose_config, run
+from jaxpallet.robot import CONFIG_DIR
+
+EXPERIMENTS = sorted(p.stem for p in (CONFIG_DIR / "experiment").glob("*.yaml"))
+SEARCHES = sorted(p.stem for p in (CONFIG_DIR / "search").glob("*.yaml"))
+TRAJECTORIES = sorted(p.stem for p in (CONFIG_DIR / "trajectory").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("experiment", EXPERIMENTS)
+def test_every_experiment_composes_and_plans(experiment):
+    cfg = compose_config([f"experiment={experiment}"])
+    if cfg.job == "optimize":
+        plans = optimize.plan_runs(cfg)
+        assert plans and all(p.samples >= 8 for p in plans)
+
+
+@pytest.mark.parametrize("group", ["search", "trajectory"])
+def test_every_preset_composes(group):
+    for name in SEARCHES if group == "search" else TRAJECTORIES:
+        cfg = compose_config([f"{group}={name}"])
+        assert optimize.plan_runs(cfg)
+
+
+def test_command_line_overrides():
+    cfg = compose_config(["trajectory.M=20", "search=ga_paper", "task=paper"])
+    baseline, plan = optimize.plan_runs(cfg)
+    assert baseline.law == "poly345" and plan.M == 20 and plan.search.name == "ga_paper"
+    assert plan.search.population_size == 50 and plan.samples == 1000
+
+
+def test_paper_experiment_plans_the_five_runs():
+    plans = optimize.plan_runs(compose_config(["experiment=paper"]))
+    assert [(p.law, p.M, p.search and p.search.name) for p in plans] == [
+        ("poly345", None, None),
+        ("fourier", 8, "ga_paper"),
+        ("fourier", 600, "ga_paper"),
+        ("fourier", 8, "cma"),
+        ("fourier", 600, "cma"),
+    ]
+    assert plans[2].samples == 4800  # 8 samples per half-period of harmonic 600
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("trajectory.M=2", r"trajectory\.M = 2 must be a whole number >= 3"),
+        ("search.population_size=1", r"search\.population_size = 1 must be"),
+        ("trajectory.samples=4", r"trajectory\.samples = 4 must be >= 8"),
+    ],
+)
+def test_bad_run_settings(override, message):
+    with pytest.raises(jp.ConfigError, match=message):
+        optimize.plan_runs(compose_config([override]))
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    out = tmp_path_factory.mktemp("smoke")
+    results = run(compose_config(["experiment=smoke", f"output_dir={out}"]))
+    return out, results
+
+
+def test_smoke_run_writes_valid_results(smoke):
+    out, _ = smoke
+    results = json.loads((out / "results.json").read_text())
+    runs = {r["name"]: r for r in results["trajectories"]}
+    assert set(runs) == {"3-4-5", "M0=5 smoke"}
+    fourier = runs["M0=5 smoke"]
+    for r in runs.values():
+        for field in jp.ENERGY_FIELDS:
+            assert len(r["energy"]["per_joint"][field]) == 3
+            assert r["energy"]["sum"][field] == pytest.approx(sum(r["energy"]["per_joint"][field]), rel=1e-12)
+        assert len(r["jerk"]["peak"]) == 3 and len(r["jerk"]["rms"]) == 3
+        assert r["boundary_error"] < 1e-9
+        assert set(r["time"]) == {"compile_s", "run_s", "wall_s"}
+    assert runs["3-4-5"]["energy"]["sum"]["total"] == pytest.approx(1095.42, abs=0.01)
+    assert fourier["law"] == "fourier" and fourier["M"] == 5 and fourier["search"]["name"] == "ga_paper"
+    assert fourier["seed"] == 0 and fourier["evaluations"] == 8 * 4 and fourier["generations"] == 3
+    red = fourier["reduction_vs_baseline"]
+    base = runs["3-4-5"]["energy"]["sum"]
+    assert red["total_pct"] == pytest.approx(100 * (1 - fourier["energy"]["sum"]["total"] / base["total"]))
+    assert red["dissipation_pct"] == pytest.approx(100 * (1 - fourier["energy"]["sum"]["dissipation"] / base["dissipation"]))
+    assert (out / "table16.md").read_text().startswith("| motion law |")
+    assert (out / "table16.csv").read_text().splitlines()[0].startswith("motion law,total J")
+    figures = sorted(p.name for p in (out / "figures").glob("*.png"))
+    assert len(figures) == 9 and all((out / "figures" / f).stat().st_size > 10_000 for f in figures)
+
+
+def test_rerun_resumes(smoke, capsys):
+    out, first = smoke
+    again = run(compose_config(["experiment=smoke", f"output_dir={out}"]))
+    assert capsys.readouterr().out.count("resumed from") == 2
+    a = {r["name"]: r["energy"] for r in first["trajectories"]}
+    b = {r["name"]: r["energy"] for r in again["trajectories"]}
+    assert a == b
+
+
+def test_changed_settings_are_not_resumed(smoke, capsys):
+    out, _ = smoke
+    run(compose_config(["experiment=smoke", f"output_dir={out}", "seed=1"]))
+    assert capsys.readouterr().out.count("resumed from") == 1  # only the 3-4-5 baseline
+    assert Path(out / "runs" / "M0_5_smoke.json").exists()
+    assert np.load(out / "runs" / "M0_5_smoke.npz")["z"].shape == (3 * (2 * 5 - 5),)
