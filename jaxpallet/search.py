@@ -25,7 +25,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import optax
-from evosax.algorithms import CMA_ES, SimpleGA, Sep_CMA_ES
+from evosax.algorithms import CMA_ES, Sep_CMA_ES, SimpleGA
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
@@ -148,7 +148,8 @@ class _Progress:
         elapsed = time.perf_counter() - self.started
         eta = elapsed / max(g, 1) * max(self.total - g, 0)
         self.sink(
-            f"  {self.label}: generation {g:4d}/{self.total}  best {float(best):9.3f} J  {elapsed:6.1f} s  (at most {eta:5.0f} s left)"
+            f"  {self.label}: generation {g:4d}/{self.total}  best {float(best):9.3f} J  "
+            f"{elapsed:6.1f} s  (at most {eta:5.0f} s left)"
         )
 
 
@@ -187,7 +188,7 @@ def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array,
     P, G = spec.population_size, spec.max_generations
 
     def run(problem: Problem, key: jax.Array, z0: jax.Array) -> SearchResult:
-        fitness_fn = lambda pop: population_fitness(problem, pop)  # noqa: E731
+        fitness_fn = lambda pop: population_fitness(problem, pop)
         key, k_pop, k_init = jax.random.split(key, 3)
         f0, _ = safe_fitness(total_energy(problem, z0))
         if population_based:

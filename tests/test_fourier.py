@@ -44,7 +44,7 @@ def test_synthesised_derivatives_equal_autodiff(M, ends):
     fam = F.make_family(M, T)
     c = F.coefficients(fam, jnp.asarray(np.random.default_rng(0).normal(scale=0.05, size=(3, F.n_free(M)))), q0, qf)
     t = jnp.linspace(0.1, 3.4, 9)
-    q_of_t = lambda s: F.evaluate_at(fam, c, s[None])[0][0]  # noqa: E731
+    q_of_t = lambda s: F.evaluate_at(fam, c, s[None])[0][0]
     d1 = jax.jacfwd(q_of_t)
     d2 = jax.jacfwd(d1)
     d3 = jax.jacfwd(d2)
