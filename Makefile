@@ -18,8 +18,8 @@ help: ## list the targets
 
 venv: $(STAMP) ## create .venv and install jaxpallet (editable) with its dev extras
 
-run: $(STAMP) ## run the main job on its default config (ARGS="key=value ..." to override)
-	$(PY) -m jaxpallet $(ARGS)
+run: $(STAMP) ## run the paper experiment: 3-4-5 vs Fourier M0 = 8, 600 (ARGS="key=value ..." to override)
+	$(PY) -m jaxpallet experiment=paper $(ARGS)
 
 test: $(STAMP) ## run the tests (slow ones excluded)
 	$(PY) -m pytest $(PYTEST_ARGS)

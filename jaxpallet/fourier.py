@@ -26,8 +26,8 @@ every M in a bucket, and the optimum for M − 1 embeds exactly in M's decision 
 (:func:`embed`).
 
 Synthesis of q, q̇, q̈ and jerk on a time grid is exact and analytic, by either a matrix
-product with the basis functions (``"matmul"``) or a type-III DCT of length N
-(``"dct"``, O(N log N)); ``"auto"`` picks by M (see experiments/bench_synthesis.py).
+product with the basis functions (``"matmul"``, O(N M)) or one complex FFT of length 2N
+(``"fft"``, O(N log N)); ``"auto"`` picks by M (see experiments/bench/synthesis.py).
 """
 
 from __future__ import annotations
@@ -37,16 +37,18 @@ from functools import partial
 import jax
 import jax.numpy as jnp
 import numpy as np
-from jax.scipy.fft import idct
 
 from jaxpallet._pytree import field, pytree_dataclass
 from jaxpallet.energy_model import DEFAULT_SAMPLES, TimeGrid
 from jaxpallet.errors import ConfigError
 
 N_CONSTRAINTS = 6
-DCT_ABOVE_M = 48
-"""``synthesis="auto"`` uses the DCT above this order and the matrix product at or below
-it (the crossover measured by experiments/bench_synthesis.py on a 2-core CPU)."""
+FFT_ABOVE_M = 800
+"""``synthesis="auto"`` uses the FFT above this order and the matrix product at or below
+it. Measured by experiments/bench/synthesis.py (population 50, 2-core CPU): the matrix
+product is faster at every order up to 600 (121.6 against 137.7 ms per population energy
+at M = 600), the FFT from about M = 1000 (231.9 against 273.5 ms; 384.8 against 641.3 ms
+at M = 1600)."""
 
 
 def n_free(M: int) -> int:
@@ -262,24 +264,25 @@ def _derivative_coefficients(family: FourierFamily, c: jax.Array) -> tuple[jax.A
 @pytree_dataclass
 class SynthesisBasis:
     """Basis functions on a grid for the matrix-product synthesis: cos nω0t, sin nω0t,
-    each (N, Mb + 1). Empty (0, 0) arrays for the DCT synthesis."""
+    each (N, Mb + 1). Empty (0, 0) arrays for the FFT synthesis."""
 
     cos: jax.Array
     sin: jax.Array
 
 
 def synthesis_basis(family: FourierFamily, grid: TimeGrid, method: str) -> SynthesisBasis:
-    if method == "dct":
+    if method == "fft":
         return SynthesisBasis(cos=jnp.zeros((0, 0)), sin=jnp.zeros((0, 0)))
     nt = jnp.outer(grid.t, jnp.arange(family.bucket + 1, dtype=grid.t.dtype)) * family.omega0
     return SynthesisBasis(cos=jnp.cos(nt), sin=jnp.sin(nt))
 
 
 def resolve_synthesis(method: str, M: int) -> str:
+    """The synthesis method for order M: ``auto`` is the faster one measured here."""
     if method == "auto":
-        return "dct" if M > DCT_ABOVE_M else "matmul"
-    if method not in ("matmul", "dct"):
-        raise ConfigError(f"trajectory.synthesis = {method!r} must be auto, matmul or dct")
+        return "fft" if M > FFT_ABOVE_M else "matmul"
+    if method not in ("matmul", "fft"):
+        raise ConfigError(f"trajectory.synthesis = {method!r} must be auto, matmul or fft")
     return method
 
 
@@ -287,21 +290,20 @@ def _series_matmul(basis: SynthesisBasis, cos_s: jax.Array, sin_s: jax.Array) ->
     return jnp.einsum("tn,...n->...t", basis.cos, cos_s) + jnp.einsum("tn,...n->...t", basis.sin, sin_s)
 
 
-def _series_dct(n_samples: int, cos_s: jax.Array, sin_s: jax.Array) -> jax.Array:
-    """Σ α_n cos(πn(k+½)/N) + Σ β_n sin(πn(k+½)/N) on the midpoint grid, by one DCT-III.
+def _series_fft(n_samples: int, cos_s: jax.Array, sin_s: jax.Array) -> jax.Array:
+    """Σ α_n cos(πn(k+½)/N) + Σ β_n sin(πn(k+½)/N) on the midpoint grid, by one FFT.
 
-    sin(πn(k+½)/N) = (−1)^k cos(π(N−n)(k+½)/N), so the sin series is a cos series with its
-    coefficients reversed, its result sign-alternated.
+    Both series are the real part of Σ (α_n − i β_n) e^{iπn(2k+1)/(2N)}
+    = Re[2N · IFFT_{2N}((α_n − i β_n) e^{iπn/(2N)})]_k, k < N: one complex inverse FFT of
+    length 2N per joint and derivative, O(N log N).
     """
     N, m1 = n_samples, cos_s.shape[-1]
     if m1 > N:
-        raise ConfigError(f"DCT synthesis needs more samples ({N}) than harmonics ({m1 - 1})")
-    lead = cos_s.shape[:-1]
-    x_cos = jnp.zeros((*lead, N), cos_s.dtype).at[..., :m1].set(cos_s.at[..., 1:].multiply(0.5))
-    x_sin = jnp.zeros((*lead, N), sin_s.dtype).at[..., N - jnp.arange(1, m1)].set(0.5 * sin_s[..., 1:])
-    y = 2.0 * N * idct(jnp.stack([x_cos, x_sin]), type=2, axis=-1)
-    alt = jnp.where(jnp.arange(N) % 2 == 0, 1.0, -1.0)
-    return y[0] + _along_last(alt, y[1]) * y[1]
+        raise ConfigError(f"FFT synthesis needs more samples ({N}) than harmonics ({m1 - 1})")
+    n = jnp.arange(m1, dtype=cos_s.dtype)
+    twiddle = _along_last(jnp.exp(1j * jnp.pi * n / (2 * N)), cos_s)
+    x = jnp.zeros((*cos_s.shape[:-1], 2 * N), jnp.complex128).at[..., :m1].set((cos_s - 1j * sin_s) * twiddle)
+    return (2.0 * N) * jnp.fft.ifft(x, axis=-1)[..., :N].real
 
 
 def synthesize(
@@ -309,11 +311,11 @@ def synthesize(
 ) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
     """q, q̇, q̈, jerk on the grid from coefficients c (J, L): each (N, J).
 
-    ``method="dct"`` requires the midpoint grid of :meth:`TimeGrid.midpoint`.
+    ``method="fft"`` requires the midpoint grid of :meth:`TimeGrid.midpoint`.
     """
     cos_s, sin_s = _derivative_coefficients(family, c)  # (J, 4, Mb+1)
-    if method == "dct":
-        y = _series_dct(n_samples, cos_s, sin_s)
+    if method == "fft":
+        y = _series_fft(n_samples, cos_s, sin_s)
     else:
         y = _series_matmul(basis, cos_s, sin_s)
     y = jnp.moveaxis(y, -1, 0)  # (N, J, 4)

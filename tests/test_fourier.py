@@ -55,14 +55,14 @@ def test_synthesised_derivatives_equal_autodiff(M, ends):
 
 
 @pytest.mark.parametrize("M", [8, 100])
-def test_matmul_and_dct_synthesis_agree(M, ends):
+def test_matmul_and_fft_synthesis_agree(M, ends):
     q0, qf = ends
     fam = F.make_family(M, T)
     c = F.coefficients(fam, jnp.asarray(np.random.default_rng(1).normal(scale=0.05, size=(3, F.n_free(M)))), q0, qf)
     n = F.samples_for_order(M)
     grid = jp.TimeGrid.midpoint(T, n)
     a = F.synthesize(fam, F.synthesis_basis(fam, grid, "matmul"), c, n, "matmul")
-    b = F.synthesize(fam, F.synthesis_basis(fam, grid, "dct"), c, n, "dct")
+    b = F.synthesize(fam, F.synthesis_basis(fam, grid, "fft"), c, n, "fft")
     for x, y in zip(a, b, strict=True):
         np.testing.assert_allclose(np.asarray(x), np.asarray(y), rtol=0, atol=1e-11 * float(jnp.abs(x).max()))
 

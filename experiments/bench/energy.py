@@ -1,6 +1,6 @@
 """Time the energy of one 3-4-5 trajectory after compilation; print a Markdown table.
 
-    .venv/bin/python experiments/bench_energy.py [--repeats 50]
+    .venv/bin/python experiments/bench/energy.py [--repeats 50]
 
 Medians over repeated runs (this machine is shared and noisy), compile time apart.
 """
