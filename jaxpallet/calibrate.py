@@ -3,8 +3,8 @@
 Unknowns: the turret's I_zz, the balancing weight m_cw, the spring preload F0 and the
 winding resistance R. Targets: the paper's mechanical (Table 11), total and dissipation
 (Table 16) energies per joint on the 3-4-5 task. The fit is a bounded, weighted
-least-squares problem solved by Levenberg-Marquardt, with the Jacobian from
-``jax.jacfwd`` through the whole model (float64):
+least-squares problem solved by Levenberg-Marquardt (:mod:`jaxpallet.lsq`), with the
+Jacobian from ``jax.jacfwd`` through the whole model (float64):
 
     minimise ½ Σ_k (w_k (E_k(p) − E_k*) / E_k*)² + ½ Σ_j ((p_j − μ_j) / s_j)²
 
@@ -41,6 +41,7 @@ import yaml
 
 from jaxpallet.energy_model import Energy, TimeGrid, energy
 from jaxpallet.errors import ConfigError
+from jaxpallet.lsq import Bound, levenberg_marquardt
 from jaxpallet.robot import CONFIG_DIR, JOINT_NAMES, Robot, _as_plain, robot_from_config
 from jaxpallet.task import Task, joint_boundary, task_from_config
 from jaxpallet.trajectory import poly345
@@ -107,15 +108,6 @@ def motion_345(robot: Robot, task: Task, samples: int) -> tuple[TimeGrid, Any]:
     return grid, poly345(q0, qf, task.duration, grid.t)
 
 
-def _logistic(u, lo, hi):
-    return lo + (hi - lo) * jax.nn.sigmoid(u)
-
-
-def _logit(p, lo, hi):
-    x = np.clip((p - lo) / (hi - lo), 1e-9, 1.0 - 1e-9)
-    return float(np.log(x / (1.0 - x)))
-
-
 def calibrate(
     robot: Robot,
     task: Task,
@@ -131,28 +123,23 @@ def calibrate(
     ``jax.jacfwd``; stops when the cost changes by less than ``tolerance`` relative.
     """
     names = [u.name for u in unknowns]
-    lo = jnp.array([u.lower for u in unknowns])
-    hi = jnp.array([u.upper for u in unknowns])
     for u in unknowns:
         if not u.lower < u.upper or not u.lower <= u.initial <= u.upper:
             raise ConfigError(f"calibrate.unknowns.{u.name}: need lower < upper and initial inside, got {u}")
+    for t in targets:
+        if t.quantity not in QUANTITIES or t.joint not in JOINT_NAMES:
+            raise ConfigError(f"calibrate target {t.joint}.{t.quantity}: joint must be one of {JOINT_NAMES}, quantity one of {QUANTITIES}")
     grid, motion = motion_345(robot, task, samples)
     jidx = jnp.array([JOINT_NAMES.index(t.joint) for t in targets])
     values = jnp.array([t.value for t in targets])
     weights = jnp.array([t.weight for t in targets])
     prior = [(i, u.prior_mean, u.prior_std) for i, u in enumerate(unknowns) if u.prior_std]
-    for t in targets:
-        if t.quantity not in QUANTITIES or t.joint not in JOINT_NAMES:
-            raise ConfigError(
-                f"calibrate target {t.joint}.{t.quantity}: joint must be one of {JOINT_NAMES}, quantity one of {QUANTITIES}"
-            )
 
     def model(p):
         r = robot.with_params(dict(zip(names, p, strict=True)))
         return energy(r, grid, motion.q[:, :3], motion.qd[:, :3], motion.qdd[:, :3])
 
-    def residuals(u):
-        p = _logistic(u, lo, hi)
+    def residuals(p):
         e = model(p)
         figures = jnp.stack([getattr(e, t.quantity) for t in targets])[jnp.arange(len(targets)), jidx]
         r = weights * (figures - values) / values
@@ -160,38 +147,21 @@ def calibrate(
             r = jnp.concatenate([r, jnp.stack([(p[i] - m) / s for i, m, s in prior])])
         return r
 
-    res_and_jac = jax.jit(lambda u: (residuals(u), jax.jacfwd(residuals)(u)))
-    u = jnp.array([_logit(x.initial, x.lower, x.upper) for x in unknowns])
-    r, J = res_and_jac(u)
-    cost = 0.5 * float(r @ r)
-    damping, converged, iterations = 1e-3, False, 0
-    while iterations < max_iterations:
-        iterations += 1
-        JtJ, g = J.T @ J, J.T @ r
-        step = jnp.linalg.solve(JtJ + damping * (jnp.diag(jnp.diag(JtJ)) + 1e-12 * jnp.eye(len(u))), -g)
-        r_new, J_new = res_and_jac(u + step)
-        cost_new = 0.5 * float(r_new @ r_new)
-        if np.isfinite(cost_new) and cost_new <= cost:
-            done = cost - cost_new <= tolerance * max(cost, 1e-300)
-            u, r, J, cost = u + step, r_new, J_new, cost_new
-            damping = max(damping / 3.0, 1e-9)
-            if done:
-                converged = True
-                break
-        else:
-            damping *= 4.0
-            if damping > 1e12:
-                converged = True  # no step lowers the cost: a (bounded) minimum
-                break
-    p = _logistic(u, lo, hi)
+    fit = levenberg_marquardt(
+        residuals,
+        [u.initial for u in unknowns],
+        [Bound(u.lower, u.upper) for u in unknowns],
+        max_iterations=max_iterations,
+        tolerance=tolerance,
+    )
     return CalibrationResult(
-        values={n: float(x) for n, x in zip(names, p, strict=True)},
-        energy=jax.tree_util.tree_map(np.asarray, model(p)),
+        values={n: float(x) for n, x in zip(names, fit.p, strict=True)},
+        energy=jax.tree_util.tree_map(np.asarray, model(jnp.asarray(fit.p))),
         targets=list(targets),
         unknowns=list(unknowns),
-        cost=cost,
-        iterations=iterations,
-        converged=converged,
+        cost=fit.cost,
+        iterations=fit.iterations,
+        converged=fit.converged,
     )
 
 
@@ -229,6 +199,9 @@ def atomic_write_text(path: Path, text: str) -> None:
             fh.write(text)
             fh.flush()
             os.fsync(fh.fileno())
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -241,8 +214,7 @@ def write_calibration(path: Path, result: CalibrationResult, robot_name: str, ta
         "robot": robot_name,
         "written": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
         "method": (
-            "weighted least squares on relative energy errors, Levenberg-Marquardt with "
-            "jax.jacfwd, logistic bounds (jaxpallet.calibrate)"
+            "weighted least squares on relative energy errors, Levenberg-Marquardt with jax.jacfwd, logistic bounds (jaxpallet.calibrate)"
         ),
         "data": (
             f"3-4-5 law of task '{task.name}' (T = {float(task.duration):g} s), {samples} midpoint samples; "
@@ -314,10 +286,7 @@ def run(cfg: Any) -> dict[str, Any]:
     task = task_from_config(cfg["task"])
     samples = int(ccfg.get("samples", 1000))
     result = calibrate(robot, task, targets_from_config(ccfg["targets"]), unknowns, samples=samples)
-    print(
-        f"Calibration of {robot.name} on the 3-4-5 law of task '{task.name}' "
-        f"({result.iterations} LM iterations, cost {result.cost:.3e})"
-    )
+    print(f"Calibration of {robot.name} on the 3-4-5 law of task '{task.name}' ({result.iterations} LM iterations, cost {result.cost:.3e})")
     print(format_values(result))
     print()
     print(format_table(result))

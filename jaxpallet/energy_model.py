@@ -127,13 +127,13 @@ def smooth_abs(x: jax.Array, width: jax.Array | float | None = None) -> jax.Arra
 
 
 def motor_torque(robot: Robot, tau: jax.Array) -> jax.Array:
-    """τ_motor = τ / n (eq 51), N·m on the motor shaft."""
-    return tau / robot.drive.gear_ratio
+    """τ_motor = τ / n (eq 51), N·m on the motor shaft; tau of shape (..., 3)."""
+    return tau / jnp.broadcast_to(robot.drive.gear_ratio, tau.shape)
 
 
 def motor_current(robot: Robot, tau: jax.Array) -> jax.Array:
-    """i = τ_motor / k_t (eq 52), A."""
-    return motor_torque(robot, tau) / robot.drive.torque_constant
+    """i = τ_motor / k_t (eq 52), A; tau of shape (..., 3)."""
+    return motor_torque(robot, tau) / jnp.broadcast_to(robot.drive.torque_constant, tau.shape)
 
 
 def power_sample(

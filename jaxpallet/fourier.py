@@ -184,8 +184,10 @@ def make_family(M: int, duration: float, bucket: int | None = None, scale_power:
     L, Lb = 2 * M + 1, 2 * Mb + 1
     # Minimum-norm particular solutions for unit θ0 and unit θf: c̃ = Q₆ R^-ᵀ b.
     y = np.linalg.solve(R.T, np.eye(N_CONSTRAINTS)[:, :2])  # (6, 2)
-    Q6 = np.asarray(_apply_q(jnp.asarray(V), jnp.asarray(tau), jnp.asarray(np.eye(L)[:N_CONSTRAINTS])))  # rows Q e_j
-    particular = (y.T @ Q6)[:, :L]
+    Q6 = np.eye(L)[:N_CONSTRAINTS]  # rows Q e_j, j < 6, by the reflectors (NumPy: setup code)
+    for j in reversed(range(N_CONSTRAINTS)):
+        Q6 = Q6 - tau[j] * np.outer(Q6 @ V[j], V[j])
+    particular = y.T @ Q6
     pad = lambda a: np.concatenate([a, np.zeros((*a.shape[:-1], Lb - L))], axis=-1)
     harmonic, is_cos = _positions(Mb)
     _, scale_b = constraint_matrix(Mb, scale_power)

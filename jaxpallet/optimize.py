@@ -36,7 +36,7 @@ from jaxpallet.energy_model import ENERGY_FIELDS, Energy, TimeGrid, energy, powe
 from jaxpallet.errors import ConfigError
 from jaxpallet.kinematics import forward_kinematics
 from jaxpallet.robot import CONFIG_DIR, Robot, _as_plain, robot_from_config
-from jaxpallet.search import STOP_REASONS, SearchSpec, run_search
+from jaxpallet.search import SearchSpec, run_method
 from jaxpallet.task import Task, joint_boundary, task_from_config
 from jaxpallet.trajectory import Motion, poly345
 
@@ -242,32 +242,17 @@ def _common_record(plan: RunPlan) -> dict[str, Any]:
     }
 
 
-def execute_fourier(
-    plan: RunPlan, robot: Robot, task: Task, z: np.ndarray | None = None, label: str = ""
-) -> tuple[RunOutput, np.ndarray]:
+def execute_fourier(plan: RunPlan, robot: Robot, task: Task, z: np.ndarray | None = None, label: str = "") -> tuple[RunOutput, np.ndarray]:
     """Search (or, with ``z`` given, only re-evaluate) a Fourier run."""
     t_start = time.perf_counter()
     problem = ev.make_problem(robot, task, plan.M, samples=plan.samples, synthesis=plan.synthesis, scale_power=plan.scale_power)
     spec = plan.search
     search_info: dict[str, Any] = {}
     if z is None:
-        if spec.init == "poly345":
-            z0 = ev.poly345_start(robot, task, problem)
-        else:
-            z0 = jnp.zeros(problem.dim)
-        result, timing = run_search(spec, problem, z0, plan.seed, label=label or plan.name)
-        z = np.asarray(result.best)
-        history = np.asarray(result.history)
-        search_info = {
-            "strategy": spec.resolved_strategy(problem.dim),
-            "generations": int(result.generations),
-            "evaluations": int(result.evaluations),
-            "invalid": int(result.invalid),
-            "stop_reason": STOP_REASONS[int(result.stop)],
-            "start_energy": float(jnp.sum(_trajectory_energy(problem, z0).total)),
-            "history": history[np.isfinite(history)].tolist(),
-            "time": {**timing, "wall_s": 0.0},
-        }
+        z0 = ev.poly345_start(robot, task, problem) if spec.init == "poly345" else jnp.zeros(problem.dim)
+        z, search_info = run_method(spec, problem, z0, plan.seed, label=label or plan.name)
+        search_info["strategy"] = spec.resolved_strategy(problem.dim)
+        search_info["start_energy"] = float(jnp.sum(_trajectory_energy(problem, z0).total))
     z = jnp.asarray(z)
     e = _trajectory_energy(problem, z)
     m = _motion(problem, z)
@@ -291,9 +276,7 @@ def execute_fourier(
     return RunOutput(record, _series(robot, problem.grid, m, task.payload)), np.asarray(z)
 
 
-def execute(
-    plan: RunPlan, robot: Robot, task: Task, z: np.ndarray | None = None, label: str = ""
-) -> tuple[RunOutput, np.ndarray | None]:
+def execute(plan: RunPlan, robot: Robot, task: Task, z: np.ndarray | None = None, label: str = "") -> tuple[RunOutput, np.ndarray | None]:
     if plan.law == "poly345":
         return execute_poly345(plan, robot, task)
     return execute_fourier(plan, robot, task, z, label)

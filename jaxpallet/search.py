@@ -9,7 +9,9 @@ generation limit, at a stall (the best energy improved by no more than
 parameters change no shape and so never recompile.
 
 Strategies (evosax): ``SimpleGA`` (the paper's GA stand-in), ``CMA_ES``, ``Sep_CMA_ES``,
-and ``auto_cma`` (full CMA-ES up to ``max_full_cma_dim`` dimensions, separable above).
+and ``auto_cma`` (full CMA-ES up to ``max_full_cma_dim`` dimensions, separable above), or
+``none``. A spec may add a gradient refinement (:mod:`jaxpallet.refine`) after the
+evolutionary stage: ``hybrid`` presets do both, ``gradient`` presets only the refinement.
 """
 
 from __future__ import annotations
@@ -27,11 +29,13 @@ import numpy as np
 import optax
 from evosax.algorithms import CMA_ES, Sep_CMA_ES, SimpleGA
 
+from jaxpallet._compile import compiled, run_timed
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
 from jaxpallet.evaluator import Problem, population_fitness, safe_fitness, total_energy
+from jaxpallet.refine import RefineSpec, run_refine
 
-STRATEGIES = ("SimpleGA", "CMA_ES", "Sep_CMA_ES", "auto_cma")
+STRATEGIES = ("SimpleGA", "CMA_ES", "Sep_CMA_ES", "auto_cma", "none")
 STOP_REASONS = ("max_generations", "stall", "fitness_limit")
 
 
@@ -53,13 +57,15 @@ class SearchSpec:
       crossover_rate, elite_ratio: GA uniform crossover and parent pool.
       max_full_cma_dim: ``auto_cma`` switches to Sep-CMA-ES above this dimension.
       progress_every: report progress every this many generations (0: never).
+      refine: gradient refinement run after the evolutionary stage (or alone when
+        ``strategy`` is ``none``), or None.
     """
 
     name: str
     strategy: str
-    population_size: int
-    max_generations: int
-    stall_generations: int
+    population_size: int = 50
+    max_generations: int = 200
+    stall_generations: int = 150
     function_tolerance: float = 1e-6
     fitness_limit: float = 1e-6
     init: str = "poly345"
@@ -70,17 +76,25 @@ class SearchSpec:
     elite_ratio: float = 0.5
     max_full_cma_dim: int = 400
     progress_every: int = 10
+    refine: RefineSpec | None = None
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any]) -> SearchSpec:
         """Build and check a spec; a bad value raises ConfigError naming ``search.<key>``."""
         known = {f.name for f in dataclasses.fields(cls)}
-        extra = sorted(set(cfg) - known - {"refine"})
+        extra = sorted(set(cfg) - known)
         if extra:
             raise ConfigError(f"search.{extra[0]} is not a search setting (known: {', '.join(sorted(known))})")
-        spec = cls(**{k: v for k, v in cfg.items() if k in known})
+        kw = dict(cfg)
+        if kw.get("refine") is not None:
+            kw["refine"] = RefineSpec.from_config(kw["refine"])
+        spec = cls(**kw)
         spec.check()
         return spec
+
+    @property
+    def evolutionary(self) -> bool:
+        return self.strategy != "none"
 
     def check(self) -> None:
         def bad(key, why):
@@ -100,11 +114,17 @@ class SearchSpec:
                 bad(key, "must be in [0, 1]")
         if self.init not in ("poly345", "particular"):
             bad("init", "must be poly345 or particular")
+        if self.strategy == "none" and self.refine is None:
+            bad("strategy", "is none, so search.refine must say how to refine")
 
     def resolved_strategy(self, dim: int) -> str:
-        if self.strategy == "auto_cma":
-            return "CMA_ES" if dim <= self.max_full_cma_dim else "Sep_CMA_ES"
-        return self.strategy
+        """The strategy that runs for a decision dimension, with ``+optax`` for refinement."""
+        name = self.strategy
+        if name == "auto_cma":
+            name = "CMA_ES" if dim <= self.max_full_cma_dim else "Sep_CMA_ES"
+        if self.refine is None:
+            return name
+        return f"optax {self.refine.optimizer}" if name == "none" else f"{name} + optax {self.refine.optimizer}"
 
 
 @pytree_dataclass
@@ -148,8 +168,7 @@ class _Progress:
         elapsed = time.perf_counter() - self.started
         eta = elapsed / max(g, 1) * max(self.total - g, 0)
         self.sink(
-            f"  {self.label}: generation {g:4d}/{self.total}  best {float(best):9.3f} J  "
-            f"{elapsed:6.1f} s  (at most {eta:5.0f} s left)"
+            f"  {self.label}: generation {g:4d}/{self.total}  best {float(best):9.3f} J  {elapsed:6.1f} s  (at most {eta:5.0f} s left)"
         )
 
 
@@ -161,7 +180,9 @@ PROGRESS = _Progress()
 
 def _make_strategy(spec: SearchSpec, dim: int):
     solution = jnp.zeros(dim)
-    kind = spec.resolved_strategy(dim)
+    kind = spec.strategy
+    if kind == "auto_cma":
+        kind = "CMA_ES" if dim <= spec.max_full_cma_dim else "Sep_CMA_ES"
     if kind == "SimpleGA":
         schedule = optax.linear_schedule(
             init_value=spec.mutation_std,
@@ -227,41 +248,52 @@ def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array,
         carry = (state, key, jnp.asarray(0), best0, best_z0, jnp.asarray(0), history0, jnp.asarray(used0), invalid0)
         _, _, gen, best, best_z, last, history, used, invalid = jax.lax.while_loop(cond, body, carry)
         stop = jnp.where(best <= spec.fitness_limit, 2, jnp.where(gen - last >= spec.stall_generations, 1, 0))
-        return SearchResult(
-            best=best_z, best_fitness=best, generations=gen, evaluations=used, history=history, invalid=invalid, stop=stop
-        )
+        return SearchResult(best=best_z, best_fitness=best, generations=gen, evaluations=used, history=history, invalid=invalid, stop=stop)
 
     return jax.jit(run)
 
 
-_EXECUTABLES: dict[tuple, Any] = {}
-
-
-def _signature(problem: Problem) -> tuple:
-    """Tree structure (static fields included) and leaf shapes/dtypes of a problem."""
-    leaves, treedef = jax.tree_util.tree_flatten(problem)
-    return treedef, tuple((np.shape(x), str(jnp.asarray(x).dtype)) for x in leaves)
-
-
-def run_search(
-    spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = ""
-) -> tuple[SearchResult, dict[str, float]]:
+def run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "") -> tuple[SearchResult, dict[str, float]]:
     """Run a search from ``z0``; returns the result (host arrays) and timings.
 
     The compiled executable is kept per (spec, shapes of the problem): ``compile_s`` is 0
     when it already existed, ``run_s`` is the compiled run alone.
     """
     key = jax.random.key(seed)
-    cache_key = (spec, problem.dim, _signature(problem))
-    t0 = time.perf_counter()
-    executable = _EXECUTABLES.get(cache_key)
-    if executable is None:
-        # evosax's own code relies on implicit rank promotion; allow it while tracing it.
-        with jax.numpy_rank_promotion("allow"):
-            executable = compiled_search(spec, problem.dim).lower(problem, key, z0).compile()
-        _EXECUTABLES[cache_key] = executable
-    compile_s = time.perf_counter() - t0
+    executable, compile_s = compiled((spec, problem.dim), compiled_search(spec, problem.dim), problem, key, z0, allow_rank_promotion=True)
     PROGRESS.start(label or spec.name, spec.max_generations)
-    t0 = time.perf_counter()
-    result = jax.tree_util.tree_map(np.asarray, jax.block_until_ready(executable(problem, key, z0)))
-    return result, {"compile_s": compile_s, "run_s": time.perf_counter() - t0}
+    result, run_s = run_timed(executable, problem, key, z0)
+    return result, {"compile_s": compile_s, "run_s": run_s}
+
+
+def run_method(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "") -> tuple[np.ndarray, dict[str, Any]]:
+    """The evolutionary stage (if any), then the refinement (if any), from ``z0``.
+
+    Returns the best decision vector and what to record: evaluations, generations, stop
+    reason, best-energy history, refinement stage energies, compile and run times. Each
+    stage starts from the last and never ends worse (the start is always a candidate),
+    so the result's exact energy is at most that of ``z0``.
+    """
+    z = jnp.asarray(z0)
+    info: dict[str, Any] = {"evaluations": 0, "generations": 0, "invalid": 0, "time": {"compile_s": 0.0, "run_s": 0.0}}
+    if spec.evolutionary:
+        result, timing = run_search(spec, problem, z, seed, label=label)
+        z = jnp.asarray(result.best)
+        history = np.asarray(result.history)
+        info.update(
+            evaluations=int(result.evaluations),
+            generations=int(result.generations),
+            invalid=int(result.invalid),
+            stop_reason=STOP_REASONS[int(result.stop)],
+            history=history[np.isfinite(history)].tolist(),
+        )
+        for k in ("compile_s", "run_s"):
+            info["time"][k] += timing[k]
+    if spec.refine is not None:
+        result, timing = run_refine(spec.refine, problem, z)
+        z = jnp.asarray(result.best)
+        info["evaluations"] += int(result.evaluations)
+        info["refine_stage_energy"] = np.asarray(result.stage_energy).tolist()
+        for k in ("compile_s", "run_s"):
+            info["time"][k] += timing[k]
+    return np.asarray(z), info
