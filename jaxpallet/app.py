@@ -44,9 +44,14 @@ def exit_on_error(fn: Callable[[], Any]) -> int:
 
 
 def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
-    from jaxpallet import calibrate, optimize
+    from jaxpallet import calibrate, optimize, sweep
 
-    return {"optimize": optimize.run, "calibrate": calibrate.run}
+    return {
+        "optimize": optimize.run,
+        "calibrate": calibrate.run,
+        "sweep": sweep.run,
+        "sweep_point": sweep.run_point,
+    }
 
 
 def run(cfg: DictConfig) -> Any:

@@ -1,0 +1,25 @@
+# @package _global_
+# One order per process, for Hydra multiruns with the joblib launcher (local processes).
+# Each order starts cold from the 3-4-5 path, as in the paper's Figure 18:
+#   python -m jaxpallet -m experiment=sweep_point 'trajectory.M=range(3,601)'
+#   python -m jaxpallet -m experiment=sweep_point 'trajectory.M=range(3,601)' search=hybrid
+# then gather the records:
+#   python -m jaxpallet.sweep report multirun/sweep_point/ga_paper/<date_time>
+defaults:
+  - override /search: ga_paper
+  - override /hydra/launcher: joblib
+
+job: sweep_point
+sweep:
+  warm_start: false
+  buckets: [8, 16, 32, 64, 128, 192, 256, 320, 400, 500, 600]
+  samples_per_harmonic: 4
+  min_samples: 500
+  report_samples: 4800
+
+hydra:
+  launcher:
+    n_jobs: 2                  # parallel local processes (this machine has 2 cores)
+  sweep:
+    dir: multirun/sweep_point/${search.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: M${trajectory.M}

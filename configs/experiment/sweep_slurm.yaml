@@ -1,0 +1,31 @@
+# @package _global_
+# The per-order multirun on a SLURM cluster with Hydra's submitit launcher: one job per
+# order, cold-started (as experiment=sweep_point, but on a cluster). Configured and
+# documented, not tested here (no cluster). Needs the extra:
+#   pip install -e '.[slurm]'
+#   python -m jaxpallet -m experiment=sweep_slurm 'trajectory.M=range(3,601)' \
+#       hydra.launcher.partition=<your partition>
+defaults:
+  - override /search: ga_paper
+  - override /hydra/launcher: submitit_slurm
+
+job: sweep_point
+sweep:
+  warm_start: false
+  buckets: [8, 16, 32, 64, 128, 192, 256, 320, 400, 500, 600]
+  samples_per_harmonic: 4
+  min_samples: 500
+  report_samples: 4800
+
+hydra:
+  launcher:
+    timeout_min: 30
+    cpus_per_task: 4
+    mem_gb: 8
+    nodes: 1
+    tasks_per_node: 1
+    array_parallelism: 64      # orders running at once
+    partition: null            # set to your cluster's partition
+  sweep:
+    dir: multirun/sweep_slurm/${search.name}/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: M${trajectory.M}

@@ -1,0 +1,135 @@
+"""The sweep over M: monotone with warm starts, resumable, gathered into Figure 18."""
+
+import itertools
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import jaxpallet as jp
+from jaxpallet import sweep as SW
+from jaxpallet.app import compose_config, run
+
+# A fast sweep: gradient refinement only, few iterations, two buckets, a small report grid.
+FAST = [
+    "experiment=sweep_m",
+    "search=gradient",
+    "sweep.buckets=[8,16]",
+    "sweep.report_samples=1000",
+    "sweep.evolution_max_order=null",
+    "search.refine.iterations=15",
+    "search.refine.sign_widths=[1.0]",
+    "search.refine.abs_widths=[1.0]",
+    "sweep.warm_refine.iterations=10",
+]
+
+
+def _records(path):
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def short_sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep")
+    summary = run(compose_config([*FAST, "sweep.stop=12", f"output_dir={out}"]))
+    return out, summary
+
+
+def test_warm_started_energy_is_non_increasing(short_sweep):
+    out, summary = short_sweep
+    recs = _records(out / SW.RESULTS_FILE)
+    assert [r["M"] for r in recs] == list(range(3, 13))
+    E = np.array([r["energy"]["sum"]["total"] for r in recs])
+    assert np.all(E[1:] <= E[:-1] * (1 + 1e-6))
+    assert E[-1] < E[0] - 200.0  # 1248 J at M = 3 down to under 1050 J by M = 12
+    assert summary["non_increasing"] and summary["min_at"] == 12
+    for prev, rec in itertools.pairwise(recs):
+        assert rec["warm_start"] and rec["started_from"] == prev["M"]
+        assert rec["boundary_error"] < 1e-9
+        if rec["chosen"] == "warm_start":  # the embedded optimum of M - 1: exactly its energy
+            assert rec["energy"]["sum"]["total"] == pytest.approx(prev["energy"]["sum"]["total"], rel=1e-12)
+    assert (out / "figure18.png").stat().st_size > 10_000
+    assert (out / "sweep_table.csv").read_text().count("\n") == 1 + len(recs)
+
+
+def test_store_drops_a_torn_line_and_checks_the_fingerprint(tmp_path):
+    store = SW.SweepStore(tmp_path / "s.jsonl", fingerprint="abc")
+    for M in (3, 4, 5):
+        store.append({"M": M, "fingerprint": "abc"})
+    with open(store.path, "ab") as fh:
+        fh.write(b'{"M": 6, "fingerp')  # a kill in the middle of a write
+    assert sorted(store.load()) == [3, 4, 5]
+    assert store.path.read_bytes().endswith(b"}\n")  # the torn tail is cut
+    with pytest.raises(jp.ConfigError, match="holds a sweep of another configuration"):
+        SW.SweepStore(store.path, fingerprint="xyz").load()
+    store.path.write_text('{"M": 3, "fingerprint": "abc"}\nnot json\n{"M": 5, "fingerprint": "abc"}\n')
+    with pytest.raises(jp.DataFileError, match=r"s\.jsonl: line 2 is not a JSON record"):
+        store.load()
+
+
+def test_killed_sweep_resumes_with_every_order_once(tmp_path):
+    out = tmp_path / "killed"
+    args = [sys.executable, "-m", "jaxpallet", *FAST, "sweep.stop=10", f"output_dir={out}"]
+    proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    path = out / SW.RESULTS_FILE
+    deadline = time.time() + 240
+    try:
+        while time.time() < deadline and (not path.exists() or path.read_text().count("\n") < 2):
+            time.sleep(0.2)
+        assert proc.poll() is None, "the sweep finished before it could be killed"
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+    done_before = path.read_text().count("\n")
+    assert 2 <= done_before < 8
+    with open(path, "ab") as fh:
+        fh.write(b'{"M": 99, "energy": {"sum"')  # as if killed mid-write
+    run(compose_config([*FAST, "sweep.stop=10", f"output_dir={out}"]))
+    lines = path.read_text().splitlines()
+    recs = [json.loads(line) for line in lines]  # every line is a whole record
+    assert sorted(r["M"] for r in recs) == list(range(3, 11))  # each order exactly once
+    assert len({r["fingerprint"] for r in recs}) == 1
+    E = [r["energy"]["sum"]["total"] for r in sorted(recs, key=lambda r: r["M"])]
+    assert all(b <= a * (1 + 1e-6) for a, b in itertools.pairwise(E))
+
+
+def test_multirun_points_and_report(tmp_path, short_sweep):
+    sweep_dir = tmp_path / "multirun"
+    args = [
+        sys.executable,
+        "-m",
+        "jaxpallet",
+        "-m",
+        "experiment=sweep_point",
+        "trajectory.M=3,5",
+        "search=gradient",
+        "search.refine.iterations=15",
+        "sweep.report_samples=1000",
+        f"hydra.sweep.dir={sweep_dir}",
+    ]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    files = sorted(sweep_dir.rglob(SW.RESULTS_FILE))
+    assert [f.parent.name for f in files] == ["M3", "M5"]
+    assert all(not r["warm_start"] for f in files for r in _records(f))
+    out = tmp_path / "report"
+    report = subprocess.run(
+        [sys.executable, "-m", "jaxpallet.sweep", "report", str(sweep_dir), str(short_sweep[0]), "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert report.returncode == 0, report.stderr[-2000:]
+    assert "gradient (cold starts): total J" in report.stdout and "gradient (warm starts): total J" in report.stdout
+    assert (out / "figure18.png").exists() and "M,total_J" in (out / "sweep_table.csv").read_text()
+
+
+def test_report_of_nothing_is_a_clean_error(tmp_path):
+    proc = subprocess.run([sys.executable, "-m", "jaxpallet.sweep", "report", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().splitlines() == [f"error: no sweep.jsonl under {tmp_path}"]
