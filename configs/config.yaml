@@ -12,7 +12,7 @@ defaults:
   - _self_
   - experiment: null
 
-job: optimize        # optimize | calibrate
+job: optimize        # optimize | calibrate | sweep | sweep_point | identify | validate
 seed: 0              # PRNG seed of every search (a run with the same seed is identical)
 # runs: a list of trajectories to compare in one output folder (see experiment/paper.yaml).
 # null: the 3-4-5 baseline and the trajectory/search configured above.

@@ -44,13 +44,15 @@ def exit_on_error(fn: Callable[[], Any]) -> int:
 
 
 def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
-    from jaxpallet import calibrate, optimize, sweep
+    from jaxpallet import calibrate, identify, optimize, sweep, validate
 
     return {
         "optimize": optimize.run,
         "calibrate": calibrate.run,
         "sweep": sweep.run,
         "sweep_point": sweep.run_point,
+        "identify": identify.run,
+        "validate": validate.run,
     }
 
 

@@ -13,8 +13,6 @@ Decision vectors are flat, (3 · (2 M_b − 5),): joints 1-3, each its 2 M_b −
 
 from __future__ import annotations
 
-import dataclasses
-
 import jax
 import jax.numpy as jnp
 
@@ -58,13 +56,6 @@ class Problem:
     @property
     def order(self) -> int:
         return int(self.family.order)
-
-    def with_order(self, M: int) -> Problem:
-        """The same problem for another order inside the same bucket (no recompilation)."""
-        fam = self.family
-        return dataclasses.replace(
-            self, family=F.make_family(M, float(fam.duration), bucket=fam.bucket, scale_power=fam.scale_power)
-        )
 
 
 def make_problem(

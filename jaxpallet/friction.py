@@ -60,29 +60,54 @@ def shafts(stages: jax.Array) -> list[tuple[jax.Array, jax.Array]]:
     return out
 
 
+def reducer_friction(
+    stages: jax.Array,
+    signs: jax.Array,
+    params: tuple[jax.Array, jax.Array, jax.Array, jax.Array],
+    joint_speed: jax.Array,
+    width: jax.Array | float | None = None,
+) -> jax.Array:
+    """Friction of one joint's reducer referred to its motor shaft: Σ_i s_i f(ω_i) / G_i.
+
+    Args:
+      stages: (k,) stage ratios from the motor side; signs: (k + 1,) one per shaft.
+      params: (Mfc, Mfs, ωs, σ) of eq 23, shared by every shaft.
+      joint_speed: θ̇, rad/s (any shape).
+      width: optional sgn smoothing width on the motor shaft, rad/s (the lower shafts
+        use it scaled by their speed ratio, so the smoothing is one shape per joint).
+    """
+    parts = shafts(stages)
+    top_speed = parts[0][0]
+    total = jnp.zeros_like(joint_speed)
+    for i, (speed, referral) in enumerate(parts):
+        w = None if width is None else width * speed / top_speed
+        total = total + signs[i] * referral * stribeck(speed * joint_speed, *params, w)
+    return total
+
+
 def motor_side_friction(robot: Robot, qd: jax.Array, width: jax.Array | float | None = None) -> jax.Array:
     """Total friction torque τ_f of each joint referred to its motor shaft, N·m.
 
     Args:
       qd: (3,) joint speeds θ̇1..θ̇3, rad/s.
-      width: optional sgn smoothing width on the motor shaft, rad/s (the lower shafts
-        use it scaled by their speed ratio, so the smoothing is one shape per joint).
+      width: optional sgn smoothing width on the motor shaft, rad/s.
 
     Returns:
       (3,) τ_f (eq 26-27, 29, 35).
     """
     fr, dr = robot.friction, robot.drive
-    out = []
-    for j in range(3):
-        total = jnp.zeros((), qd.dtype)
-        parts = shafts(dr.stages[j])
-        top_speed = parts[0][0]
-        for i, (speed, referral) in enumerate(parts):
-            w = None if width is None else width * speed / top_speed
-            f = stribeck(speed * qd[j], fr.coulomb[j], fr.static[j], fr.stribeck_velocity[j], fr.viscous[j], w)
-            total = total + dr.stage_signs[j][i] * referral * f
-        out.append(total)
-    return jnp.stack(out)
+    return jnp.stack(
+        [
+            reducer_friction(
+                dr.stages[j],
+                dr.stage_signs[j],
+                (fr.coulomb[j], fr.static[j], fr.stribeck_velocity[j], fr.viscous[j]),
+                qd[j],
+                width,
+            )
+            for j in range(3)
+        ]
+    )
 
 
 def joint_friction(robot: Robot, qd: jax.Array, width: jax.Array | float | None = None) -> jax.Array:

@@ -274,17 +274,19 @@ def robot_from_config(cfg: Mapping, config_dir: Path = CONFIG_DIR) -> Robot:
     """Build and validate a :class:`Robot` from a robot config mapping (YAML or Hydra).
 
     Args:
-      cfg: the contents of ``configs/robot/<name>.yaml`` (a dict or an OmegaConf node).
+      cfg: the contents of ``configs/robot/<name>.yaml`` (a dict or an OmegaConf node);
+        its ``overrides`` key may name a YAML file of ``{section.key: value}`` to apply.
       config_dir: root of the config tree, for the calibration file.
 
     Raises:
       ConfigError: a parameter is missing, not a number, or out of range.
     """
     cfg = _as_plain(cfg)
+    if cfg.get("overrides"):
+        cfg = _apply_override_file(cfg, Path(str(cfg["overrides"])))
     fitted = read_calibration(cfg, config_dir).get("fitted", {})
     sections = {
-        name: cls(**{f.name: _value(cfg, name, f.name, fitted) for f in dataclasses.fields(cls)})
-        for name, cls in _SECTIONS.items()
+        name: cls(**{f.name: _value(cfg, name, f.name, fitted) for f in dataclasses.fields(cls)}) for name, cls in _SECTIONS.items()
     }
     drive = Drive(
         gear_ratio=_value(cfg, "drive", "gear_ratio", fitted),
@@ -295,6 +297,23 @@ def robot_from_config(cfg: Mapping, config_dir: Path = CONFIG_DIR) -> Robot:
     )
     robot = Robot(gravity=_value(cfg, "", "gravity", fitted), drive=drive, name=str(cfg.get("name", "robot")), **sections)
     return validate_robot(robot)
+
+
+def _apply_override_file(cfg: dict, path: Path) -> dict:
+    """Set the ``{section.key: value}`` of an override file (e.g. identified friction)."""
+    import copy
+
+    doc = _read_yaml(path, "robot override")
+    overrides = doc.get("overrides", doc)
+    if not isinstance(overrides, dict):
+        raise ConfigError(f"robot override file {path} has no mapping of overrides")
+    cfg = copy.deepcopy(cfg)
+    for dotted, value in overrides.items():
+        section = dotted.rpartition(".")[0]
+        if section and section not in cfg:
+            raise ConfigError(f"robot override file {path}: {dotted!r} names no robot parameter")
+        set_parameter(cfg, dotted, value)
+    return cfg
 
 
 def robot_config(name: str = "md1200yj", config_dir: Path = CONFIG_DIR) -> dict:
@@ -318,41 +337,30 @@ def set_parameter(cfg: dict, dotted: str, value: Any) -> dict:
     return cfg
 
 
-def load_robot(name: str = "md1200yj", overrides: Mapping[str, Any] | None = None, config_dir: Path = CONFIG_DIR) -> Robot:
+def load_robot(
+    name: str = "md1200yj",
+    overrides: Mapping[str, Any] | None = None,
+    overrides_file: str | Path | None = None,
+    config_dir: Path = CONFIG_DIR,
+) -> Robot:
     """Load a robot by name from ``configs/robot/<name>.yaml``.
 
     Args:
       name: the robot config's name.
       overrides: ``{"section.key": value}`` set before validation, e.g.
         ``{"spring.preload": 3000.0}``; they win over the calibration file.
+      overrides_file: a YAML file of such overrides (``identify`` writes one), applied
+        before ``overrides``.
 
     Returns:
       the validated :class:`Robot`, float64 leaves.
     """
     cfg = robot_config(name, config_dir)
+    if overrides_file is not None:
+        cfg = _apply_override_file(cfg, Path(overrides_file))
     for dotted, value in (overrides or {}).items():
         set_parameter(cfg, dotted, value)
     return robot_from_config(cfg, config_dir)
-
-
-def parameter_table(name: str = "md1200yj", config_dir: Path = CONFIG_DIR) -> list[dict]:
-    """Rows (name, value, unit, source) for every parameter, calibrated values filled in."""
-    cfg = robot_config(name, config_dir)
-    fitted = read_calibration(cfg, config_dir).get("fitted", {})
-    rows = []
-    for section, node in cfg.items():
-        if not isinstance(node, dict):
-            continue
-        entries = {"": node} if "value" in node else node
-        for key, entry in entries.items():
-            if not isinstance(entry, dict) or "value" not in entry:
-                continue
-            dotted = f"{section}.{key}" if key else section
-            value = entry["value"]
-            if value is None and dotted in fitted:
-                value = fitted[dotted]["value"]
-            rows.append({"name": dotted, "value": value, "unit": entry.get("unit", ""), "source": entry.get("source", "")})
-    return rows
 
 
 __all__ = [
@@ -365,7 +373,6 @@ __all__ = [
     "Robot",
     "Spring",
     "load_robot",
-    "parameter_table",
     "robot_config",
     "robot_from_config",
     "set_parameter",

@@ -13,6 +13,7 @@
 # left out of the dynamics, as MODEL.md §2 says.
 name: md1200yj
 calibration: calibration/md1200yj.yaml
+overrides: null   # a YAML file of {section.key: value} applied over this config (e.g. identified friction)
 gravity: {value: 9.81, unit: m/s^2, source: "MODEL.md §2"}
 
 geometry:
