@@ -15,8 +15,8 @@ from typing import Any
 import hydra
 from omegaconf import DictConfig
 
+from jaxpallet.configs import CONFIG_DIR
 from jaxpallet.errors import JaxpalletError
-from jaxpallet.robot import CONFIG_DIR
 
 
 def compose_config(overrides: Sequence[str] = (), config_name: str = "config") -> DictConfig:

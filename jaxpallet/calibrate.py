@@ -27,9 +27,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import datetime as _dt
-import os
 import sys
-import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -39,10 +37,12 @@ import jax.numpy as jnp
 import numpy as np
 import yaml
 
+from jaxpallet._io import atomic_write_text
+from jaxpallet.configs import CONFIG_DIR, as_plain
 from jaxpallet.energy_model import Energy, TimeGrid, energy
 from jaxpallet.errors import ConfigError
 from jaxpallet.lsq import Bound, levenberg_marquardt
-from jaxpallet.robot import CONFIG_DIR, JOINT_NAMES, Robot, _as_plain, robot_from_config
+from jaxpallet.robot import JOINT_NAMES, Robot, robot_from_config
 from jaxpallet.task import Task, joint_boundary, task_from_config
 from jaxpallet.trajectory import poly345
 
@@ -190,24 +190,6 @@ def format_values(result: CalibrationResult) -> str:
     return "\n".join(lines)
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write a file so that a reader never sees half of it (write, fsync, rename)."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def write_calibration(path: Path, result: CalibrationResult, robot_name: str, task: Task, samples: int) -> None:
     """Write the fitted values and their provenance where the robot config reads them."""
     doc = {
@@ -273,7 +255,7 @@ def unknowns_from_config(cfg: Mapping, robot_cfg: Mapping) -> list[Unknown]:
 
 def run(cfg: Any) -> dict[str, Any]:
     """The ``calibrate`` job: fit, print the tables, write the calibration file."""
-    cfg = _as_plain(cfg)
+    cfg = as_plain(cfg)
     robot_cfg, ccfg = cfg["robot"], cfg["calibrate"]
     unknowns = unknowns_from_config(ccfg["unknowns"], robot_cfg)
     start = {u.name: u.initial for u in unknowns}

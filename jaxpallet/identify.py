@@ -33,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 import yaml
 
-from jaxpallet.calibrate import atomic_write_text
+from jaxpallet._io import atomic_write_text, pyplot, save_figure
 from jaxpallet.errors import ConfigError, DataFileError
 from jaxpallet.friction import reducer_friction
 from jaxpallet.lsq import Bound, levenberg_marquardt
@@ -183,10 +183,7 @@ def override_document(robot: Robot, result: Identification, source: str) -> dict
 
 
 def plot_fit(path: Path, robot: Robot, result: Identification, m: Measurement, reference: np.ndarray | None) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     j = JOINT_NAMES.index(result.joint)
     v = np.linspace(0.0, float(m.speed.max()) * 1.05, 400)
@@ -202,10 +199,7 @@ def plot_fit(path: Path, robot: Robot, result: Identification, m: Measurement, r
     )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def run(cfg: Any) -> dict[str, Any]:

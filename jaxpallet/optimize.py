@@ -31,14 +31,15 @@ from omegaconf import OmegaConf
 from jaxpallet import evaluator as ev
 from jaxpallet import fourier as F
 from jaxpallet import report
-from jaxpallet.calibrate import atomic_write_text
+from jaxpallet._io import atomic_write_text
+from jaxpallet.configs import as_plain, group_file
 from jaxpallet.energy_model import ENERGY_FIELDS, Energy, TimeGrid, energy, power
 from jaxpallet.errors import ConfigError
 from jaxpallet.kinematics import forward_kinematics
-from jaxpallet.robot import CONFIG_DIR, Robot, _as_plain, robot_from_config
+from jaxpallet.robot import Robot, robot_from_config
 from jaxpallet.search import SearchSpec, run_method
 from jaxpallet.task import Task, joint_boundary, task_from_config
-from jaxpallet.trajectory import Motion, poly345
+from jaxpallet.trajectory import Motion, jerk_summary, poly345
 
 LAWS = ("poly345", "fourier")
 
@@ -48,11 +49,12 @@ LAWS = ("poly345", "fourier")
 
 def load_preset(group: str, name: str) -> dict:
     """``configs/<group>/<name>.yaml`` as a dict."""
-    path = CONFIG_DIR / group / f"{name}.yaml"
-    if not path.exists():
-        known = sorted(p.stem for p in (CONFIG_DIR / group).glob("*.yaml"))
-        raise ConfigError(f"{group} preset {name!r} does not exist (known: {', '.join(known)})")
-    return _as_plain(OmegaConf.load(path))
+    return as_plain(OmegaConf.load(group_file(group, name)))
+
+
+def run_slug(name: str) -> str:
+    """The file name of a run's records in ``<output>/runs/``: ``M0=8 cma`` -> ``M0_8_cma``."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name).strip("_") or "run"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -70,7 +72,7 @@ class RunPlan:
 
     @property
     def slug(self) -> str:
-        return re.sub(r"[^A-Za-z0-9_.-]+", "_", self.name).strip("_") or "run"
+        return run_slug(self.name)
 
     def describe(self) -> dict[str, Any]:
         out = {k: v for k, v in dataclasses.asdict(self).items() if k != "search"}
@@ -136,7 +138,7 @@ def make_plan(name: str, trajectory: Mapping, search: Mapping | None, seed: int)
 
 def plan_runs(cfg: Any) -> list[RunPlan]:
     """The runs of an ``optimize`` job, in order (the baseline first when implied)."""
-    cfg = _as_plain(cfg)
+    cfg = as_plain(cfg)
     seed = int(cfg.get("seed", 0))
     if cfg.get("runs"):
         plans = []
@@ -197,12 +199,6 @@ def _energy_record(e: Energy) -> dict[str, Any]:
     return {"per_joint": per_joint, "sum": {k: float(np.sum(v)) for k, v in per_joint.items()}}
 
 
-def _jerk_record(jerk: np.ndarray, grid: TimeGrid) -> dict[str, list[float]]:
-    j = np.asarray(jerk)[:, :3]
-    rms = np.sqrt(np.asarray(grid.weights) @ j**2 / float(np.sum(grid.weights)))
-    return {"peak": np.max(np.abs(j), axis=0).tolist(), "rms": rms.tolist()}
-
-
 _trajectory_energy = jax.jit(ev.trajectory_energy)
 _motion = jax.jit(ev.motion)
 _energy = jax.jit(energy)
@@ -222,7 +218,7 @@ def execute_poly345(plan: RunPlan, robot: Robot, task: Task) -> tuple[RunOutput,
     record = {
         **_common_record(plan),
         "energy": _energy_record(e),
-        "jerk": _jerk_record(m.jerk, grid),
+        "jerk": jerk_summary(m.jerk, grid.weights),
         "boundary_error": boundary,
         "evaluations": 1,
         "time": {"compile_s": 0.0, "run_s": wall, "wall_s": wall},
@@ -238,14 +234,22 @@ def _common_record(plan: RunPlan) -> dict[str, Any]:
         "M": plan.M,
         "samples": plan.samples,
         "seed": plan.seed,
-        "search": None if s is None else {"name": s.name, **dataclasses.asdict(s)},
+        "search": None if s is None else dataclasses.asdict(s),
     }
 
 
-def execute_fourier(plan: RunPlan, robot: Robot, task: Task, z: np.ndarray | None = None, label: str = "") -> tuple[RunOutput, np.ndarray]:
+def execute_fourier(
+    plan: RunPlan,
+    robot: Robot,
+    task: Task,
+    z: np.ndarray | None = None,
+    label: str = "",
+    layout: ev.PopulationLayout | None = None,
+) -> tuple[RunOutput, np.ndarray]:
     """Search (or, with ``z`` given, only re-evaluate) a Fourier run."""
     t_start = time.perf_counter()
-    problem = ev.make_problem(robot, task, plan.M, samples=plan.samples, synthesis=plan.synthesis, scale_power=plan.scale_power)
+    settings = {"samples": plan.samples, "synthesis": plan.synthesis, "scale_power": plan.scale_power}
+    problem = ev.make_problem(robot, task, plan.M, layout=layout, **settings)
     spec = plan.search
     search_info: dict[str, Any] = {}
     if z is None:
@@ -257,7 +261,7 @@ def execute_fourier(plan: RunPlan, robot: Robot, task: Task, z: np.ndarray | Non
     e = _trajectory_energy(problem, z)
     m = _motion(problem, z)
     # Quadrature check: the same motion with twice the samples.
-    fine = ev.make_problem(robot, task, plan.M, samples=2 * plan.samples, synthesis=plan.synthesis, scale_power=plan.scale_power)
+    fine = ev.make_problem(robot, task, plan.M, **{**settings, "samples": 2 * plan.samples})
     e_fine = float(jnp.sum(_trajectory_energy(fine, z).total))
     boundary = float(F.boundary_error(problem.family, z.reshape(3, -1), problem.q0[:3], problem.qf[:3]))
     total = float(jnp.sum(e.total))
@@ -266,7 +270,7 @@ def execute_fourier(plan: RunPlan, robot: Robot, task: Task, z: np.ndarray | Non
         "decision_dim": problem.dim,
         "synthesis": problem.synthesis,
         "energy": _energy_record(e),
-        "jerk": _jerk_record(m.jerk, problem.grid),
+        "jerk": jerk_summary(m.jerk, problem.grid.weights),
         "boundary_error": boundary,
         "quadrature_change_at_2N": abs(e_fine - total) / total,
         **{k: v for k, v in search_info.items() if k != "time"},
@@ -276,13 +280,26 @@ def execute_fourier(plan: RunPlan, robot: Robot, task: Task, z: np.ndarray | Non
     return RunOutput(record, _series(robot, problem.grid, m, task.payload)), np.asarray(z)
 
 
-def execute(plan: RunPlan, robot: Robot, task: Task, z: np.ndarray | None = None, label: str = "") -> tuple[RunOutput, np.ndarray | None]:
+def execute(
+    plan: RunPlan,
+    robot: Robot,
+    task: Task,
+    z: np.ndarray | None = None,
+    label: str = "",
+    layout: ev.PopulationLayout | None = None,
+) -> tuple[RunOutput, np.ndarray | None]:
     if plan.law == "poly345":
         return execute_poly345(plan, robot, task)
-    return execute_fourier(plan, robot, task, z, label)
+    return execute_fourier(plan, robot, task, z, label, layout)
 
 
 # ----------------------------------------------------------------------------- the job
+
+
+def layout_from_config(cfg: Any) -> ev.PopulationLayout | None:
+    """The population layout of ``cfg.evaluator`` (devices, chunk size)."""
+    e = as_plain(cfg.get("evaluator") or {})
+    return ev.make_layout(e.get("devices", 1), e.get("chunk_size"))
 
 
 def output_directory(cfg: Any) -> Path:
@@ -331,6 +348,7 @@ def run(cfg: Any) -> dict[str, Any]:
     task = task_from_config(cfg.task)
     joint_boundary(robot, task)  # an unreachable pose fails here, before any work
     plans = plan_runs(cfg)
+    layout = layout_from_config(cfg)
     out = output_directory(cfg)
     run_dir = out / "runs"
     outputs: list[RunOutput] = []
@@ -349,7 +367,7 @@ def run(cfg: Any) -> dict[str, Any]:
                 dims = 3 * F.n_free(plan.M)
                 strategy = plan.search.resolved_strategy(dims)
                 print(f"{label}: Fourier M = {plan.M}, {dims} free values, {plan.samples} samples, {strategy}", flush=True)
-            output, z = execute(plan, robot, task, label=label)
+            output, z = execute(plan, robot, task, label=label, layout=layout)
             _save(run_dir, plan, fp, output.record, z)
         outputs.append(output)
         r = output.record

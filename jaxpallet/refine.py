@@ -27,6 +27,7 @@ import optax
 
 from jaxpallet._compile import compiled, run_timed
 from jaxpallet._pytree import pytree_dataclass
+from jaxpallet.configs import reject_unknown_keys
 from jaxpallet.errors import ConfigError
 from jaxpallet.evaluator import Problem, Smoothing, safe_fitness, total_energy
 
@@ -53,10 +54,7 @@ class RefineSpec:
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any]) -> RefineSpec:
-        known = {f.name for f in dataclasses.fields(cls)}
-        extra = sorted(set(cfg) - known)
-        if extra:
-            raise ConfigError(f"search.refine.{extra[0]} is not a refinement setting (known: {', '.join(sorted(known))})")
+        reject_unknown_keys(cls, cfg, "search.refine", "refinement setting")
         kw = dict(cfg)
         for key in ("sign_widths", "abs_widths"):
             if key in kw:

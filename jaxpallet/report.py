@@ -12,9 +12,10 @@ from typing import Any
 import numpy as np
 
 from jaxpallet import __version__
-from jaxpallet.calibrate import atomic_write_text
+from jaxpallet._io import atomic_write_text, pyplot, save_figure
+from jaxpallet.configs import as_plain
 from jaxpallet.paper import TABLE_16
-from jaxpallet.robot import JOINT_NAMES, Robot, _as_plain
+from jaxpallet.robot import JOINT_NAMES, Robot
 from jaxpallet.task import Task
 
 TABLE_COLUMNS = (
@@ -113,7 +114,7 @@ def write_all(out: Path, cfg: Any, robot: Robot, task: Task, outputs: list, base
         },
         "baseline": baseline,
         "trajectories": records,
-        "config": _as_plain(cfg),
+        "config": as_plain(cfg),
     }
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "results.json", json.dumps(results, indent=1, default=float))
@@ -140,10 +141,7 @@ FIGURES = (
 
 def write_figures(folder: Path, outputs: list) -> list[Path]:
     """PNG figures like the paper's Figures 19-26, each overlaying every run."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     folder.mkdir(parents=True, exist_ok=True)
     written = []
@@ -154,7 +152,7 @@ def write_figures(folder: Path, outputs: list) -> list[Path]:
         ax.plot(xyz[:, 0], xyz[:, 1], xyz[:, 2], label=o.record["name"], lw=1.2)
     ax.set(xlabel="X (m)", ylabel="Y (m)", zlabel="Z (m)", title="Tool path (cf. paper Figure 19)")
     ax.legend(fontsize=8)
-    written.append(_save_fig(fig, folder / "fig19_tool_path.png"))
+    written.append(save_figure(fig, folder / "fig19_tool_path.png"))
     for name, key, ylabel, number in FIGURES:
         fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
         for o in outputs:
@@ -167,7 +165,7 @@ def write_figures(folder: Path, outputs: list) -> list[Path]:
         axes[0].set_title(f"{ylabel.split(' (')[0].capitalize()} (cf. paper Figure {number})")
         axes[0].legend(fontsize=8)
         axes[-1].set_xlabel("time (s)")
-        written.append(_save_fig(fig, folder / name))
+        written.append(save_figure(fig, folder / name))
     searched = [o for o in outputs if o.record.get("history")]
     if searched:
         fig, ax = plt.subplots(figsize=(7, 4))
@@ -177,16 +175,5 @@ def write_figures(folder: Path, outputs: list) -> list[Path]:
         ax.set(xlabel="generation", ylabel="best total energy (J)", title="Search convergence")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-        written.append(_save_fig(fig, folder / "convergence.png"))
+        written.append(save_figure(fig, folder / "convergence.png"))
     return written
-
-
-def _save_fig(fig, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path

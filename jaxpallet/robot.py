@@ -13,7 +13,6 @@ read from the calibration file the robot config names.
 from __future__ import annotations
 
 import dataclasses
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -21,13 +20,10 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 import numpy as np
-import yaml
 
 from jaxpallet._pytree import field, pytree_dataclass
+from jaxpallet.configs import CONFIG_DIR, as_plain, group_file, read_yaml
 from jaxpallet.errors import ConfigError
-
-CONFIG_DIR = Path(os.environ.get("JAXPALLET_CONFIGS", Path(__file__).resolve().parent.parent / "configs"))
-"""Root of the config tree (override with the ``JAXPALLET_CONFIGS`` environment variable)."""
 
 JOINT_NAMES = ("waist", "shoulder", "elbow")
 """The three joints that carry energy, in the order of every (..., 3) array."""
@@ -213,31 +209,6 @@ def validate_robot(robot: Robot) -> Robot:
 # ----------------------------------------------------------------------------- loading
 
 
-def _as_plain(cfg: Any) -> Any:
-    """OmegaConf containers to plain dicts and lists (no-op for plain data)."""
-    try:
-        from omegaconf import DictConfig, ListConfig, OmegaConf
-
-        if isinstance(cfg, DictConfig | ListConfig):
-            return OmegaConf.to_container(cfg, resolve=True)
-    except ImportError:  # pragma: no cover - omegaconf is a dependency
-        pass
-    return cfg
-
-
-def _read_yaml(path: Path, what: str) -> dict:
-    try:
-        with open(path) as fh:
-            data = yaml.safe_load(fh)
-    except FileNotFoundError:
-        raise ConfigError(f"{what} file {path} does not exist") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"{what} file {path} is not valid YAML: {str(exc).splitlines()[0]}") from None
-    if not isinstance(data, dict):
-        raise ConfigError(f"{what} file {path} does not hold a mapping")
-    return data
-
-
 def read_calibration(cfg: Mapping, config_dir: Path = CONFIG_DIR) -> dict:
     """The calibration file named by a robot config, or ``{}`` when there is none."""
     name = cfg.get("calibration")
@@ -246,7 +217,7 @@ def read_calibration(cfg: Mapping, config_dir: Path = CONFIG_DIR) -> dict:
     path = Path(name) if Path(name).is_absolute() else config_dir / "robot" / name
     if not path.exists():
         return {}
-    return _read_yaml(path, "calibration")
+    return read_yaml(path, "calibration")
 
 
 def _value(cfg: Mapping, section: str, key: str, fitted: Mapping) -> Any:
@@ -281,7 +252,7 @@ def robot_from_config(cfg: Mapping, config_dir: Path = CONFIG_DIR) -> Robot:
     Raises:
       ConfigError: a parameter is missing, not a number, or out of range.
     """
-    cfg = _as_plain(cfg)
+    cfg = as_plain(cfg)
     if cfg.get("overrides"):
         cfg = _apply_override_file(cfg, Path(str(cfg["overrides"])))
     fitted = read_calibration(cfg, config_dir).get("fitted", {})
@@ -303,7 +274,7 @@ def _apply_override_file(cfg: dict, path: Path) -> dict:
     """Set the ``{section.key: value}`` of an override file (e.g. identified friction)."""
     import copy
 
-    doc = _read_yaml(path, "robot override")
+    doc = read_yaml(path, "robot override")
     overrides = doc.get("overrides", doc)
     if not isinstance(overrides, dict):
         raise ConfigError(f"robot override file {path} has no mapping of overrides")
@@ -318,11 +289,7 @@ def _apply_override_file(cfg: dict, path: Path) -> dict:
 
 def robot_config(name: str = "md1200yj", config_dir: Path = CONFIG_DIR) -> dict:
     """The raw robot config ``configs/robot/<name>.yaml`` as a dict."""
-    path = config_dir / "robot" / f"{name}.yaml"
-    if not path.exists():
-        known = sorted(p.stem for p in (config_dir / "robot").glob("*.yaml"))
-        raise ConfigError(f"robot {name!r} is not in {config_dir / 'robot'} (known: {', '.join(known)})")
-    return _read_yaml(path, "robot config")
+    return read_yaml(group_file("robot", name, config_dir), "robot config")
 
 
 def set_parameter(cfg: dict, dotted: str, value: Any) -> dict:

@@ -31,6 +31,7 @@ from evosax.algorithms import CMA_ES, Sep_CMA_ES, SimpleGA
 
 from jaxpallet._compile import compiled, run_timed
 from jaxpallet._pytree import pytree_dataclass
+from jaxpallet.configs import reject_unknown_keys
 from jaxpallet.errors import ConfigError
 from jaxpallet.evaluator import Problem, population_fitness, safe_fitness, total_energy
 from jaxpallet.refine import RefineSpec, run_refine
@@ -81,10 +82,7 @@ class SearchSpec:
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any]) -> SearchSpec:
         """Build and check a spec; a bad value raises ConfigError naming ``search.<key>``."""
-        known = {f.name for f in dataclasses.fields(cls)}
-        extra = sorted(set(cfg) - known)
-        if extra:
-            raise ConfigError(f"search.{extra[0]} is not a search setting (known: {', '.join(sorted(known))})")
+        reject_unknown_keys(cls, cfg, "search", "search setting")
         kw = dict(cfg)
         if kw.get("refine") is not None:
             kw["refine"] = RefineSpec.from_config(kw["refine"])

@@ -44,16 +44,17 @@ import numpy as np
 
 from jaxpallet import evaluator as ev
 from jaxpallet import fourier as F
-from jaxpallet.calibrate import atomic_write_text
+from jaxpallet._io import atomic_write_text, pyplot, save_figure
+from jaxpallet.configs import as_plain, reject_unknown_keys
 from jaxpallet.energy_model import energy
 from jaxpallet.errors import ConfigError, DataFileError
-from jaxpallet.optimize import _energy_record, output_directory
+from jaxpallet.optimize import _energy_record, layout_from_config, output_directory
 from jaxpallet.paper import FIGURE_18_MINIMUM
 from jaxpallet.refine import RefineSpec
-from jaxpallet.robot import Robot, _as_plain, robot_from_config
+from jaxpallet.robot import Robot, robot_from_config
 from jaxpallet.search import SearchSpec, run_method
 from jaxpallet.task import Task, joint_boundary, task_from_config
-from jaxpallet.trajectory import poly345
+from jaxpallet.trajectory import jerk_summary, poly345
 
 RESULTS_FILE = "sweep.jsonl"
 
@@ -76,10 +77,7 @@ class SweepSpec:
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any]) -> SweepSpec:
-        known = {f.name for f in dataclasses.fields(cls)}
-        extra = sorted(set(cfg) - known)
-        if extra:
-            raise ConfigError(f"sweep.{extra[0]} is not a sweep setting (known: {', '.join(sorted(known))})")
+        reject_unknown_keys(cls, cfg, "sweep", "sweep setting")
         kw = dict(cfg)
         if kw.get("buckets") is not None:
             kw["buckets"] = tuple(int(b) for b in kw["buckets"])
@@ -196,7 +194,7 @@ def fingerprint(robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, 
 
 _report_energy = jax.jit(ev.trajectory_energy)
 _search_energy = jax.jit(ev.total_energy)
-_jerk = jax.jit(ev.jerk_metrics)
+_motion = jax.jit(ev.motion)
 
 
 def _boundary(problem: ev.Problem, z: jax.Array) -> float:
@@ -226,11 +224,12 @@ def sweep_order(
     seed: int,
     previous: tuple[int, np.ndarray] | None,
     label: str = "",
+    layout: ev.PopulationLayout | None = None,
 ) -> dict[str, Any]:
     """Optimise order M (from the previous order's optimum if given) and return its record."""
     t_start = time.perf_counter()
     bucket = sweep.bucket(M)
-    problem = ev.make_problem(robot, task, M, bucket=bucket, samples=sweep.samples_for(M))
+    problem = ev.make_problem(robot, task, M, bucket=bucket, samples=sweep.samples_for(M), layout=layout)
     report = ev.make_problem(robot, task, M, bucket=bucket, samples=sweep.common_samples, synthesis=problem.synthesis)
     q0, qf = problem.q0[:3], problem.qf[:3]
     K = problem.family.dim_per_joint
@@ -259,7 +258,7 @@ def sweep_order(
     totals = {k: float(jnp.sum(e.total)) for k, e in energies.items()}
     chosen = min(totals, key=totals.get)
     z_best = candidates[chosen]
-    peak, rms = _jerk(report, z_best)
+    jerk = jerk_summary(_motion(report, z_best).jerk, report.grid.weights)
     report_s = time.perf_counter() - t0
     wall = time.perf_counter() - t_start
     return {
@@ -276,7 +275,7 @@ def sweep_order(
         "chosen": chosen,
         "energy": _energy_record(jax.tree_util.tree_map(np.asarray, energies[chosen])),
         "search_energy": totals["search"],
-        "jerk": {"peak": np.asarray(peak).tolist(), "rms": np.asarray(rms).tolist()},
+        "jerk": jerk,
         "boundary_error": _boundary(report, z_best),
         "evaluations": evaluations,
         "generations": info["generations"],
@@ -308,8 +307,8 @@ def _specs(cfg: Any, order: int | None = None) -> tuple[Robot, Task, SearchSpec,
     robot = robot_from_config(cfg.robot)
     task = task_from_config(cfg.task)
     joint_boundary(robot, task)
-    search = SearchSpec.from_config(_as_plain(cfg.search))
-    sweep_cfg = dict(_as_plain(cfg.get("sweep", {})))
+    search = SearchSpec.from_config(as_plain(cfg.search))
+    sweep_cfg = dict(as_plain(cfg.get("sweep", {})))
     if order is not None:
         sweep_cfg.update(start=order, stop=order, step=1, warm_start=False)
     sweep = SweepSpec.from_config(sweep_cfg)
@@ -317,35 +316,30 @@ def _specs(cfg: Any, order: int | None = None) -> tuple[Robot, Task, SearchSpec,
 
 
 class _ETA:
-    """Time left. Orders with an evolutionary stage are timed by their own mean; refinement
-    orders by seconds per unit cost (samples × bucket size), measured as the sweep goes."""
+    """Time left: seconds per unit of cost (samples × bucket size) as measured so far,
+    separately for orders with an evolutionary stage and for refinement-only orders."""
 
     def __init__(self, search: SearchSpec, sweep: SweepSpec, todo: Sequence[int]):
-        self.evo = {M for M in todo if method_for(search, sweep, M, warm=False).evolutionary}
-        self.cost = {M: sweep.samples_for(M) * (sweep.bucket(M) + 8) for M in todo if M not in self.evo}
-        self.evo_times: list[float] = []
-        self.cost_done = self.time_done = 0.0
-        self.evo_left, self.cost_left = len(self.evo), float(sum(self.cost.values()))
+        self.kind = {M: method_for(search, sweep, M, warm=sweep.warm_start).evolutionary for M in todo}
+        self.cost = {M: float(sweep.samples_for(M) * (sweep.bucket(M) + 8)) for M in todo}
+        self.left = {k: sum(c for M, c in self.cost.items() if self.kind[M] == k) for k in (True, False)}
+        self.done = {True: [0.0, 0.0], False: [0.0, 0.0]}  # kind -> [cost, seconds]
         self.started = time.perf_counter()
 
     def update(self, M: int, seconds: float) -> tuple[float, float | None]:
-        """(elapsed, seconds left or None while there is nothing to go on)."""
-        if M in self.evo:
-            self.evo_times.append(seconds)
-            self.evo_left -= 1
-        else:
-            self.cost_done += self.cost[M]
-            self.time_done += seconds
-            self.cost_left -= self.cost[M]
+        """(elapsed, seconds left, or None while a kind still to come has no measurement)."""
+        k = self.kind[M]
+        self.done[k][0] += self.cost[M]
+        self.done[k][1] += seconds
+        self.left[k] -= self.cost[M]
         left = 0.0
-        if self.evo_left:
-            if not self.evo_times:
+        for kind, cost_left in self.left.items():
+            if cost_left <= 1e-9:
+                continue
+            cost, secs = self.done[kind]
+            if cost == 0.0:
                 return time.perf_counter() - self.started, None
-            left += self.evo_left * float(np.mean(self.evo_times))
-        if self.cost_left > 0:
-            if not self.cost_done:
-                return time.perf_counter() - self.started, None
-            left += self.time_done / self.cost_done * self.cost_left
+            left += secs / cost * cost_left
         return time.perf_counter() - self.started, left
 
 
@@ -371,6 +365,7 @@ def run(cfg: Any) -> dict[str, Any]:
         flush=True,
     )
     e345 = reference_energy(robot, task, sweep.common_samples)
+    layout = layout_from_config(cfg)
     eta = _ETA(search, sweep, todo)
     for i, M in enumerate(todo, 1):
         previous = None
@@ -379,7 +374,7 @@ def run(cfg: Any) -> dict[str, Any]:
             if lower:
                 k = max(lower)
                 previous = (k, unpack(done[k]["z"], k))
-        record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}")
+        record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout)
         record.update(fingerprint=store.fingerprint, energy_345=e345)
         store.append(record)
         done[M] = record
@@ -414,7 +409,7 @@ def run_point(cfg: Any) -> dict[str, Any]:
     if M in store.load():
         print(f"M = {M}: already in {store.path}", flush=True)
         return store.load()[M]
-    record = sweep_order(robot, task, search, sweep, M, seed, None, label=f"M = {M}")
+    record = sweep_order(robot, task, search, sweep, M, seed, None, label=f"M = {M}", layout=layout_from_config(cfg))
     record.update(fingerprint=store.fingerprint, energy_345=reference_energy(robot, task, sweep.common_samples))
     store.append(record)
     print(f"M = {M}: E = {record['energy']['sum']['total']:.3f} J, {record['time']['wall_s']:.1f} s -> {store.path}", flush=True)
@@ -516,10 +511,7 @@ def write_csv(path: Path, series: Mapping[str, Sequence[Mapping[str, Any]]]) -> 
 
 def figure18(path: Path, series: Mapping[str, Sequence[Mapping[str, Any]]], e345: float | None) -> Path:
     """Figure 18 redrawn: total energy, dissipation and peak jerk against M."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, axes = plt.subplots(3, 1, figsize=(8, 9.5), sharex=True)
     for name, recs in series.items():
@@ -536,12 +528,7 @@ def figure18(path: Path, series: Mapping[str, Sequence[Mapping[str, Any]]], e345
     for ax in axes:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.tight_layout()
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    return save_figure(fig, path)
 
 
 def write_report(out: Path, series: Mapping[str, Sequence[Mapping[str, Any]]], e345: float | None) -> None:

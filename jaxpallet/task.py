@@ -15,9 +15,10 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet._pytree import field, pytree_dataclass
+from jaxpallet.configs import CONFIG_DIR, as_plain, group_file, read_yaml
 from jaxpallet.errors import ConfigError
 from jaxpallet.kinematics import inverse_kinematics
-from jaxpallet.robot import CONFIG_DIR, Robot, _as_plain, _read_yaml
+from jaxpallet.robot import Robot
 
 RATED_PAYLOAD = 120.0
 """The MD1200-YJ's rated payload, kg (§2.1)."""
@@ -62,7 +63,7 @@ def task_from_config(cfg: Mapping) -> Task:
       ConfigError: naming the bad key (T <= 0, NaN, a pose without 4 numbers, a payload
         below 0 or above the rated 120 kg).
     """
-    cfg = _as_plain(cfg)
+    cfg = as_plain(cfg)
     task = Task(
         start=_number(cfg, "start", (4,)),
         end=_number(cfg, "end", (4,)),
@@ -79,11 +80,7 @@ def task_from_config(cfg: Mapping) -> Task:
 
 def load_task(name: str = "paper", config_dir: Path = CONFIG_DIR) -> Task:
     """Load ``configs/task/<name>.yaml``."""
-    path = config_dir / "task" / f"{name}.yaml"
-    if not path.exists():
-        known = sorted(p.stem for p in (config_dir / "task").glob("*.yaml"))
-        raise ConfigError(f"task {name!r} is not in {config_dir / 'task'} (known: {', '.join(known)})")
-    return task_from_config(_read_yaml(path, "task"))
+    return task_from_config(read_yaml(group_file("task", name, config_dir), "task"))
 
 
 def joint_boundary(robot: Robot, task: Task) -> tuple[jax.Array, jax.Array]:

@@ -23,6 +23,18 @@ class Motion:
     jerk: jax.Array
 
 
+def jerk_summary(jerk: jax.Array, weights: jax.Array) -> dict[str, list[float]]:
+    """Peak |jerk| and RMS jerk of joints 1-3 over a sampled motion, rad/s³.
+
+    Args:
+      jerk: (N, ≥ 3) jerk samples; weights: (N,) their quadrature weights (the RMS is
+        √(∫ jerk² dt / T)).
+    """
+    j = jnp.asarray(jerk)[:, :3]
+    rms = jnp.sqrt(jnp.tensordot(weights, j**2, axes=(0, 0)) / jnp.sum(weights))
+    return {"peak": [float(x) for x in jnp.max(jnp.abs(j), axis=0)], "rms": [float(x) for x in rms]}
+
+
 def poly345_profile(s: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
     """The 3-4-5 profile p(s) = 10s³ − 15s⁴ + 6s⁵ and its first three s-derivatives."""
     return (

@@ -25,12 +25,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet import fourier as F
-from jaxpallet.calibrate import atomic_write_text
+from jaxpallet._io import atomic_write_text, pyplot, save_figure
+from jaxpallet.configs import as_plain
 from jaxpallet.dynamics import joint_torques
 from jaxpallet.energy_model import TimeGrid, energy, motor_torque, power
 from jaxpallet.errors import ConfigError, DataFileError
 from jaxpallet.measured import read_columns
-from jaxpallet.robot import JOINT_NAMES, Robot, _as_plain, robot_from_config
+from jaxpallet.robot import JOINT_NAMES, Robot, robot_from_config
 from jaxpallet.task import Task, joint_boundary, task_from_config
 from jaxpallet.trajectory import Motion, poly345
 
@@ -48,12 +49,12 @@ def trajectory_function(robot: Robot, task: Task, spec: Any) -> Callable[[Any], 
     T = task.duration
     if spec == "poly345":
         return lambda t: poly345(q0, qf, T, jnp.asarray(t))
-    spec = _as_plain(spec)
+    spec = as_plain(spec)
     if not isinstance(spec, Mapping) or "results" not in spec or "run" not in spec:
         raise ConfigError(f"validate.trajectory = {spec!r} must be poly345 or {{results: <optimize output folder>, run: <run name>}}")
-    from jaxpallet.optimize import RunPlan
+    from jaxpallet.optimize import run_slug
 
-    slug = RunPlan(str(spec["run"]), "fourier", 3, 8, "auto", 2.0, None, 0).slug
+    slug = run_slug(str(spec["run"]))
     folder = Path(str(spec["results"])) / "runs"
     record_path, z_path = folder / f"{slug}.json", folder / f"{slug}.npz"
     if not record_path.exists() or not z_path.exists():
@@ -153,10 +154,7 @@ def table11(result: Mapping[str, Any]) -> str:
 
 
 def plot(folder: Path, result: Mapping[str, Any]) -> list[Path]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     s = result["series"]
     out = []
@@ -175,10 +173,7 @@ def plot(folder: Path, result: Mapping[str, Any]) -> list[Path]:
         axes[0].legend(fontsize=8)
         axes[0].set_title(f"{ylabel.split(' (')[0].capitalize()}: model against measurement (cf. paper Figure {number})")
         axes[-1].set_xlabel("time (s)")
-        fig.tight_layout()
-        fig.savefig(folder / name, dpi=110)
-        plt.close(fig)
-        out.append(folder / name)
+        out.append(save_figure(fig, folder / name))
     return out
 
 

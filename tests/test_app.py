@@ -9,7 +9,7 @@ import pytest
 import jaxpallet as jp
 from jaxpallet import optimize
 from jaxpallet.app import compose_config, run
-from jaxpallet.robot import CONFIG_DIR
+from jaxpallet.configs import CONFIG_DIR
 
 EXPERIMENTS = sorted(p.stem for p in (CONFIG_DIR / "experiment").glob("*.yaml"))
 SEARCHES = sorted(p.stem for p in (CONFIG_DIR / "search").glob("*.yaml"))

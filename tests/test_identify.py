@@ -148,3 +148,23 @@ def test_malformed_csv_on_the_command_line_exits_with_one_line(tmp_path):
     assert proc.stderr.strip().splitlines() == [
         f"error: {path}: line 1: missing column 'torque_shoulder_Nm' (found: time_s, torque_waist_Nm)"
     ]
+
+
+def test_validate_a_fourier_run_from_an_optimize_folder(robot, task, tmp_path):
+    """validate.trajectory = {results, run}: the motion of a searched Fourier run."""
+    run(compose_config(["experiment=smoke", f"output_dir={tmp_path}", "figures=false"]))
+    spec = {"results": str(tmp_path), "run": "M0=5 smoke"}
+    motion = V.trajectory_function(robot, task, spec)
+    t = np.linspace(0.0, float(task.duration), 351)
+    tau, power = V.model_signals(robot, motion(t), 0.0)
+    cols = {"time_s": t} | {c: tau[:, j] for j, c in enumerate(V.TORQUE)} | {c: power[:, j] for j, c in enumerate(V.POWER)}
+    data_path = tmp_path / "fourier_run.csv"
+    write_columns(data_path, cols)
+    override = f"validate.trajectory={{results:'{tmp_path}',run:'M0=5 smoke'}}"  # Hydra's dict syntax
+    doc = run(compose_config(["experiment=validate", f"validate.data={data_path}", override, f"output_dir={tmp_path / 'v'}"]))
+    assert abs(doc["total"]["error_pct"]) < 0.5
+    results = json.loads((tmp_path / "results.json").read_text())
+    mech = {r["name"]: r["energy"]["sum"]["mechanical"] for r in results["trajectories"]}
+    assert doc["total"]["simulation_J"] == pytest.approx(mech["M0=5 smoke"], rel=1e-3)  # 1000 vs 200 samples
+    with pytest.raises(jp.DataFileError, match=r"no run named 'nope'"):
+        V.trajectory_function(robot, task, {"results": str(tmp_path), "run": "nope"})
