@@ -5,13 +5,19 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-dev
 
 .DEFAULT_GOAL := help
-.PHONY: help venv run test test-slow lint calibrate clean
+BENCH  := $(VENV)/.installed-bench
+
+.PHONY: help venv run test test-slow lint calibrate sweep bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
+
+$(BENCH): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[dev,bench]'
+	touch $(BENCH)
 
 help: ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -33,6 +39,12 @@ lint: $(STAMP) ## ruff check and format check
 
 calibrate: $(STAMP) ## refit the calibrated robot parameters to the paper's 3-4-5 figures
 	$(PY) -m jaxpallet.calibrate $(ARGS)
+
+sweep: $(STAMP) ## sweep M = 3..600 with the best preset (Figure 18; about 15 minutes on 2 cores)
+	$(PY) -m jaxpallet experiment=sweep_m $(ARGS)
+
+bench: $(BENCH) ## benchmarks: evaluator, compile/run, peer optimisers, memory -> experiments/bench/results.md
+	$(PY) experiments/bench/run_all.py $(ARGS)
 
 clean: ## remove the virtualenv and run outputs
 	rm -rf $(VENV) outputs multirun .pytest_cache

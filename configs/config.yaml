@@ -21,6 +21,9 @@ resume: true         # skip runs whose records already sit in the output folder
 output_dir: null     # null: Hydra's run folder (outputs/<job>/<date_time>)
 figures: true        # write the PNG figures (paper Figures 19-26)
 baseline: "3-4-5"    # the run that reductions are measured against
+evaluator:
+  devices: 1         # 1, all, or a count: shard each population over this many devices
+  chunk_size: null   # evaluate at most this many individuals at once (bounds memory)
 
 hydra:
   run:

@@ -13,12 +13,17 @@ Decision vectors are flat, (3 · (2 M_b − 5),): joints 1-3, each its 2 M_b −
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from jaxpallet import fourier as F
 from jaxpallet._pytree import field, pytree_dataclass
 from jaxpallet.energy_model import Energy, TimeGrid, energy_from_power, power
+from jaxpallet.errors import ConfigError
 from jaxpallet.robot import Robot
 from jaxpallet.task import Task, joint_boundary
 from jaxpallet.trajectory import Motion, poly345
@@ -35,6 +40,39 @@ class Smoothing:
     abs_width: jax.Array
 
 
+@dataclasses.dataclass(frozen=True)
+class PopulationLayout:
+    """How a population is spread and cut when its energy is evaluated.
+
+    Attributes:
+      mesh: a 1-D device mesh (axis ``population``): individuals are sharded over its
+        devices with ``jax.sharding`` (None: one device). Results equal one device's.
+      chunk_size: evaluate at most this many individuals at once (``lax.map`` over
+        chunks, each vmapped), which bounds the memory of large populations (None: all
+        at once).
+    """
+
+    mesh: Mesh | None = None
+    chunk_size: int | None = None
+
+
+def make_layout(devices: int | str | None = 1, chunk_size: int | None = None) -> PopulationLayout | None:
+    """A :class:`PopulationLayout` from config values: ``devices`` is 1, ``all`` or a count."""
+    available = jax.devices()
+    if devices in (None, 1, "1"):
+        mesh = None
+    else:
+        n = len(available) if devices == "all" else devices
+        if not isinstance(n, int) or not 1 <= n <= len(available):
+            raise ConfigError(f"evaluator.devices = {devices!r} must be 1, 'all' or a count up to the {len(available)} device(s) here")
+        mesh = Mesh(np.array(available[:n]), ("population",)) if n > 1 else None
+    if chunk_size is not None and (not isinstance(chunk_size, int) or chunk_size < 1):
+        raise ConfigError(f"evaluator.chunk_size = {chunk_size!r} must be a whole number >= 1 or null")
+    if mesh is None and chunk_size is None:
+        return None
+    return PopulationLayout(mesh=mesh, chunk_size=chunk_size)
+
+
 @pytree_dataclass
 class Problem:
     """One rest-to-rest task for the Fourier law of one order M (inside a bucket)."""
@@ -47,6 +85,7 @@ class Problem:
     qf: jax.Array  # (4,) joint angles at Sf
     payload: jax.Array
     synthesis: str = field(static=True, default="matmul")
+    layout: PopulationLayout | None = field(static=True, default=None)
 
     @property
     def dim(self) -> int:
@@ -67,13 +106,15 @@ def make_problem(
     samples: int | None = None,
     synthesis: str = "auto",
     scale_power: float = 2.0,
+    layout: PopulationLayout | None = None,
 ) -> Problem:
     """Build the :class:`Problem` for order M of a task.
 
     Args:
       bucket: pad to this order (≥ M) so several M share one compiled program.
       samples: midpoint cells; default :func:`jaxpallet.fourier.samples_for_order` of the bucket.
-      synthesis: ``"matmul"``, ``"dct"`` or ``"auto"`` (by the bucket's order).
+      synthesis: ``"matmul"``, ``"fft"`` or ``"auto"`` (by the bucket's order).
+      layout: sharding over devices and chunking of populations (:func:`make_layout`).
     """
     q0, qf = joint_boundary(robot, task)
     family = F.make_family(M, float(task.duration), bucket=bucket, scale_power=scale_power)
@@ -89,6 +130,7 @@ def make_problem(
         qf=qf,
         payload=task.payload,
         synthesis=method,
+        layout=layout,
     )
 
 
@@ -135,21 +177,31 @@ def population_fitness(problem: Problem, population: jax.Array) -> tuple[jax.Arr
     """Total energy of every individual: population (P, dim) → (fitness (P,), valid (P,)).
 
     Not jitted itself: call :func:`population_energy`, or trace it inside a jitted search.
+    With ``problem.layout`` the population is sharded over the devices of its mesh
+    (population size a multiple of the device count) and evaluated in chunks.
     """
-    return safe_fitness(jax.vmap(lambda z: total_energy(problem, z))(population))
+    one = lambda z: total_energy(problem, z)
+    layout = problem.layout
+    if layout is None:
+        return safe_fitness(jax.vmap(one)(population))
+    sharding = None
+    if layout.mesh is not None:
+        n = layout.mesh.devices.size
+        if population.shape[0] % n:
+            raise ConfigError(f"a population of {population.shape[0]} cannot be split evenly over {n} devices")
+        sharding = NamedSharding(layout.mesh, PartitionSpec("population"))
+        population = jax.lax.with_sharding_constraint(population, sharding)
+    if layout.chunk_size is not None and layout.chunk_size < population.shape[0]:
+        energies = jax.lax.map(one, population, batch_size=layout.chunk_size)
+    else:
+        energies = jax.vmap(one)(population)
+    if sharding is not None:
+        energies = jax.lax.with_sharding_constraint(energies, sharding)
+    return safe_fitness(energies)
 
 
 population_energy = jax.jit(population_fitness)
 """Jitted :func:`population_fitness`: (P, dim) → ((P,), (P,)); compiles once per shape."""
-
-
-@jax.jit
-def jerk_metrics(problem: Problem, z: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """Peak |jerk| and RMS jerk per joint over the grid, each (3,) rad/s³."""
-    m = motion(problem, z)
-    j = m.jerk[:, :3]
-    rms = jnp.sqrt(problem.grid.integrate(j**2) / jnp.sum(problem.grid.weights))
-    return jnp.max(jnp.abs(j), axis=0), rms
 
 
 @jax.jit
