@@ -23,7 +23,7 @@ figures: true        # write the PNG figures (paper Figures 19-26)
 baseline: "3-4-5"    # the run that reductions are measured against
 evaluator:
   devices: 1         # 1, all, or a count: shard each population over this many devices
-  chunk_size: null   # evaluate at most this many individuals at once (bounds memory)
+  chunk_size: auto   # individuals evaluated at once: auto (~50 000 samples per chunk), a count, or null (all)
 
 hydra:
   run:

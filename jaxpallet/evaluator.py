@@ -48,16 +48,34 @@ class PopulationLayout:
       mesh: a 1-D device mesh (axis ``population``): individuals are sharded over its
         devices with ``jax.sharding`` (None: one device). Results equal one device's.
       chunk_size: evaluate at most this many individuals at once (``lax.map`` over
-        chunks, each vmapped), which bounds the memory of large populations (None: all
-        at once).
+        chunks, each vmapped); ``"auto"`` (the default) picks about
+        :data:`CHUNK_SAMPLES` trajectory-samples per chunk; None: all at once. Chunks
+        bound memory and keep intermediates in cache: at population 1000, M = 8 the
+        energy takes 157 ms in chunks of 50 against 392 ms all at once (2-core CPU).
+        With a mesh, "auto" means no chunking (each device takes its share at once).
     """
 
     mesh: Mesh | None = None
-    chunk_size: int | None = None
+    chunk_size: int | str | None = "auto"
+
+    def chunk_for(self, population: int, samples: int) -> int | None:
+        """Individuals per chunk for a population on a grid, or None for all at once."""
+        chunk = self.chunk_size
+        if chunk == "auto":
+            chunk = None if self.mesh is not None else max(1, CHUNK_SAMPLES // samples)
+        return chunk if chunk is not None and chunk < population else None
 
 
-def make_layout(devices: int | str | None = 1, chunk_size: int | None = None) -> PopulationLayout | None:
-    """A :class:`PopulationLayout` from config values: ``devices`` is 1, ``all`` or a count."""
+CHUNK_SAMPLES = 50_000
+"""Trajectory-samples per chunk for ``chunk_size="auto"`` (about a megabyte of each
+intermediate: measured best on a 2-core CPU, experiments/bench/run_all.py)."""
+
+DEFAULT_LAYOUT = PopulationLayout()
+
+
+def make_layout(devices: int | str | None = 1, chunk_size: int | str | None = "auto") -> PopulationLayout:
+    """A :class:`PopulationLayout` from config values: ``devices`` is 1, ``all`` or a count;
+    ``chunk_size`` a count, ``auto`` or None (no chunking)."""
     available = jax.devices()
     if devices in (None, 1, "1"):
         mesh = None
@@ -66,10 +84,8 @@ def make_layout(devices: int | str | None = 1, chunk_size: int | None = None) ->
         if not isinstance(n, int) or not 1 <= n <= len(available):
             raise ConfigError(f"evaluator.devices = {devices!r} must be 1, 'all' or a count up to the {len(available)} device(s) here")
         mesh = Mesh(np.array(available[:n]), ("population",)) if n > 1 else None
-    if chunk_size is not None and (not isinstance(chunk_size, int) or chunk_size < 1):
-        raise ConfigError(f"evaluator.chunk_size = {chunk_size!r} must be a whole number >= 1 or null")
-    if mesh is None and chunk_size is None:
-        return None
+    if chunk_size not in (None, "auto") and (not isinstance(chunk_size, int) or chunk_size < 1):
+        raise ConfigError(f"evaluator.chunk_size = {chunk_size!r} must be a whole number >= 1, auto or null")
     return PopulationLayout(mesh=mesh, chunk_size=chunk_size)
 
 
@@ -85,7 +101,7 @@ class Problem:
     qf: jax.Array  # (4,) joint angles at Sf
     payload: jax.Array
     synthesis: str = field(static=True, default="matmul")
-    layout: PopulationLayout | None = field(static=True, default=None)
+    layout: PopulationLayout = field(static=True, default=DEFAULT_LAYOUT)
 
     @property
     def dim(self) -> int:
@@ -106,7 +122,7 @@ def make_problem(
     samples: int | None = None,
     synthesis: str = "auto",
     scale_power: float = 2.0,
-    layout: PopulationLayout | None = None,
+    layout: PopulationLayout = DEFAULT_LAYOUT,
 ) -> Problem:
     """Build the :class:`Problem` for order M of a task.
 
@@ -182,8 +198,6 @@ def population_fitness(problem: Problem, population: jax.Array) -> tuple[jax.Arr
     """
     one = lambda z: total_energy(problem, z)
     layout = problem.layout
-    if layout is None:
-        return safe_fitness(jax.vmap(one)(population))
     sharding = None
     if layout.mesh is not None:
         n = layout.mesh.devices.size
@@ -191,8 +205,9 @@ def population_fitness(problem: Problem, population: jax.Array) -> tuple[jax.Arr
             raise ConfigError(f"a population of {population.shape[0]} cannot be split evenly over {n} devices")
         sharding = NamedSharding(layout.mesh, PartitionSpec("population"))
         population = jax.lax.with_sharding_constraint(population, sharding)
-    if layout.chunk_size is not None and layout.chunk_size < population.shape[0]:
-        energies = jax.lax.map(one, population, batch_size=layout.chunk_size)
+    chunk = layout.chunk_for(population.shape[0], problem.grid.size)
+    if chunk is not None:
+        energies = jax.lax.map(one, population, batch_size=chunk)
     else:
         energies = jax.vmap(one)(population)
     if sharding is not None:

@@ -244,7 +244,7 @@ def execute_fourier(
     task: Task,
     z: np.ndarray | None = None,
     label: str = "",
-    layout: ev.PopulationLayout | None = None,
+    layout: ev.PopulationLayout = ev.DEFAULT_LAYOUT,
 ) -> tuple[RunOutput, np.ndarray]:
     """Search (or, with ``z`` given, only re-evaluate) a Fourier run."""
     t_start = time.perf_counter()
@@ -286,7 +286,7 @@ def execute(
     task: Task,
     z: np.ndarray | None = None,
     label: str = "",
-    layout: ev.PopulationLayout | None = None,
+    layout: ev.PopulationLayout = ev.DEFAULT_LAYOUT,
 ) -> tuple[RunOutput, np.ndarray | None]:
     if plan.law == "poly345":
         return execute_poly345(plan, robot, task)
@@ -296,10 +296,10 @@ def execute(
 # ----------------------------------------------------------------------------- the job
 
 
-def layout_from_config(cfg: Any) -> ev.PopulationLayout | None:
+def layout_from_config(cfg: Any) -> ev.PopulationLayout:
     """The population layout of ``cfg.evaluator`` (devices, chunk size)."""
     e = as_plain(cfg.get("evaluator") or {})
-    return ev.make_layout(e.get("devices", 1), e.get("chunk_size"))
+    return ev.make_layout(e.get("devices", 1), e.get("chunk_size", "auto"))
 
 
 def output_directory(cfg: Any) -> Path:

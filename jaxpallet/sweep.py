@@ -224,7 +224,7 @@ def sweep_order(
     seed: int,
     previous: tuple[int, np.ndarray] | None,
     label: str = "",
-    layout: ev.PopulationLayout | None = None,
+    layout: ev.PopulationLayout = ev.DEFAULT_LAYOUT,
 ) -> dict[str, Any]:
     """Optimise order M (from the previous order's optimum if given) and return its record."""
     t_start = time.perf_counter()

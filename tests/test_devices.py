@@ -53,7 +53,7 @@ def test_population_sharded_over_two_host_devices_gives_the_same_results():
 
 
 def test_chunked_evaluation_equals_all_at_once(robot, task):
-    whole = ev.make_problem(robot, task, 8)
+    whole = ev.make_problem(robot, task, 8, layout=ev.make_layout(1, chunk_size=None))
     chunked = ev.make_problem(robot, task, 8, layout=ev.make_layout(1, chunk_size=7))
     pop = jnp.asarray(np.random.default_rng(1).normal(scale=0.05, size=(30, whole.dim)))
     np.testing.assert_allclose(
@@ -64,5 +64,5 @@ def test_chunked_evaluation_equals_all_at_once(robot, task):
 def test_bad_layouts():
     with pytest.raises(jp.ConfigError, match=r"evaluator\.devices = 4 must be 1, 'all' or a count up to the 1 device\(s\) here"):
         ev.make_layout(4)
-    with pytest.raises(jp.ConfigError, match=r"evaluator\.chunk_size = 0 must be a whole number >= 1 or null"):
+    with pytest.raises(jp.ConfigError, match=r"evaluator\.chunk_size = 0 must be a whole number >= 1, auto or null"):
         ev.make_layout(1, chunk_size=0)

@@ -14,10 +14,12 @@ are the median over seeds. The machine is named in the table's header.
    name a finished sweep's sweep.jsonl to summarise instead of running a short one).
 3. Peer optimisers on the same objective, each given 10 000 energy evaluations at M = 8
    and M = 50: pycma's CMA-ES, SciPy's differential_evolution and pymoo's GA, beside
-   jaxpallet's ga_paper, CMA-ES and hybrid (CMA-ES then L-BFGS) at the same budget. The
+   jaxpallet's ga_paper, CMA-ES, hybrid (CMA-ES then L-BFGS) and gradient (L-BFGS) at
+   the same budget or less (an L-BFGS evaluation is one energy and its gradient). The
    peers get jaxpallet's jitted batched energy through their own vectorised interfaces,
    so the comparison is of the optimisers and their loops, not of the energy code.
-4. Peak memory of the evaluator at population 1000, M = 600, whole and chunked.
+4. Peak memory of the evaluator at population 1000, M = 600, all at once and in the
+   default (auto) chunks.
 """
 
 from __future__ import annotations
@@ -66,10 +68,10 @@ def throughput(robot, task, repeats: int, quick: bool) -> None:
         fitness_np = RN.FourierFitness(robot, problem.family, problem.q0, problem.qf, N)
         for P in (50, 1000):
             pop = np.random.default_rng(0).normal(scale=0.02, size=(P, problem.dim))
-            layout = ev.make_layout(1, chunk_size=100) if P * N > 2_000_000 else None
-            prob = dataclasses.replace(problem, layout=layout)
             pop_j = jnp.asarray(pop)
-            t_batched, _ = median_time(lambda: block(ev.population_energy(prob, pop_j)), repeats)
+            whole = dataclasses.replace(problem, layout=ev.make_layout(1, chunk_size=None))
+            t_whole, _ = median_time(lambda: block(ev.population_energy(whole, pop_j)), repeats)
+            t_batched, _ = median_time(lambda: block(ev.population_energy(problem, pop_j)), repeats)  # auto chunks
             k = min(P, 10 if M == 600 else 25)
             sample = [jnp.asarray(z) for z in pop[:k]]
             t_jit, _ = median_time(lambda: [float(jit_total(problem, z)) for z in sample], max(3, repeats // 2))
@@ -77,10 +79,13 @@ def throughput(robot, task, repeats: int, quick: bool) -> None:
             k_np = min(P, 3 if M == 600 or quick else 10)
             t_np, _ = median_time(lambda: [fitness_np(z) for z in pop[:k_np]], 3, warmup=1)
             t_np *= P / k_np
-            chunk = f", chunks of {layout.chunk_size}" if layout else ""
-            case = f"population {P}, M = {M} ({N} samples{chunk})"
+            chunk = problem.layout.chunk_for(P, N)
+            case = f"population {P}, M = {M} ({N} samples)"
             rate = lambda t: f"{P * N / t:.3g}"
-            row("evaluator", f"{case}: jit + vmap", f"{t_batched * 1e3:.1f} ms", f"{rate(t_batched)} samples/s")
+            label = f"chunks of {chunk}" if chunk else "all at once"
+            row("evaluator", f"{case}: jit + vmap, {label} (default)", f"{t_batched * 1e3:.1f} ms", f"{rate(t_batched)} samples/s")
+            if chunk:
+                row("evaluator", f"{case}: jit + vmap, all at once", f"{t_whole * 1e3:.1f} ms", f"{rate(t_whole)} samples/s")
             row(
                 "evaluator",
                 f"{case}: JAX jit, one at a time",
@@ -146,7 +151,8 @@ def jaxpallet_specs() -> dict[str, SearchSpec]:
     )
     refine = RefineSpec(sign_widths=(1.0, 0.25), abs_widths=(1.0, 0.25), iterations=600)
     hybrid = dataclasses.replace(cma, name="hybrid", max_generations=BUDGET // 100 - 1, refine=refine)  # ~5 000 + L-BFGS
-    return {"jaxpallet ga_paper": ga, "jaxpallet CMA-ES": cma, "jaxpallet hybrid": hybrid}
+    gradient = SearchSpec.from_config(load_preset("search", "gradient"))  # at most 4 x 300 L-BFGS steps
+    return {"jaxpallet ga_paper": ga, "jaxpallet CMA-ES": cma, "jaxpallet hybrid": hybrid, "jaxpallet gradient": gradient}
 
 
 def run_pycma(problem, z0, seed):
@@ -251,7 +257,7 @@ import json, resource, sys
 import jax, jax.numpy as jnp, numpy as np
 import jaxpallet as jp
 from jaxpallet import evaluator as ev
-chunk = None if sys.argv[1] == "none" else int(sys.argv[1])
+chunk = None if sys.argv[1] == "none" else sys.argv[1]
 robot, task = jp.load_robot(), jp.load_task("paper")
 problem = ev.make_problem(robot, task, 600, layout=ev.make_layout(1, chunk_size=chunk))
 pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.02, size=(1000, problem.dim)))
@@ -266,9 +272,9 @@ print(json.dumps({"temp": stats.temp_size_in_bytes, "args": stats.argument_size_
 
 
 def memory() -> None:
-    for chunk in ("none", "100"):
+    for chunk in ("none", "auto"):
         proc = subprocess.run([sys.executable, "-c", MEMORY_SCRIPT, chunk], capture_output=True, text=True, timeout=1200)
-        label = "whole population" if chunk == "none" else f"chunks of {chunk}"
+        label = "all at once" if chunk == "none" else "chunks of 10 (auto, the default)"
         if proc.returncode != 0:
             row("memory", f"population 1000, M = 600, {label}", "failed", proc.stderr.strip().splitlines()[-1][:120])
             continue
