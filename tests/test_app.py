@@ -44,8 +44,8 @@ def test_paper_experiment_plans_the_five_runs():
         ("poly345", None, None),
         ("fourier", 8, "ga_paper"),
         ("fourier", 600, "ga_paper"),
-        ("fourier", 8, "cma"),
-        ("fourier", 600, "cma"),
+        ("fourier", 8, "hybrid"),
+        ("fourier", 600, "gradient"),
     ]
     assert plans[2].samples == 4800  # 8 samples per half-period of harmonic 600
 
