@@ -3,9 +3,10 @@
 A :class:`Problem` bundles everything one evaluation needs: the robot, the constrained
 Fourier family, the time grid and its synthesis basis, and the boundary joint angles.
 :func:`trajectory_energy` is written for one decision vector; :func:`population_energy`
-maps it over a population with ``jax.vmap`` inside ``jax.jit``. Shapes depend only on the
-family's bucket and the sample count, so a search compiles once per (bucket, N), never
-per generation.
+maps it over a population with ``jax.vmap`` inside ``jax.jit`` (in cache-sized chunks by
+default, optionally sharded over devices: :class:`PopulationLayout`). Shapes depend only
+on the family's bucket and the sample count, so a search compiles once per (bucket, N),
+never per generation.
 
 Decision vectors are flat, (3 · (2 M_b − 5),): joints 1-3, each its 2 M_b − 5 free values
 (the wrist follows the 3-4-5 law and costs no energy in this model, §2.3).
