@@ -32,8 +32,6 @@ product with the basis functions (``"matmul"``, O(N M)) or one complex FFT of le
 
 from __future__ import annotations
 
-from functools import partial
-
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -333,10 +331,9 @@ def evaluate_at(family: FourierFamily, c: jax.Array, t: jax.Array) -> tuple[jax.
     return y[..., 0], y[..., 1], y[..., 2], y[..., 3]
 
 
-@partial(jax.jit, static_argnames=("method",))
-def boundary_error(family: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array, method: str = "matmul") -> jax.Array:
+@jax.jit
+def boundary_error(family: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
     """The largest violation of the six constraints, over joints: rad, rad/s, rad/s² mixed."""
-    del method
     c = coefficients(family, z, q0, qf)
     q, qd, qdd, _ = evaluate_at(family, c, jnp.stack([jnp.zeros(()), family.duration]))
     target = jnp.stack([q0, qf])
