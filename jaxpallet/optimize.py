@@ -33,7 +33,7 @@ from jaxpallet import fourier as F
 from jaxpallet import report
 from jaxpallet._io import atomic_write_text
 from jaxpallet.configs import as_plain, group_file
-from jaxpallet.energy_model import ENERGY_FIELDS, Energy, TimeGrid, energy, power
+from jaxpallet.energy_model import Energy, TimeGrid, energy, power
 from jaxpallet.errors import ConfigError
 from jaxpallet.kinematics import forward_kinematics
 from jaxpallet.robot import Robot, robot_from_config
@@ -359,7 +359,7 @@ def run(cfg: Any) -> dict[str, Any]:
         cached = _load_cached(run_dir, plan, fp) if cfg.get("resume", True) else None
         if cached is not None:
             record, z = cached
-            output, _ = execute(plan, robot, task, z=z) if plan.law == "fourier" else execute(plan, robot, task)
+            output, _ = execute(plan, robot, task, z=z, layout=layout)  # re-evaluates z: the figures need the series
             output.record = record  # the record as first computed (times included)
             print(f"{label}: resumed from {run_dir / (plan.slug + '.json')}", flush=True)
         else:
@@ -387,4 +387,4 @@ def run(cfg: Any) -> dict[str, Any]:
     return results
 
 
-__all__ = ["ENERGY_FIELDS", "RunOutput", "RunPlan", "execute", "plan_runs", "run"]
+__all__ = ["RunOutput", "RunPlan", "execute", "plan_runs", "run"]

@@ -10,8 +10,5 @@ TABLE_16 = {
 }
 """Table 16: energies of the M0 = 8 and M0 = 600 GA results and the 3-4-5 law."""
 
-HEADLINE_REDUCTION = {"total_pct": 13.1, "dissipation_pct": 15.3}
-"""M0 = 8 against 3-4-5 (§3.2.3)."""
-
 FIGURE_18_MINIMUM = (8, 917.5)
 """Figure 18: the GA's total energy is lowest at M0 = 8, 917.5 J."""

@@ -16,7 +16,7 @@ the exact model's. The whole refinement is one compiled program per (spec, shape
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping
 from functools import lru_cache
 from typing import Any
 
@@ -168,4 +168,4 @@ def run_refine(spec: RefineSpec, problem: Problem, z0: jax.Array) -> tuple[Refin
     return result, {"compile_s": compile_s, "run_s": run_s}
 
 
-__all__: Sequence[str] = ("RefineResult", "RefineSpec", "compiled_refine", "run_refine")
+__all__ = ["RefineResult", "RefineSpec", "compiled_refine", "run_refine"]

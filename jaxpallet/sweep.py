@@ -133,10 +133,6 @@ def unpack(text: str, M: int) -> np.ndarray:
     return np.frombuffer(base64.b64decode(text), dtype="<f8").reshape(3, F.n_free(M)).copy()
 
 
-def _pad(z: np.ndarray, K: int) -> np.ndarray:
-    return np.concatenate([z, np.zeros((3, K - z.shape[1]))], axis=1)
-
-
 class SweepStore:
     """The per-order records of a sweep: a JSON-lines file, appended atomically."""
 
