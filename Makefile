@@ -33,12 +33,13 @@ test: $(STAMP) ## run the tests (slow ones excluded)
 test-slow: $(STAMP) ## run only the slow tests
 	$(PY) -m pytest -m slow $(PYTEST_ARGS)
 
-lint: $(STAMP) ## ruff check and format check
+lint: $(STAMP) ## ruff check, format check, and the import-layer contracts (lint-imports)
 	$(PY) -m ruff check jaxpallet tests experiments
 	$(PY) -m ruff format --check jaxpallet tests experiments
+	$(VENV)/bin/lint-imports
 
 calibrate: $(STAMP) ## refit the calibrated robot parameters to the paper's 3-4-5 figures
-	$(PY) -m jaxpallet.calibrate $(ARGS)
+	$(PY) -m jaxpallet experiment=calibrate $(ARGS)
 
 sweep: $(STAMP) ## sweep M = 3..600 with the best preset (Figure 18; about 15 minutes on 2 cores)
 	$(PY) -m jaxpallet experiment=sweep_m $(ARGS)

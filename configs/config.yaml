@@ -1,7 +1,8 @@
 # Root config of the jaxpallet app (`python -m jaxpallet`, `jaxpallet`).
 #
 # Groups: robot/, task/, trajectory/ (poly345, fourier), search/ (ga_paper, cma, ...),
-# experiment/ (files that list only what they change). Override on the command line:
+# sweep/ (default, best, cold), experiment/ (files that list only what they change).
+# Override on the command line:
 #   python -m jaxpallet trajectory.M=20 search=ga_paper task=paper
 #   python -m jaxpallet experiment=paper
 defaults:
@@ -9,10 +10,11 @@ defaults:
   - task: paper
   - trajectory: fourier
   - search: ga_paper
+  - sweep: default
   - _self_
   - experiment: null
 
-job: optimize        # optimize | calibrate | sweep | sweep_point | identify | validate
+job: optimize        # optimize | calibrate | sweep | sweep_point | sweep_report | identify | validate
 seed: 0              # PRNG seed of every search (a run with the same seed is identical)
 # runs: a list of trajectories to compare in one output folder (see experiment/paper.yaml).
 # null: the 3-4-5 baseline and the trajectory/search configured above.

@@ -3,29 +3,34 @@
 Importing jaxpallet turns on JAX's float64 mode (``jax_enable_x64``): energies,
 references and tests are float64 throughout.
 
-Public API (batched over leading axes)::
+Public API (the model functions broadcast over leading axes and are jit-compiled)::
 
     robot = jaxpallet.load_robot("md1200yj")
     q = jaxpallet.inverse_kinematics(robot, pose)          # (..., 4) -> (..., 4)
     pose = jaxpallet.forward_kinematics(robot, q)
     tau = jaxpallet.inverse_dynamics(robot, q, qd, qdd)    # (..., 3) -> (..., 3), N·m
     V = jaxpallet.potential_energy(robot, q)               # (..., 3) -> (...), J
-    E = jaxpallet.energy(robot, t, q, qd, qdd)             # (N,), (N, 3) -> Energy of (3,)
+    E = jaxpallet.energy(robot, t, q, qd, qdd)             # (N,), (..., N, 3) -> Energy of (..., 3)
+
+Users import names from here, never from a module path: the subpackages (``model``,
+``motion``, ``search``, ``fit``, ``plan``, ``report``, ``jobs``) may move.
 """
 
 import jax
 
 jax.config.update("jax_enable_x64", True)
 
-from jaxpallet.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402
-from jaxpallet.energy_model import ENERGY_FIELDS, Energy, Power, TimeGrid, energy, power  # noqa: E402
+from jaxpallet._version import __version__  # noqa: E402
 from jaxpallet.errors import ConfigError, DataFileError, JaxpalletError, UnreachablePoseError  # noqa: E402
-from jaxpallet.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
-from jaxpallet.robot import JOINT_NAMES, Robot, load_robot, robot_from_config  # noqa: E402
-from jaxpallet.task import Task, joint_boundary, load_task, task_from_config  # noqa: E402
-from jaxpallet.trajectory import Motion, poly345, poly345_coefficients  # noqa: E402
-
-__version__ = "0.1.0"
+from jaxpallet.model.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402
+from jaxpallet.model.energy import ENERGY_FIELDS, Energy, Power, energy, power  # noqa: E402
+from jaxpallet.model.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
+from jaxpallet.model.load import load_robot, robot_from_config  # noqa: E402
+from jaxpallet.model.robot import JOINT_NAMES, Robot  # noqa: E402
+from jaxpallet.model.task import Task, joint_boundary, load_task, task_from_config  # noqa: E402
+from jaxpallet.motion.grid import TimeGrid  # noqa: E402
+from jaxpallet.motion.polynomial import poly345, poly345_coefficients  # noqa: E402
+from jaxpallet.motion.sampled import Motion  # noqa: E402
 
 __all__ = [
     "ENERGY_FIELDS",
@@ -40,6 +45,7 @@ __all__ = [
     "Task",
     "TimeGrid",
     "UnreachablePoseError",
+    "__version__",
     "energy",
     "forward_kinematics",
     "inverse_dynamics",

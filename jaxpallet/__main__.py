@@ -1,6 +1,6 @@
-"""``python -m jaxpallet``: the Hydra app (see :mod:`jaxpallet.app`)."""
+"""``python -m jaxpallet``: the Hydra app (see :mod:`jaxpallet.cli`)."""
 
-from jaxpallet.app import main
+from jaxpallet.cli import main
 
 if __name__ == "__main__":
     main()

@@ -1,8 +1,8 @@
-"""Frozen dataclasses registered as JAX pytrees.
+"""Frozen dataclasses registered as JAX pytrees, with ``.replace`` (as flax.struct).
 
-Numeric fields are leaves (so `jax.grad` can differentiate through robot and task
-parameters); fields declared with ``static=True`` are metadata and take part in the
-jit cache key instead.
+Numeric fields are leaves (so ``jax.grad`` can differentiate through robot and task
+parameters, and compiled loops can carry them); fields declared with
+``spec.field(static=True)`` are metadata and take part in the jit cache key instead.
 """
 
 from __future__ import annotations
@@ -13,20 +13,14 @@ from typing import Any
 import jax
 
 
+def _replace(self: Any, **changes: Any) -> Any:
+    """A copy with fields replaced."""
+    return dataclasses.replace(self, **changes)
+
+
 def pytree_dataclass(cls: type) -> type:
-    """Make ``cls`` a frozen dataclass and register it with ``jax.tree_util``."""
+    """Make ``cls`` a frozen dataclass with ``.replace`` and register it with ``jax.tree_util``."""
     cls = dataclasses.dataclass(frozen=True)(cls)
+    if "replace" not in cls.__dict__:
+        cls.replace = _replace
     return jax.tree_util.register_dataclass(cls)
-
-
-def field(*, static: bool = False, rule: str | None = None, unit: str = "", **kwargs: Any):
-    """A dataclass field with metadata.
-
-    Args:
-      static: a pytree metadata field instead of a leaf.
-      rule: the validation rule for numeric leaves: ``"positive"`` (> 0),
-        ``"nonnegative"`` (>= 0), ``"sign"`` (each element -1, 0 or +1) or ``None`` (finite).
-      unit: the SI unit, used in error messages.
-    """
-    metadata = {"static": static, "rule": rule, "unit": unit}
-    return dataclasses.field(metadata=metadata, **kwargs)

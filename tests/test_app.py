@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import optimize
-from jaxpallet.app import compose_config, run
-from jaxpallet.configs import CONFIG_DIR
+from jaxpallet.cli import compose_config, run
+from jaxpallet.io.configs import CONFIG_DIR
+from jaxpallet.plan import runs as optimize
 
 EXPERIMENTS = sorted(p.stem for p in (CONFIG_DIR / "experiment").glob("*.yaml"))
 SEARCHES = sorted(p.stem for p in (CONFIG_DIR / "search").glob("*.yaml"))
@@ -55,7 +55,7 @@ def test_paper_experiment_plans_the_five_runs():
     [
         ("trajectory.M=2", r"trajectory\.M = 2 must be a whole number >= 3"),
         ("search.population_size=1", r"search\.population_size = 1 must be"),
-        ("trajectory.samples=4", r"trajectory\.samples = 4 must be >= 8"),
+        ("trajectory.samples=4", r"trajectory\.samples = 4 must be a whole number >= 8"),
     ],
 )
 def test_bad_run_settings(override, message):

@@ -4,8 +4,11 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import calibrate as cal
-from jaxpallet.app import compose_config
+from jaxpallet.cli import compose_config
+from jaxpallet.fit import calibrate as cal
+from jaxpallet.io.files import atomic_write
+from jaxpallet.jobs import calibrate as calibrate_job
+from jaxpallet.model.load import robot_config
 
 PAPER = {  # Table 11 mechanical; Table 16 total and dissipation (J)
     "mechanical": [837.0672, 103.0638, 104.6278],
@@ -28,7 +31,7 @@ def test_calibrated_robot_matches_shoulder_and_elbow(robot, motion345):
 @pytest.fixture(scope="module")
 def fit():
     cfg = compose_config(["experiment=calibrate", "calibrate.write=false"])
-    return cal.run(cfg)
+    return calibrate_job.run(cfg)
 
 
 def test_calibration_reproduces_the_committed_values(fit, capsys):
@@ -53,8 +56,8 @@ def test_calibration_prints_every_residual(fit, capsys):
 
 
 def test_calibration_file_round_trips(tmp_path, fit):
-    """write_calibration writes what robot_from_config reads back."""
-    cfg = jp.robot.robot_config("md1200yj")
+    """The calibration document is what robot_from_config reads back."""
+    cfg = robot_config("md1200yj")
     result = cal.CalibrationResult(
         values={k: v * 1.01 for k, v in fit["values"].items()},
         energy=None,
@@ -65,7 +68,7 @@ def test_calibration_file_round_trips(tmp_path, fit):
         converged=True,
     )
     path = tmp_path / "cal.yaml"
-    cal.write_calibration(path, result, "md1200yj", jp.load_task("paper"), 1000)
+    atomic_write(path, cal.calibration_document(result, "md1200yj", jp.load_task("paper"), 1000))
     cfg["calibration"] = str(path)
     robot = jp.robot_from_config(cfg)
     for name, value in result.values.items():

@@ -7,6 +7,7 @@ import sys
 import pytest
 
 import jaxpallet as jp
+from jaxpallet.model.load import robot_config
 
 
 @pytest.mark.parametrize(
@@ -28,9 +29,9 @@ def test_bad_robot_values(name, value, message):
 
 
 def test_missing_calibration_says_what_to_run(tmp_path):
-    cfg = jp.robot.robot_config("md1200yj")
+    cfg = robot_config("md1200yj")
     cfg["calibration"] = str(tmp_path / "none.yaml")
-    with pytest.raises(jp.ConfigError, match=r"robot\.bodies\.turret_izz has no value.*jaxpallet\.calibrate"):
+    with pytest.raises(jp.ConfigError, match=r"robot\.bodies\.turret_izz has no value.*jaxpallet experiment=calibrate"):
         jp.robot_from_config(cfg)
 
 
@@ -47,8 +48,8 @@ BASE_TASK = {"start": [1.2, 1.8, 0.8, 0.0], "end": [-1.2, 1.2, 0.5, 0.0], "durat
     [
         ({"duration": 0.0}, r"task\.duration = 0\.0 s must be > 0"),
         ({"duration": -3.5}, r"task\.duration = -3\.5 s must be > 0"),
-        ({"duration": math.nan}, r"task\.duration = nan is not finite"),
-        ({"start": [1.2, math.nan, 0.8, 0.0]}, r"task\.start = \[1\.2, nan, 0\.8, 0\.0\] is not finite"),
+        ({"duration": math.nan}, r"task\.duration = nan s is not a finite number"),
+        ({"start": [1.2, math.nan, 0.8, 0.0]}, r"task\.start = \[1\.2, nan, 0\.8, 0\.0\] is not a finite number"),
         ({"end": [1.2, 1.8, 0.8]}, r"task\.end = \[1\.2, 1\.8, 0\.8\] must be a pose \(X, Y, Z, Φ\) of 4 numbers"),
         ({"payload": 150.0}, r"task\.payload = 150\.0 kg must be in \[0, 120\.0\]"),
         ({"duration": None}, r"task\.duration is missing"),

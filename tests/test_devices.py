@@ -13,23 +13,25 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
+from jaxpallet.search import layout as L
+from jaxpallet.search import problem as ev
 
 SCRIPT = r"""
 import dataclasses, json
 import jax, jax.numpy as jnp, numpy as np
 import jaxpallet as jp
-from jaxpallet import evaluator as ev, search as S
-from jaxpallet.optimize import load_preset
+from jaxpallet.search import problem as ev, evolution as S, layout as L
+from jaxpallet.io.configs import load_preset
+from jaxpallet.spec import from_config
 
 assert jax.device_count() == 2, jax.devices()
 robot, task = jp.load_robot(), jp.load_task("paper")
 one = ev.make_problem(robot, task, 8)
-two = ev.make_problem(robot, task, 8, layout=ev.make_layout("all"))
+two = ev.make_problem(robot, task, 8, layout=L.make_layout("all"))
 pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.05, size=(50, one.dim)))
 f1, _ = ev.population_energy(one, pop)
 f2, _ = ev.population_energy(two, pop)
-spec = dataclasses.replace(S.SearchSpec.from_config(load_preset("search", "ga_paper")), max_generations=20, progress_every=0)
+spec = dataclasses.replace(from_config(S.SearchSpec, load_preset("search", "ga_paper"), "search"), max_generations=20, progress_every=0)
 z0 = ev.poly345_start(robot, task, one)
 r1, _ = S.run_search(spec, one, z0, 0)
 r2, _ = S.run_search(spec, two, z0, 0)
@@ -53,8 +55,8 @@ def test_population_sharded_over_two_host_devices_gives_the_same_results():
 
 
 def test_chunked_evaluation_equals_all_at_once(robot, task):
-    whole = ev.make_problem(robot, task, 8, layout=ev.make_layout(1, chunk_size=None))
-    chunked = ev.make_problem(robot, task, 8, layout=ev.make_layout(1, chunk_size=7))
+    whole = ev.make_problem(robot, task, 8, layout=L.make_layout(1, chunk_size=None))
+    chunked = ev.make_problem(robot, task, 8, layout=L.make_layout(1, chunk_size=7))
     pop = jnp.asarray(np.random.default_rng(1).normal(scale=0.05, size=(30, whole.dim)))
     np.testing.assert_allclose(
         np.asarray(ev.population_energy(chunked, pop)[0]), np.asarray(ev.population_energy(whole, pop)[0]), rtol=1e-13
@@ -63,6 +65,6 @@ def test_chunked_evaluation_equals_all_at_once(robot, task):
 
 def test_bad_layouts():
     with pytest.raises(jp.ConfigError, match=r"evaluator\.devices = 4 must be 1, 'all' or a count up to the 1 device\(s\) here"):
-        ev.make_layout(4)
+        L.make_layout(4)
     with pytest.raises(jp.ConfigError, match=r"evaluator\.chunk_size = 0 must be a whole number >= 1, auto or null"):
-        ev.make_layout(1, chunk_size=0)
+        L.make_layout(1, chunk_size=0)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import friction as fr
+from jaxpallet.model import friction as fr
 
 
 def _random_q(rng, n):

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
+from jaxpallet.search import problem as ev
 
 
 @pytest.fixture(scope="module")

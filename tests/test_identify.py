@@ -9,10 +9,10 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import identify as ID
-from jaxpallet import validate as V
-from jaxpallet.app import compose_config, run
-from jaxpallet.measured import read_columns, write_columns
+from jaxpallet.cli import compose_config, run
+from jaxpallet.fit import identify as ID
+from jaxpallet.fit import validate as V
+from jaxpallet.io.measured import read_columns, write_columns
 
 DATA = Path(__file__).resolve().parent.parent / "experiments" / "data"
 sys.path.insert(0, str(DATA))

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
-from jaxpallet import reference_numpy as RN
+from jaxpallet.reference import numpy_model as RN
+from jaxpallet.search import problem as ev
 
 
 def _states(n, seed):
@@ -24,8 +24,8 @@ def test_kane_equals_lagrange(robot):
 
 def test_friction_and_spring_agree(robot):
     _, qd, _ = _states(200, 1)
-    from jaxpallet.friction import motor_side_friction
-    from jaxpallet.spring import spring_torque
+    from jaxpallet.model.friction import motor_side_friction
+    from jaxpallet.model.spring import spring_torque
 
     jx = np.asarray(jnp.stack([motor_side_friction(robot, jnp.asarray(v)) for v in qd]))
     np.testing.assert_allclose(jx, RN.motor_friction(robot, qd), rtol=1e-12)

@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
-from jaxpallet import refine as R
-from jaxpallet import search as S
-from jaxpallet.optimize import load_preset
+from jaxpallet.io.configs import load_preset
+from jaxpallet.search import evolution as S
+from jaxpallet.search import problem as ev
+from jaxpallet.search import refine as R
+from jaxpallet.search.method import run_method
+from jaxpallet.spec import from_config
 
 
 @pytest.fixture(scope="module")
@@ -20,14 +22,14 @@ def problem8(robot, task):
 
 @pytest.fixture(scope="module")
 def ga_best(problem8, robot, task):
-    spec = dataclasses.replace(S.SearchSpec.from_config(load_preset("search", "ga_paper")), progress_every=0)
+    spec = dataclasses.replace(from_config(S.SearchSpec, load_preset("search", "ga_paper"), "search"), progress_every=0)
     result, _ = S.run_search(spec, problem8, ev.poly345_start(robot, task, problem8), seed=0)
     return np.asarray(result.best), float(result.best_fitness)
 
 
 def test_refinement_lowers_a_ga_result_and_reports_the_exact_energy(problem8, ga_best):
     z_ga, e_ga = ga_best
-    spec = R.RefineSpec.from_config(load_preset("search", "gradient")["refine"])
+    spec = from_config(R.RefineSpec, load_preset("search", "gradient")["refine"], "search.refine")
     result, timing = R.run_refine(spec, problem8, z_ga)
     assert float(result.stage_energy[0]) == pytest.approx(e_ga, rel=1e-12)
     assert float(result.best_energy) < e_ga - 10.0  # the GA's 911 J falls by tens of joules
@@ -53,12 +55,12 @@ def test_refinement_never_reports_worse_than_its_start(problem8, ga_best):
 def test_hybrid_and_gradient_presets_run(problem8, robot, task):
     z0 = ev.poly345_start(robot, task, problem8)
     e0 = float(ev.total_energy(problem8, z0))
-    grad = S.SearchSpec.from_config(load_preset("search", "gradient"))
-    z, info = S.run_method(grad, problem8, z0, seed=0)
+    grad = from_config(S.SearchSpec, load_preset("search", "gradient"), "search")
+    z, info = run_method(grad, problem8, z0, seed=0)
     assert float(ev.total_energy(problem8, jnp.asarray(z))) < 0.82 * e0  # 1095 -> < 898 J
     assert info["refine_stage_energy"][0] == pytest.approx(e0, rel=1e-12) and info["evaluations"] > 100
     assert grad.resolved_strategy(problem8.dim) == "optax lbfgs"
-    hybrid = S.SearchSpec.from_config(load_preset("search", "hybrid"))
+    hybrid = from_config(S.SearchSpec, load_preset("search", "hybrid"), "search")
     assert hybrid.resolved_strategy(problem8.dim) == "CMA_ES + optax lbfgs"
 
 
@@ -66,16 +68,16 @@ def test_hybrid_and_gradient_presets_run(problem8, robot, task):
     ("change", "message"),
     [
         ({"optimizer": "sgd"}, r"search\.refine\.optimizer = 'sgd' must be lbfgs or adam"),
-        ({"sign_widths": [1.0, 0.0], "abs_widths": [1.0, 0.1]}, r"search\.refine\.sign_widths = \(1\.0, 0\.0\) must all be finite and > 0"),
+        ({"sign_widths": [1.0, 0.0], "abs_widths": [1.0, 0.1]}, r"search\.refine\.sign_widths = \[1\.0, 0\.0\] must all be finite and > 0"),
         ({"abs_widths": [1.0]}, r"search\.refine\.abs_widths = \(1\.0,\) needs one width per stage"),
         ({"iterations": 0}, r"search\.refine\.iterations = 0 must be a whole number >= 1"),
     ],
 )
 def test_bad_refine_settings(change, message):
     with pytest.raises(jp.ConfigError, match=message):
-        R.RefineSpec.from_config({**load_preset("search", "gradient")["refine"], **change})
+        from_config(R.RefineSpec, {**load_preset("search", "gradient")["refine"], **change}, "search.refine")
 
 
 def test_gradient_only_needs_a_refinement():
     with pytest.raises(jp.ConfigError, match=r"search\.strategy = 'none' is none, so search\.refine must say how to refine"):
-        S.SearchSpec.from_config({"name": "x", "strategy": "none"})
+        from_config(S.SearchSpec, {"name": "x", "strategy": "none"}, "search")

@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
-from jaxpallet import search as S
-from jaxpallet.optimize import load_preset
+from jaxpallet.io.configs import load_preset
+from jaxpallet.search import evolution as S
+from jaxpallet.search import problem as ev
+from jaxpallet.spec import from_config
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +25,7 @@ def start(problem8, task):
 
 @pytest.fixture(scope="module")
 def ga_paper():
-    return dataclasses.replace(S.SearchSpec.from_config(load_preset("search", "ga_paper")), progress_every=0)
+    return dataclasses.replace(from_config(S.SearchSpec, load_preset("search", "ga_paper"), "search"), progress_every=0)
 
 
 @pytest.fixture(scope="module")
@@ -88,4 +89,4 @@ def test_cma_beats_the_paper_ga(problem8, start, ga_run):
 )
 def test_bad_search_settings(change, message):
     with pytest.raises(jp.ConfigError, match=message):
-        S.SearchSpec.from_config({**load_preset("search", "ga_paper"), **change})
+        from_config(S.SearchSpec, {**load_preset("search", "ga_paper"), **change}, "search")

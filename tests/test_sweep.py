@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet import sweep as SW
-from jaxpallet.app import compose_config, run
+from jaxpallet.cli import compose_config, run
+from jaxpallet.io.records import SweepStore
+from jaxpallet.plan.sweep import RESULTS_FILE
 
 # A fast sweep: gradient refinement only, few iterations, two buckets, a small report grid.
 FAST = [
@@ -42,7 +43,7 @@ def short_sweep(tmp_path_factory):
 
 def test_warm_started_energy_is_non_increasing(short_sweep):
     out, summary = short_sweep
-    recs = _records(out / SW.RESULTS_FILE)
+    recs = _records(out / RESULTS_FILE)
     assert [r["M"] for r in recs] == list(range(3, 13))
     E = np.array([r["energy"]["sum"]["total"] for r in recs])
     assert np.all(E[1:] <= E[:-1] * (1 + 1e-6))
@@ -58,7 +59,7 @@ def test_warm_started_energy_is_non_increasing(short_sweep):
 
 
 def test_store_drops_a_torn_line_and_checks_the_fingerprint(tmp_path):
-    store = SW.SweepStore(tmp_path / "s.jsonl", fingerprint="abc")
+    store = SweepStore(tmp_path / "s.jsonl", fingerprint="abc")
     for M in (3, 4, 5):
         store.append({"M": M, "fingerprint": "abc"})
     with open(store.path, "ab") as fh:
@@ -66,7 +67,7 @@ def test_store_drops_a_torn_line_and_checks_the_fingerprint(tmp_path):
     assert sorted(store.load()) == [3, 4, 5]
     assert store.path.read_bytes().endswith(b"}\n")  # the torn tail is cut
     with pytest.raises(jp.ConfigError, match="holds a sweep of another configuration"):
-        SW.SweepStore(store.path, fingerprint="xyz").load()
+        SweepStore(store.path, fingerprint="xyz").load()
     store.path.write_text('{"M": 3, "fingerprint": "abc"}\nnot json\n{"M": 5, "fingerprint": "abc"}\n')
     with pytest.raises(jp.DataFileError, match=r"s\.jsonl: line 2 is not a JSON record"):
         store.load()
@@ -76,7 +77,7 @@ def test_killed_sweep_resumes_with_every_order_once(tmp_path):
     out = tmp_path / "killed"
     args = [sys.executable, "-m", "jaxpallet", *FAST, "sweep.stop=10", f"output_dir={out}"]
     proc = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    path = out / SW.RESULTS_FILE
+    path = out / RESULTS_FILE
     deadline = time.time() + 240
     try:
         while time.time() < deadline and (not path.exists() or path.read_text().count("\n") < 2):
@@ -114,12 +115,20 @@ def test_multirun_points_and_report(tmp_path, short_sweep):
     ]
     proc = subprocess.run(args, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
-    files = sorted(sweep_dir.rglob(SW.RESULTS_FILE))
+    files = sorted(sweep_dir.rglob(RESULTS_FILE))
     assert [f.parent.name for f in files] == ["M3", "M5"]
     assert all(not r["warm_start"] for f in files for r in _records(f))
     out = tmp_path / "report"
     report = subprocess.run(
-        [sys.executable, "-m", "jaxpallet.sweep", "report", str(sweep_dir), str(short_sweep[0]), "--out", str(out)],
+        [
+            sys.executable,
+            "-m",
+            "jaxpallet",
+            "experiment=sweep_report",
+            f"sweep_report.paths=['{sweep_dir}','{short_sweep[0]}']",
+            f"sweep_report.out={out}",
+            f"hydra.run.dir={tmp_path / 'hydra'}",
+        ],
         capture_output=True,
         text=True,
         timeout=300,
@@ -130,6 +139,14 @@ def test_multirun_points_and_report(tmp_path, short_sweep):
 
 
 def test_report_of_nothing_is_a_clean_error(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "jaxpallet.sweep", "report", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    args = [
+        sys.executable,
+        "-m",
+        "jaxpallet",
+        "experiment=sweep_report",
+        f"sweep_report.paths=['{tmp_path}']",
+        f"hydra.run.dir={tmp_path / 'h'}",
+    ]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [f"error: no sweep.jsonl under {tmp_path}"]

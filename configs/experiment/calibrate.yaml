@@ -1,6 +1,6 @@
 # @package _global_
 # Fit the parameters the paper leaves out to its 3-4-5 figures (MODEL.md §6):
-#   python -m jaxpallet experiment=calibrate      (or python -m jaxpallet.calibrate)
+#   python -m jaxpallet experiment=calibrate      (or make calibrate)
 job: calibrate
 calibrate:
   samples: 1000          # midpoint cells for the 3-4-5 energies

@@ -4,18 +4,13 @@
 #   python -m jaxpallet -m experiment=sweep_point 'trajectory.M=range(3,601)'
 #   python -m jaxpallet -m experiment=sweep_point 'trajectory.M=range(3,601)' search=hybrid
 # then gather the records:
-#   python -m jaxpallet.sweep report multirun/sweep_point/ga_paper/<date_time>
+#   python -m jaxpallet experiment=sweep_report 'sweep_report.paths=[multirun/sweep_point/ga_paper/<date_time>]'
 defaults:
   - override /search: ga_paper
+  - override /sweep: cold
   - override /hydra/launcher: joblib
 
 job: sweep_point
-sweep:
-  warm_start: false
-  buckets: [8, 16, 32, 64, 128, 192, 256, 320, 400, 500, 600]
-  samples_per_harmonic: 4
-  min_samples: 500
-  report_samples: 4800
 
 hydra:
   launcher:

@@ -1,21 +1,15 @@
 # @package _global_
 # The per-order multirun on a SLURM cluster with Hydra's submitit launcher: one job per
-# order, cold-started (as experiment=sweep_point, but on a cluster). Configured and
-# documented, not tested here (no cluster). Needs the extra:
+# order, cold-started (as experiment=sweep_point, but on a cluster). Needs the extra:
 #   pip install -e '.[slurm]'
 #   python -m jaxpallet -m experiment=sweep_slurm 'trajectory.M=range(3,601)' \
 #       hydra.launcher.partition=<your partition>
 defaults:
   - override /search: ga_paper
+  - override /sweep: cold
   - override /hydra/launcher: submitit_slurm
 
 job: sweep_point
-sweep:
-  warm_start: false
-  buckets: [8, 16, 32, 64, 128, 192, 256, 320, 400, 500, 600]
-  samples_per_harmonic: 4
-  min_samples: 500
-  report_samples: 4800
 
 hydra:
   launcher:

@@ -17,8 +17,8 @@ import numpy as np
 from common import machine
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
-from jaxpallet.search import SearchSpec, run_search
+from jaxpallet.search import problem as ev
+from jaxpallet.search.evolution import SearchSpec, run_search
 
 
 def main() -> None:

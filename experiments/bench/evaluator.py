@@ -16,7 +16,7 @@ import numpy as np
 from common import block, machine, median_time
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
+from jaxpallet.search import problem as ev
 
 
 def main() -> None:

@@ -40,13 +40,17 @@ import numpy as np
 from common import block, machine, median_time
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
-from jaxpallet import reference_numpy as RN
-from jaxpallet import sweep as SW
-from jaxpallet.app import compose_config
-from jaxpallet.optimize import load_preset
-from jaxpallet.refine import RefineSpec
-from jaxpallet.search import SearchSpec, run_method, run_search
+from jaxpallet.cli import compose_config
+from jaxpallet.io.configs import load_preset
+from jaxpallet.io.records import SweepStore
+from jaxpallet.reference import numpy_model as RN
+from jaxpallet.report.sweep import summarise
+from jaxpallet.search import problem as ev
+from jaxpallet.search.evolution import SearchSpec, run_search
+from jaxpallet.search.layout import make_layout
+from jaxpallet.search.method import run_method
+from jaxpallet.search.refine import RefineSpec
+from jaxpallet.spec import from_config
 
 ROWS: list[tuple[str, str, str, str]] = []
 BUDGET = 10_000
@@ -69,7 +73,7 @@ def throughput(robot, task, repeats: int, quick: bool) -> None:
         for P in (50, 1000):
             pop = np.random.default_rng(0).normal(scale=0.02, size=(P, problem.dim))
             pop_j = jnp.asarray(pop)
-            whole = dataclasses.replace(problem, layout=ev.make_layout(1, chunk_size=None))
+            whole = dataclasses.replace(problem, layout=make_layout(1, chunk_size=None))
             t_whole, _ = median_time(lambda: block(ev.population_energy(whole, pop_j)), repeats)
             t_batched, _ = median_time(lambda: block(ev.population_energy(problem, pop_j)), repeats)  # auto chunks
             k = min(P, 10 if M == 600 else 25)
@@ -104,7 +108,7 @@ def throughput(robot, task, repeats: int, quick: bool) -> None:
 
 
 def compile_vs_run(robot, task, sweep_records: Path | None) -> None:
-    spec = dataclasses.replace(SearchSpec.from_config(load_preset("search", "ga_paper")), progress_every=0)
+    spec = dataclasses.replace(from_config(SearchSpec, load_preset("search", "ga_paper"), "search"), progress_every=0)
     for M in (8, 600):
         problem = ev.make_problem(robot, task, M)
         z0 = ev.poly345_start(robot, task, problem)
@@ -117,13 +121,13 @@ def compile_vs_run(robot, task, sweep_records: Path | None) -> None:
             f"compiling {100 * share:.0f}%",
         )
     if sweep_records is not None and sweep_records.exists():
-        recs = list(SW.SweepStore(sweep_records).load(repair=False).values())
-        s = SW.summarise(recs, recs[0].get("energy_345") or float("nan"))
+        recs = list(SweepStore(sweep_records).load(repair=False).values())
+        s = summarise(recs, recs[0].get("energy_345") or float("nan"))
         label = f"sweep M = {s['first']}..{s['last']} ({recs[0]['search']}, {sweep_records})"
     else:
         import tempfile
 
-        from jaxpallet.app import run
+        from jaxpallet.cli import run
 
         out = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
         cfg = compose_config(
@@ -145,13 +149,16 @@ def compile_vs_run(robot, task, sweep_records: Path | None) -> None:
 
 def jaxpallet_specs() -> dict[str, SearchSpec]:
     """jaxpallet's searches at the 10 000-evaluation budget."""
-    ga = dataclasses.replace(SearchSpec.from_config(load_preset("search", "ga_paper")), progress_every=0)  # 50 x 201
+    ga = dataclasses.replace(from_config(SearchSpec, load_preset("search", "ga_paper"), "search"), progress_every=0)  # 50 x 201
     cma = dataclasses.replace(
-        SearchSpec.from_config(load_preset("search", "cma")), max_generations=BUDGET // 50 - 1, stall_generations=BUDGET, progress_every=0
+        from_config(SearchSpec, load_preset("search", "cma"), "search"),
+        max_generations=BUDGET // 50 - 1,
+        stall_generations=BUDGET,
+        progress_every=0,
     )
     refine = RefineSpec(sign_widths=(1.0, 0.25), abs_widths=(1.0, 0.25), iterations=600)
     hybrid = dataclasses.replace(cma, name="hybrid", max_generations=BUDGET // 100 - 1, refine=refine)  # ~5 000 + L-BFGS
-    gradient = SearchSpec.from_config(load_preset("search", "gradient"))  # at most 4 x 300 L-BFGS steps
+    gradient = from_config(SearchSpec, load_preset("search", "gradient"), "search")  # at most 4 x 300 L-BFGS steps
     return {"jaxpallet ga_paper": ga, "jaxpallet CMA-ES": cma, "jaxpallet hybrid": hybrid, "jaxpallet gradient": gradient}
 
 
@@ -256,12 +263,13 @@ MEMORY_SCRIPT = r"""
 import json, resource, sys
 import jax, jax.numpy as jnp, numpy as np
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
+from jaxpallet.search import problem as ev
+from jaxpallet.search.layout import make_layout
 chunk = None if sys.argv[1] == "none" else sys.argv[1]
 robot, task = jp.load_robot(), jp.load_task("paper")
-problem = ev.make_problem(robot, task, 600, layout=ev.make_layout(1, chunk_size=chunk))
+problem = ev.make_problem(robot, task, 600, layout=make_layout(1, chunk_size=chunk))
 pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.02, size=(1000, problem.dim)))
-compiled = jax.jit(ev.population_fitness).lower(problem, pop).compile()
+compiled = ev.population_energy.lower(problem, pop).compile()
 stats = compiled.memory_analysis()
 f, _ = compiled(problem, pop)
 f.block_until_ready()

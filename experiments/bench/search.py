@@ -15,9 +15,10 @@ import numpy as np
 from common import machine
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
-from jaxpallet.optimize import load_preset
-from jaxpallet.search import SearchSpec, run_search
+from jaxpallet.io.configs import load_preset
+from jaxpallet.search import problem as ev
+from jaxpallet.search.evolution import SearchSpec, run_search
+from jaxpallet.spec import from_config
 
 
 def main() -> None:
@@ -31,7 +32,7 @@ def main() -> None:
     print("|---|---:|---:|---:|---:|---:|---|")
     for item in args.runs:
         preset, M = item.split(":")
-        spec = dataclasses.replace(SearchSpec.from_config(load_preset("search", preset)), progress_every=0)
+        spec = dataclasses.replace(from_config(SearchSpec, load_preset("search", preset), "search"), progress_every=0)
         problem = ev.make_problem(robot, task, int(M))
         z0 = ev.poly345_start(robot, task, problem)
         energies, runs, evals, compile_s = [], [], [], 0.0

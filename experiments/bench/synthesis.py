@@ -17,8 +17,8 @@ import numpy as np
 from common import block, machine, median_time
 
 import jaxpallet as jp
-from jaxpallet import evaluator as ev
-from jaxpallet import fourier as F
+from jaxpallet.motion import synthesis as F
+from jaxpallet.search import problem as ev
 
 
 def main() -> None:

@@ -27,9 +27,9 @@ import jax.numpy as jnp
 import numpy as np
 
 import jaxpallet as jp
-from jaxpallet.identify import friction_curve
-from jaxpallet.measured import write_columns
-from jaxpallet.validate import model_signals
+from jaxpallet.fit.identify import friction_curve
+from jaxpallet.fit.validate import model_signals
+from jaxpallet.io.measured import write_columns
 
 FRICTION_NOISE_ABS, FRICTION_NOISE_REL = 0.002, 0.01
 VALIDATION_NOISE, VALIDATION_RIPPLE, RIPPLE_HZ, RATE_HZ = 0.02, 0.03, 25.0, 100.0

@@ -1,0 +1,13 @@
+# The sweep over M (experiment=sweep_m, sweep_point, sweep_slurm): the orders, the grids,
+# and a plain chain (every order runs the configured search, warm-started from the last).
+start: 3
+stop: 600
+step: 1
+warm_start: true             # start M from the optimum of the previous order (exact embedding)
+buckets: [8, 16, 32, 64, 128, 192, 256, 320, 400, 500, 600]   # one compiled program each
+evolution_max_order: null    # the search's evolutionary stage up to here; above, refinement only (null: everywhere)
+evolution_restarts: 1        # seeds of the evolutionary stage per order (best kept)
+warm_refine: null            # the refinement of warm-started orders (null: the search's own)
+samples_per_harmonic: 4      # optimisation grid: max(min_samples, 4 x bucket)
+min_samples: 500
+report_samples: 4800         # one report grid for every order (8 per half-period at M = 600)

@@ -1,0 +1,1 @@
+"""Fitting the model to data: least squares, calibration, friction identification, validation."""

@@ -1,0 +1,90 @@
+"""The sweep jobs: ``sweep`` (every order in one process), ``sweep_point`` (one order, for
+Hydra multiruns) and ``sweep_report`` (gather records into one table and Figure 18)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+from jaxpallet.errors import ConfigError
+from jaxpallet.io.records import SweepStore
+from jaxpallet.jobs.common import Setup, layout_from_config, load_setup, output_directory, say
+from jaxpallet.model.baseline import poly345_baseline
+from jaxpallet.motion.fourier import ORDER
+from jaxpallet.plan.runs import check_seed
+from jaxpallet.plan.sweep import RESULTS_FILE, SweepSpec, run_chain, sweep_fingerprint, sweep_order
+from jaxpallet.report import sweep as report
+from jaxpallet.search.evolution import SearchSpec
+from jaxpallet.spec import check_value, from_config, plain
+
+
+def _specs(cfg: Any, order: int | None = None) -> tuple[Setup, SearchSpec, SweepSpec, int]:
+    """Setup, search, sweep and seed of a sweep config; ``order`` makes the sweep that one
+    order, cold-started (a multirun point)."""
+    setup = load_setup(cfg)
+    search = from_config(SearchSpec, cfg.search, "search")
+    sweep_cfg = dict(plain(cfg.get("sweep", {})))
+    if order is not None:
+        sweep_cfg.update(start=order, stop=order, step=1, warm_start=False)
+    sweep = from_config(SweepSpec, sweep_cfg, "sweep")
+    return setup, search, sweep, check_seed(cfg.get("seed", 0))
+
+
+def run(cfg: Any) -> dict[str, Any]:
+    """The ``sweep`` job: every order of the range in one process, resumable."""
+    setup, search, sweep, seed = _specs(cfg)
+    robot, task = setup.robot, setup.task
+    out = output_directory(cfg)
+    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed))
+    e345 = poly345_baseline(robot, task, sweep.common_samples).total
+    records = run_chain(robot, task, search, sweep, seed, store, e345, layout=layout_from_config(cfg), say=say)
+    summary = report.summarise(records, e345)
+    report.write_report(out, {report.series_name(records[0]): records}, e345)
+    say(report.summary_text(summary))
+    return summary
+
+
+def run_point(cfg: Any) -> dict[str, Any]:
+    """The ``sweep_point`` job: one order (``trajectory.M``), cold start, one record.
+
+    For Hydra multiruns: ``-m experiment=sweep_point 'trajectory.M=range(3,601)'``.
+    """
+    M = check_value("trajectory.M", cfg.trajectory.get("M"), ORDER)
+    setup, search, sweep, seed = _specs(cfg, order=M)
+    robot, task = setup.robot, setup.task
+    out = output_directory(cfg)
+    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed))
+    done = store.load()
+    if M in done:
+        say(f"M = {M}: already in {store.path}")
+        return done[M]
+    record = sweep_order(robot, task, search, sweep, M, seed, None, label=f"M = {M}", layout=layout_from_config(cfg))
+    record.update(fingerprint=store.fingerprint, energy_345=poly345_baseline(robot, task, sweep.common_samples).total)
+    store.append(record)
+    say(f"M = {M}: E = {record['energy']['sum']['total']:.3f} J, {record['time']['wall_s']:.1f} s -> {store.path}")
+    return record
+
+
+def run_report(cfg: Any) -> dict[str, Any]:
+    """The ``sweep_report`` job: gather ``sweep_report.paths`` (sweep folders, multirun
+    folders or sweep.jsonl files) into one table and Figure 18, written to
+    ``sweep_report.out`` (default: the first path's folder)."""
+    rcfg = plain(cfg.get("sweep_report") or {})
+    paths = rcfg.get("paths") or []
+    if isinstance(paths, str):
+        paths = [paths]
+    if not paths:
+        raise ConfigError("sweep_report.paths is empty: give sweep folders, multirun folders or sweep.jsonl files")
+    paths = [Path(str(p)) for p in paths]
+    series = report.gather(paths)
+    out = Path(str(rcfg["out"])) if rcfg.get("out") else (paths[0] if paths[0].is_dir() else paths[0].parent)
+    e345 = next(iter(series.values()))[0].get("energy_345")
+    report.write_report(out, series, e345)
+    say(report.table(series))
+    summaries = {}
+    for name, recs in series.items():
+        summaries[name] = report.summarise(recs, e345)
+        say(f"{name}:{report.summary_text(summaries[name])}")
+    print(f"wrote {out / 'figure18.png'}, {out / 'sweep_table.md'}, {out / 'sweep_table.csv'}", file=sys.stderr)
+    return summaries

@@ -1,0 +1,133 @@
+"""Joint friction through the gear reducers (Stribeck law, eq 10, 19, 22-27, 29, 35, 36).
+
+Each shaft of a reducer has the same Stribeck law (eq 23):
+``f(ω) = (Mfc + (Mfs − Mfc) exp(−(ω/ωs)²)) sgn(ω) + σ ω``, ω that shaft's speed.
+Referred to the motor shaft, a joint's friction is the signed sum over its shafts,
+each divided by the ratio between the motor and that shaft:
+
+- shoulder, elbow (one stage n, eq 29/35): ``τ_f = f(n θ̇) + f(θ̇)/n``;
+- waist (stages n11, n12, eq 26-27 as printed):
+  ``τ_f = f(n11 n12 θ̇) + (−f(n12 θ̇) + f(θ̇)/n12)/n11``.
+
+The per-shaft signs are ``robot.drive.stage_signs`` (the printed waist minus by default).
+The joint-side friction torque is ``F_S = τ_f · n`` with the joint ratio of Table 7 (eq 36).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from jaxpallet.model.robot import Robot
+
+REST_SPEED = 1e-9
+"""A joint whose speed never exceeds this (rad/s, joint side) during a motion holds still:
+its friction is that of rest, 0. A joint that holds still in a Fourier motion has speeds
+of rounding size (1e-16 to 1e-11 rad/s), and sgn of those would switch its full static
+friction on; any real motion of a joint reaches far higher speeds."""
+
+
+def sign(x: jax.Array, width: jax.Array | float | None = None) -> jax.Array:
+    """sgn(x), or ``tanh(x / width)`` when a smoothing width (same unit as x) is given."""
+    if width is None:
+        return jnp.sign(x)
+    return jnp.tanh(x / width)
+
+
+def stribeck(
+    omega: jax.Array,
+    coulomb: jax.Array,
+    static: jax.Array,
+    stribeck_velocity: jax.Array,
+    viscous: jax.Array,
+    width: jax.Array | float | None = None,
+) -> jax.Array:
+    """Stribeck friction torque on a shaft turning at ``omega`` rad/s (eq 10), N·m.
+
+    ``static`` (Mfs) is the level at ω → 0, ``coulomb`` (Mfc) the level at speed; the
+    paper's labels are swapped (MODEL.md §3). ``width`` smooths sgn (rad/s).
+    """
+    level = coulomb + (static - coulomb) * jnp.exp(-jnp.square(omega / stribeck_velocity))
+    return level * sign(omega, width) + viscous * omega
+
+
+def shafts(stages: jax.Array) -> list[tuple[jax.Array, jax.Array]]:
+    """(speed ratio, referral factor) of each shaft of a reducer, motor shaft first.
+
+    For stages (n1, …, nk) from the motor side: shaft i turns at n_{i+1}·…·nk times the
+    joint speed, and its torque reaches the motor divided by n1·…·ni.
+    """
+    k = stages.shape[0]
+    out = []
+    for i in range(k + 1):
+        speed = jnp.prod(stages[i:]) if i < k else jnp.ones((), stages.dtype)
+        referral = 1.0 / jnp.prod(stages[:i]) if i > 0 else jnp.ones((), stages.dtype)
+        out.append((speed, referral))
+    return out
+
+
+def reducer_friction(
+    stages: jax.Array,
+    signs: jax.Array,
+    params: tuple[jax.Array, jax.Array, jax.Array, jax.Array],
+    joint_speed: jax.Array,
+    width: jax.Array | float | None = None,
+) -> jax.Array:
+    """Friction of one joint's reducer referred to its motor shaft: Σ_i s_i f(ω_i) / G_i.
+
+    Args:
+      stages: (k,) stage ratios from the motor side; signs: (k + 1,) one per shaft.
+      params: (Mfc, Mfs, ωs, σ) of eq 23, shared by every shaft.
+      joint_speed: θ̇, rad/s (any shape).
+      width: optional sgn smoothing width on the motor shaft, rad/s (the lower shafts
+        use it scaled by their speed ratio, so the smoothing is one shape per joint).
+    """
+    parts = shafts(stages)
+    top_speed = parts[0][0]
+    total = jnp.zeros_like(joint_speed)
+    for i, (speed, referral) in enumerate(parts):
+        w = None if width is None else width * speed / top_speed
+        total = total + signs[i] * referral * stribeck(speed * joint_speed, *params, w)
+    return total
+
+
+def motor_side_friction(robot: Robot, qd: jax.Array, width: jax.Array | float | None = None) -> jax.Array:
+    """Total friction torque τ_f of each joint referred to its motor shaft, N·m.
+
+    Args:
+      qd: (3,) joint speeds θ̇1..θ̇3, rad/s.
+      width: optional sgn smoothing width on the motor shaft, rad/s.
+
+    Returns:
+      (3,) τ_f (eq 26-27, 29, 35).
+    """
+    fr, dr = robot.friction, robot.drive
+    return jnp.stack(
+        [
+            reducer_friction(
+                dr.stages[j],
+                dr.stage_signs[j],
+                (fr.coulomb[j], fr.static[j], fr.stribeck_velocity[j], fr.viscous[j]),
+                qd[j],
+                width,
+            )
+            for j in range(3)
+        ]
+    )
+
+
+def joint_friction(robot: Robot, qd: jax.Array, width: jax.Array | float | None = None, moving: jax.Array | None = None) -> jax.Array:
+    """Joint-side friction torque F_S = τ_f · n (eq 36), (3,) N·m.
+
+    ``moving`` (3,) bool, if given, says which joints move at all during the motion (see
+    :data:`REST_SPEED`); a joint that holds still has no friction (exact model; the
+    smoothed one, with ``width``, gives it none by itself).
+    """
+    if moving is not None and width is None:  # tanh(ω/w) of a rounding-size ω is 0 anyway
+        qd = jnp.where(moving, qd, 0.0)  # sgn(0) = 0: no friction at rest
+    return motor_side_friction(robot, qd, width) * robot.drive.gear_ratio
+
+
+def moving_joints(qd: jax.Array) -> jax.Array:
+    """(3,) bool: which joints of a sampled motion (qd of shape (N, 3)) move at all."""
+    return jnp.max(jnp.abs(qd), axis=0) > REST_SPEED

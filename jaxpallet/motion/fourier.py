@@ -1,0 +1,236 @@
+"""The constrained Fourier-series motion law (eq 60-79, MODEL.md §7).
+
+Per joint, θ(t) = a0 + Σ_{n=1..M} (a_n cos nω0t + b_n sin nω0t), ω0 = π/T. Rest to rest
+means six linear constraints per joint (eq 62-63, 74): θ, θ̇, θ̈ at t = 0 and t = T. With
+sin nω0t = 0 and cos nω0t = (−1)^n at both ends they read
+
+    a0 + Σ a_n = θ0,     a0 + Σ (−1)^n a_n = θf,      (position)
+    Σ n b_n = 0,         Σ (−1)^n n b_n = 0,          (velocity)
+    Σ n² a_n = 0,        Σ (−1)^n n² a_n = 0,         (acceleration)
+
+leaving 2M + 1 − 6 = 2M − 5 free values per joint (M ≥ 3).
+
+Null-space parameterisation with per-harmonic scaling. Harmonic n's share of θ̈ grows
+like n², so the coefficients are scaled, c = S c̃ with S = diag(1, n^−p, n^−p) (p = 2 by
+default), before the null space is taken. With the QR factorisation (A S)ᵀ = Q R,
+
+    c̃ = c̃_p(θ0, θf) + Q [0₆; z],       c̃_p = Q₆ R^−ᵀ b   (the minimum-norm solution)
+
+so every decision vector z ∈ R^(2M−5) gives a motion that meets all six constraints
+exactly, and Q's columns are orthonormal (a well-conditioned search space). Q is kept as
+its six Householder reflectors, so applying it costs O(M), not O(M²).
+
+Coefficients are stored interleaved, [a0, a1, b1, a2, b2, …], so the family of order M
+sits inside a larger *bucket* M_b ≥ M as a zero-padded prefix: one compiled program serves
+every M in a bucket, and the optimum for M − 1 embeds exactly in M's decision space
+(:func:`embed`).
+
+Synthesis of q, q̇, q̈ and jerk from the coefficients is :mod:`jaxpallet.motion.synthesis`.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxpallet._pytree import pytree_dataclass
+from jaxpallet.errors import ConfigError
+from jaxpallet.motion.grid import DEFAULT_SAMPLES
+from jaxpallet.spec import Whole, check_value, field
+
+N_CONSTRAINTS = 6
+ORDER = Whole(min=3)
+"""The rule for a truncation order M: six constraints need 2M + 1 > 6 coefficients."""
+
+
+def n_free(M: int) -> int:
+    """Free values per joint for order M: 2M − 5."""
+    return 2 * M - 5
+
+
+def samples_for_order(M: int, base: int = DEFAULT_SAMPLES, per_harmonic: int = 8) -> int:
+    """Midpoint cells for order M: at least ``per_harmonic`` per half-period of the
+    highest harmonic, never fewer than ``base``."""
+    return max(base, per_harmonic * M)
+
+
+def bucket_order(M: int, buckets: tuple[int, ...] | None = None) -> int:
+    """The bucket for M: the smallest listed order ≥ M (M itself when ``buckets`` is None)."""
+    if buckets is None:
+        return M
+    for b in sorted(buckets):
+        if b >= M:
+            return b
+    raise ConfigError(f"trajectory.M = {M} exceeds the largest bucket {max(buckets)}")
+
+
+def _positions(Mb: int) -> tuple[np.ndarray, np.ndarray]:
+    """Harmonic number and cos/sin flag of each interleaved position, length 2 Mb + 1."""
+    harmonic = np.concatenate([[0], np.repeat(np.arange(1, Mb + 1), 2)]).astype(float)
+    is_cos = np.concatenate([[True], np.tile([True, False], Mb)])
+    return harmonic, is_cos
+
+
+def constraint_matrix(M: int, scale_power: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
+    """A S (6, 2M + 1) in interleaved order, rows made dimensionless, and S's diagonal."""
+    harmonic, is_cos = _positions(M)
+    sgn = (-1.0) ** harmonic
+    a, b = is_cos.astype(float), (~is_cos).astype(float)
+    A = np.stack(
+        [
+            a,  # θ(0)
+            a * sgn,  # θ(T)
+            b * harmonic,  # θ̇(0) / ω0
+            b * harmonic * sgn,  # θ̇(T) / ω0
+            -a * harmonic**2,  # θ̈(0) / ω0²
+            -a * harmonic**2 * sgn,  # θ̈(T) / ω0²
+        ]
+    )
+    scale = np.where(harmonic > 0, np.maximum(harmonic, 1.0) ** (-scale_power), 1.0)
+    return A * scale[None, :], scale
+
+
+def _householder_qr(X: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Householder QR of X (L, k): reflectors v (k, L) with v[j, j] = 1, τ (k,), R (k, k)."""
+    X = X.astype(float).copy()
+    L, k = X.shape
+    V, tau = np.zeros((k, L)), np.zeros(k)
+    for j in range(k):
+        x = X[j:, j]
+        alpha = -np.copysign(np.linalg.norm(x), x[0])
+        v = x.copy()
+        v[0] -= alpha
+        v /= v[0]
+        t = 2.0 / (v @ v)
+        X[j:, :] -= t * np.outer(v, v @ X[j:, :])
+        V[j, j:], tau[j] = v, t
+    return V, tau, np.triu(X[:k, :k])
+
+
+def along_last(v: jax.Array, like: jax.Array) -> jax.Array:
+    """v (n,) shaped to broadcast along the last axis of ``like`` (no implicit rank promotion)."""
+    return jnp.reshape(v, (1,) * (like.ndim - v.ndim) + v.shape)
+
+
+def _apply_q(V: jax.Array, tau: jax.Array, x: jax.Array) -> jax.Array:
+    """Q x for Q = H0 H1 … H5, x (..., L)."""
+    for j in reversed(range(V.shape[0])):
+        x = x - tau[j] * (x @ V[j])[..., None] * along_last(V[j], x)
+    return x
+
+
+def _apply_qt(V: jax.Array, tau: jax.Array, x: jax.Array) -> jax.Array:
+    """Qᵀ x, x (..., L)."""
+    for j in range(V.shape[0]):
+        x = x - tau[j] * (x @ V[j])[..., None] * along_last(V[j], x)
+    return x
+
+
+@pytree_dataclass
+class FourierFamily:
+    """The rest-to-rest Fourier family of order M inside a bucket of order M_b.
+
+    Leaves (all float64, shapes from M_b, so one compilation serves a whole bucket):
+      reflectors (6, L), tau (6,): Q as Householder reflectors, L = 2 M_b + 1;
+      particular (2, L): c̃_p = particular[0] θ0 + particular[1] θf;
+      scale (L,): S; harmonic (L,): n per position; is_cos (L,): 1 for a_n, 0 for b_n;
+      free_mask (K,): 1 for the 2M − 5 free values in use, K = 2 M_b − 5;
+      order (): M; duration (): T.
+    """
+
+    reflectors: jax.Array
+    tau: jax.Array
+    particular: jax.Array
+    scale: jax.Array
+    harmonic: jax.Array
+    is_cos: jax.Array
+    free_mask: jax.Array
+    order: jax.Array
+    duration: jax.Array
+    bucket: int = field(static=True, default=0)
+    scale_power: float = field(static=True, default=2.0)
+
+    @property
+    def omega0(self) -> jax.Array:
+        """ω0 = π / T, rad/s."""
+        return jnp.pi / self.duration
+
+    @property
+    def dim_per_joint(self) -> int:
+        """Decision values per joint in the bucket, 2 M_b − 5."""
+        return n_free(self.bucket)
+
+
+def make_family(M: int, duration: float, bucket: int | None = None, scale_power: float = 2.0) -> FourierFamily:
+    """Build the family of order ``M`` (≥ 3) for duration T, padded to ``bucket`` ≥ M."""
+    M = check_value("trajectory.M", M, ORDER)
+    Mb = M if bucket is None else int(bucket)
+    if Mb < M:
+        raise ConfigError(f"bucket {Mb} is smaller than trajectory.M = {M}")
+    if not np.isfinite(duration) or duration <= 0:
+        raise ConfigError(f"task.duration = {duration} s must be > 0")
+    AS, _scale = constraint_matrix(M, scale_power)
+    V, tau, R = _householder_qr(AS.T)
+    L, Lb = 2 * M + 1, 2 * Mb + 1
+    # Minimum-norm particular solutions for unit θ0 and unit θf: c̃ = Q₆ R^-ᵀ b.
+    y = np.linalg.solve(R.T, np.eye(N_CONSTRAINTS)[:, :2])  # (6, 2)
+    Q6 = np.eye(L)[:N_CONSTRAINTS]  # rows Q e_j, j < 6, by the reflectors (NumPy: setup code)
+    for j in reversed(range(N_CONSTRAINTS)):
+        Q6 = Q6 - tau[j] * np.outer(Q6 @ V[j], V[j])
+    particular = y.T @ Q6
+    pad = lambda a: np.concatenate([a, np.zeros((*a.shape[:-1], Lb - L))], axis=-1)
+    harmonic, is_cos = _positions(Mb)
+    _, scale_b = constraint_matrix(Mb, scale_power)
+    return FourierFamily(
+        reflectors=jnp.asarray(pad(V)),
+        tau=jnp.asarray(tau),
+        particular=jnp.asarray(pad(particular)),
+        scale=jnp.asarray(scale_b),
+        harmonic=jnp.asarray(harmonic),
+        is_cos=jnp.asarray(is_cos.astype(float)),
+        free_mask=jnp.asarray((np.arange(n_free(Mb)) < n_free(M)).astype(float)),
+        order=jnp.asarray(float(M)),
+        duration=jnp.asarray(float(duration)),
+        bucket=Mb,
+        scale_power=float(scale_power),
+    )
+
+
+def scaled_coefficients(family: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
+    """c̃ = c̃_p + Q [0; z]: (J, L) scaled coefficients from z (J, K) and θ0, θf (J,)."""
+    z = z * along_last(family.free_mask, z)
+    x = jnp.concatenate([jnp.zeros((*z.shape[:-1], N_CONSTRAINTS), z.dtype), z], axis=-1)
+    x = _apply_q(family.reflectors, family.tau, x)
+    return _particular_added(family, x, q0, qf, 1.0)
+
+
+def _particular_added(family: FourierFamily, x: jax.Array, q0: jax.Array, qf: jax.Array, sign: float) -> jax.Array:
+    """x ± c̃_p(θ0, θf), x (J, L), θ0 and θf (J,)."""
+    p0, pf = along_last(family.particular[0], x), along_last(family.particular[1], x)
+    return x + sign * (q0[..., None] * p0 + qf[..., None] * pf)
+
+
+def coefficients(family: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
+    """Physical coefficients c = S c̃, (J, L) interleaved [a0, a1, b1, a2, b2, …]."""
+    ct = scaled_coefficients(family, z, q0, qf)
+    return ct * along_last(family.scale, ct)
+
+
+def decision_from_coefficients(family: FourierFamily, c: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
+    """The z (J, K) whose motion has coefficients c (J, L), if c meets the constraints.
+
+    Exact for any c in the family (e.g. a lower order's optimum padded with zeros): c̃ − c̃_p
+    lies in the null space, whose orthonormal basis is Q's last columns.
+    """
+    ct = _particular_added(family, c / along_last(family.scale, c), q0, qf, -1.0)
+    z = _apply_qt(family.reflectors, family.tau, ct)[..., N_CONSTRAINTS:]
+    return z * along_last(family.free_mask, z)
+
+
+def embed(small: FourierFamily, large: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
+    """Carry z from a family of lower order into a larger one: the same motion, exactly."""
+    c = coefficients(small, z, q0, qf)
+    Lb = large.scale.shape[0]
+    c = c[..., :Lb] if c.shape[-1] >= Lb else jnp.concatenate([c, jnp.zeros((*c.shape[:-1], Lb - c.shape[-1]))], axis=-1)
+    return decision_from_coefficients(large, c, q0, qf)

@@ -1,0 +1,132 @@
+"""Synthesis of q, q̇, q̈ and jerk from Fourier coefficients (eq 64-79), exact and analytic.
+
+On a time grid, either a matrix product with the basis functions (``"matmul"``, O(N M))
+or one complex FFT of length 2N (``"fft"``, O(N log N), midpoint grids only); ``"auto"``
+picks by M (see experiments/bench/synthesis.py). At arbitrary times,
+:func:`evaluate_at`. The wrist, which the energy model does not carry, follows the 3-4-5
+law beside the three Fourier joints (:func:`with_wrist`).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from jaxpallet._pytree import pytree_dataclass
+from jaxpallet.errors import ConfigError
+from jaxpallet.motion.fourier import FourierFamily, along_last, coefficients
+from jaxpallet.motion.grid import TimeGrid
+from jaxpallet.motion.polynomial import poly345
+from jaxpallet.motion.sampled import Motion
+
+FFT_ABOVE_M = 800
+"""``synthesis="auto"`` uses the FFT above this order and the matrix product at or below
+it. Measured by experiments/bench/synthesis.py (population 50, 2-core CPU): the matrix
+product is faster at every order up to 600 (121.6 against 137.7 ms per population energy
+at M = 600), the FFT from about M = 1000 (231.9 against 273.5 ms; 384.8 against 641.3 ms
+at M = 1600)."""
+SYNTHESES = ("auto", "matmul", "fft")
+
+
+def _derivative_coefficients(family: FourierFamily, c: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """c (…, L) → (cos-series, sin-series) coefficients (…, 4, Mb+1) of q, q̇, q̈, jerk.
+
+    Index n of each series is harmonic n (n = 0 only in the cos series).
+    """
+    w = family.omega0
+    a = jnp.concatenate([c[..., :1], c[..., 1::2]], axis=-1)  # a0..aM
+    b = jnp.concatenate([jnp.zeros_like(c[..., :1]), c[..., 2::2]], axis=-1)  # 0, b1..bM
+    nw = along_last(jnp.arange(a.shape[-1], dtype=c.dtype) * w, a)
+    # d/dt: a cos -> -nw a sin; b sin -> nw b cos.
+    cos_s = jnp.stack([a, nw * b, -(nw**2) * a, -(nw**3) * b], axis=-2)
+    sin_s = jnp.stack([b, -nw * a, -(nw**2) * b, nw**3 * a], axis=-2)
+    return cos_s, sin_s
+
+
+@pytree_dataclass
+class SynthesisBasis:
+    """Basis functions on a grid for the matrix-product synthesis: cos nω0t, sin nω0t,
+    each (N, Mb + 1). Empty (0, 0) arrays for the FFT synthesis."""
+
+    cos: jax.Array
+    sin: jax.Array
+
+
+def synthesis_basis(family: FourierFamily, grid: TimeGrid, method: str) -> SynthesisBasis:
+    """The basis for ``method`` on a grid (empty for the FFT)."""
+    if method == "fft":
+        return SynthesisBasis(cos=jnp.zeros((0, 0)), sin=jnp.zeros((0, 0)))
+    nt = jnp.outer(grid.t, jnp.arange(family.bucket + 1, dtype=grid.t.dtype)) * family.omega0
+    return SynthesisBasis(cos=jnp.cos(nt), sin=jnp.sin(nt))
+
+
+def resolve_synthesis(method: str, M: int) -> str:
+    """The synthesis method for order M: ``auto`` is the faster one measured here."""
+    if method == "auto":
+        return "fft" if M > FFT_ABOVE_M else "matmul"
+    if method not in SYNTHESES:
+        raise ConfigError(f"trajectory.synthesis = {method!r} must be auto, matmul or fft")
+    return method
+
+
+def _series_matmul(basis: SynthesisBasis, cos_s: jax.Array, sin_s: jax.Array) -> jax.Array:
+    return jnp.einsum("tn,...n->...t", basis.cos, cos_s) + jnp.einsum("tn,...n->...t", basis.sin, sin_s)
+
+
+def _series_fft(n_samples: int, cos_s: jax.Array, sin_s: jax.Array) -> jax.Array:
+    """Σ α_n cos(πn(k+½)/N) + Σ β_n sin(πn(k+½)/N) on the midpoint grid, by one FFT.
+
+    Both series are the real part of Σ (α_n − i β_n) e^{iπn(2k+1)/(2N)}
+    = Re[2N · IFFT_{2N}((α_n − i β_n) e^{iπn/(2N)})]_k, k < N: one complex inverse FFT of
+    length 2N per joint and derivative, O(N log N).
+    """
+    N, m1 = n_samples, cos_s.shape[-1]
+    if m1 > N:
+        raise ConfigError(f"FFT synthesis needs more samples ({N}) than harmonics ({m1 - 1})")
+    n = jnp.arange(m1, dtype=cos_s.dtype)
+    twiddle = along_last(jnp.exp(1j * jnp.pi * n / (2 * N)), cos_s)
+    x = jnp.zeros((*cos_s.shape[:-1], 2 * N), jnp.complex128).at[..., :m1].set((cos_s - 1j * sin_s) * twiddle)
+    return (2.0 * N) * jnp.fft.ifft(x, axis=-1)[..., :N].real
+
+
+def synthesize(
+    family: FourierFamily, basis: SynthesisBasis, c: jax.Array, n_samples: int, method: str
+) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+    """q, q̇, q̈, jerk on the grid from coefficients c (J, L): each (N, J).
+
+    ``method="fft"`` requires the midpoint grid of :meth:`TimeGrid.midpoint`.
+    """
+    cos_s, sin_s = _derivative_coefficients(family, c)  # (J, 4, Mb+1)
+    if method == "fft":
+        y = _series_fft(n_samples, cos_s, sin_s)
+    else:
+        y = _series_matmul(basis, cos_s, sin_s)
+    y = jnp.moveaxis(y, -1, 0)  # (N, J, 4)
+    return y[..., 0], y[..., 1], y[..., 2], y[..., 3]
+
+
+def evaluate_at(family: FourierFamily, c: jax.Array, t: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+    """q, q̇, q̈, jerk at arbitrary times t (n,) from coefficients c (J, L): each (n, J)."""
+    cos_s, sin_s = _derivative_coefficients(family, c)
+    nt = jnp.outer(t, jnp.arange(family.bucket + 1, dtype=c.dtype)) * family.omega0
+    y = _series_matmul(SynthesisBasis(cos=jnp.cos(nt), sin=jnp.sin(nt)), cos_s, sin_s)
+    y = jnp.moveaxis(y, -1, 0)
+    return y[..., 0], y[..., 1], y[..., 2], y[..., 3]
+
+
+def with_wrist(
+    joints: tuple[jax.Array, jax.Array, jax.Array, jax.Array], q0: jax.Array, qf: jax.Array, duration: jax.Array, t: jax.Array
+) -> Motion:
+    """The Motion (N, 4) of the three Fourier joints ``joints`` = (q, q̇, q̈, jerk), each
+    (N, 3), and the wrist on the 3-4-5 law from q0[3] to qf[3] (q0, qf of shape (4,))."""
+    q, qd, qdd, jerk = joints
+    return Motion(q=q, qd=qd, qdd=qdd, jerk=jerk).joined(poly345(q0[3:], qf[3:], duration, t))
+
+
+@jax.jit
+def boundary_error(family: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
+    """The largest violation of the six constraints, over joints: rad, rad/s, rad/s² mixed."""
+    c = coefficients(family, z, q0, qf)
+    q, qd, qdd, _ = evaluate_at(family, c, jnp.stack([jnp.zeros(()), family.duration]))
+    target = jnp.stack([q0, qf])
+    return jnp.max(jnp.abs(jnp.stack([q - target, qd, qdd])))

@@ -1,0 +1,1 @@
+"""Planning motions: run plans and their execution, the sweep over M."""

@@ -1,0 +1,147 @@
+"""The runs of an ``optimize`` job: each a motion law, its settings and its search.
+
+A *run* is a motion law (the 3-4-5 polynomial, or the Fourier law of order M found by a
+search) with a seed. ``cfg.runs`` lists them (``experiment=paper``); with ``runs: null``
+the job compares the 3-4-5 baseline with the configured ``trajectory`` and ``search``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from typing import Any
+
+from jaxpallet.errors import ConfigError
+from jaxpallet.io.configs import load_preset
+from jaxpallet.io.records import fingerprint
+from jaxpallet.motion import fourier as F
+from jaxpallet.motion.synthesis import SYNTHESES
+from jaxpallet.search.evolution import SearchSpec
+from jaxpallet.spec import Choice, Maybe, Real, Whole, check_value, field, from_config, plain
+
+LAWS = ("poly345", "fourier")
+SEED = Whole(min=0)
+"""The rule for a PRNG seed."""
+
+
+def check_seed(seed: Any, path: str = "seed") -> int:
+    """A seed from config, as a whole number >= 0 (``seed=abc`` is a one-line error)."""
+    return check_value(path, seed, SEED)
+
+
+@dataclasses.dataclass(frozen=True)
+class TrajectorySpec:
+    """A motion law's settings (``configs/trajectory/*.yaml``).
+
+    Attributes:
+      law: ``poly345`` or ``fourier``.
+      M: truncation order of the Fourier law (>= 3); unused by poly345.
+      samples: midpoint cells; None: 1000 for poly345, max(1000, 8 M) for Fourier.
+      synthesis: ``matmul``, ``fft`` or ``auto``.
+      scale_power: harmonic n scaled by n^-p before the null space is taken.
+    """
+
+    SETTING = "trajectory setting"
+
+    law: str = field(rule=Choice(LAWS))
+    M: int | None = field(None, rule=Maybe(F.ORDER))
+    samples: int | None = field(None, rule=Maybe(Whole(min=8)))
+    synthesis: str = field("auto", rule=Choice(SYNTHESES))
+    scale_power: float = field(2.0, rule=Real())
+
+    def check(self, prefix: str) -> None:
+        if self.law == "fourier" and self.M is None:
+            raise ConfigError(f"{prefix}.M is missing: the Fourier law needs a truncation order (>= 3)")
+
+
+@dataclasses.dataclass(frozen=True)
+class RunPlan:
+    """One run: a law, its settings, the search that finds it (None for 3-4-5), a seed."""
+
+    name: str
+    law: str
+    M: int | None
+    samples: int
+    synthesis: str
+    scale_power: float
+    search: SearchSpec | None
+    seed: int | None  # None for the 3-4-5 law: nothing random about it
+
+    def describe(self) -> dict[str, Any]:
+        """The plan as plain data (what its fingerprint hashes)."""
+        out = {k: v for k, v in dataclasses.asdict(self).items() if k != "search"}
+        out["search"] = None if self.search is None else dataclasses.asdict(self.search)
+        return out
+
+
+def _trajectory_settings(entry: Any) -> dict:
+    if entry is None:
+        raise ConfigError("a run needs a trajectory (poly345 or fourier)")
+    if isinstance(entry, str):
+        return load_preset("trajectory", entry)
+    entry = dict(entry)
+    law = entry.get("law")
+    if law not in LAWS:
+        raise ConfigError(f"trajectory.law = {law!r} must be one of {', '.join(LAWS)}")
+    return {**load_preset("trajectory", law), **entry}
+
+
+def _search_settings(entry: Any) -> dict | None:
+    if entry is None:
+        return None
+    if isinstance(entry, str):
+        return load_preset("search", entry)
+    entry = dict(entry)
+    preset = entry.pop("preset", None)
+    return {**(load_preset("search", preset) if preset else {}), **entry}
+
+
+def make_plan(name: str, trajectory: Mapping, search: Mapping | None, seed: Any) -> RunPlan:
+    """Check one run's settings and fix its sample count."""
+    traj = from_config(TrajectorySpec, trajectory, "trajectory")
+    if traj.law == "fourier" and search is None:
+        raise ConfigError(f"run {name!r}: a Fourier trajectory needs a search")
+    M = traj.M if traj.law == "fourier" else None
+    samples = traj.samples if traj.samples is not None else (F.samples_for_order(M) if M else 1000)
+    return RunPlan(
+        name=name,
+        law=traj.law,
+        M=M,
+        samples=samples,
+        synthesis=traj.synthesis,
+        scale_power=traj.scale_power,
+        search=None if traj.law == "poly345" else from_config(SearchSpec, search, "search"),
+        seed=None if traj.law == "poly345" else check_seed(seed),
+    )
+
+
+def plan_runs(cfg: Any) -> list[RunPlan]:
+    """The runs of an ``optimize`` job, in order (the baseline first when implied)."""
+    cfg = plain(cfg)
+    seed = cfg.get("seed", 0)
+    check_seed(seed)
+    if cfg.get("runs"):
+        plans = []
+        for i, entry in enumerate(cfg["runs"]):
+            if not isinstance(entry, Mapping) or "name" not in entry:
+                raise ConfigError(f"runs[{i}] needs a name and a trajectory")
+            traj = _trajectory_settings(entry.get("trajectory"))
+            plans.append(make_plan(str(entry["name"]), traj, _search_settings(entry.get("search")), entry.get("seed", seed)))
+        names = [p.name for p in plans]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"runs: names must be unique, got {names}")
+        return plans
+    traj = dict(cfg["trajectory"])
+    baseline = make_plan(str(cfg.get("baseline", "3-4-5")), load_preset("trajectory", "poly345"), None, seed)
+    if traj.get("law") == "poly345":
+        return [baseline]
+    search = dict(cfg["search"])
+    name = f"M0={traj.get('M')} {search.get('name', 'search')}"
+    return [baseline, make_plan(name, traj, search, seed)]
+
+
+def plan_fingerprint(plan: RunPlan, robot, task) -> str:
+    """A hash of everything that determines a run's result (its plan, the model, JAX's version)."""
+    import jax
+
+    return fingerprint({"plan": plan.describe(), "jax": jax.__version__}, (robot, task))

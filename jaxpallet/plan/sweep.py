@@ -1,0 +1,289 @@
+"""The sweep over the truncation order M (the paper's Figure 18): fast, monotone, resumable.
+
+Each order M ∈ {start, start + step, …, stop} is optimised in turn. With warm starts the
+optimum of the previous order embeds exactly into M's decision space
+(:func:`jaxpallet.motion.fourier.embed`) and is the start of M's search; since the family of M
+contains that of M − 1, the best energy can only fall with M, and the sweep makes sure
+the curve it reports does: every order's result is the better, on one common report grid,
+of its own search and the embedded previous optimum.
+
+Speed: orders are grouped in buckets (``sweep.buckets``); all orders of a bucket share one
+compiled search, refinement and report program (their arrays are padded to the bucket's
+size, the unused values masked), so 598 orders mean one compilation per bucket, not 598.
+The evolutionary stage runs only up to ``sweep.evolution_max_order`` (where its global
+exploration pays); above it a warm-started gradient refinement does the work.
+
+Robustness: each finished order is appended to ``<output>/sweep.jsonl`` as one line (its
+energies, jerk, constraint error, times, and its decision vector), written with a single
+``write`` and ``fsync``; a rerun into the same output folder skips the finished orders and
+continues the chain from the last one, so an interrupt loses at most the order in flight.
+A torn last line (a kill mid-write) is dropped on resume.
+
+The same per-order records come from a Hydra multirun, one process per order
+(``job=sweep_point``, see the README); ``job=sweep_report`` gathers any of them into one
+table and Figure 18 (:mod:`jaxpallet.report.sweep`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxpallet.errors import ConfigError
+from jaxpallet.io.records import SweepStore, fingerprint, pack, unpack
+from jaxpallet.model.robot import Robot
+from jaxpallet.model.task import Task
+from jaxpallet.motion import fourier as F
+from jaxpallet.motion.sampled import jerk_summary
+from jaxpallet.search import problem as P
+from jaxpallet.search.evolution import SearchSpec
+from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
+from jaxpallet.search.method import run_method
+from jaxpallet.search.refine import RefineSpec
+from jaxpallet.spec import Flag, Maybe, Nested, Whole, Wholes, field, invalid
+
+RESULTS_FILE = "sweep.jsonl"
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    """How to sweep M (``configs/sweep/*.yaml``).
+
+    Attributes:
+      start, stop, step: the orders M swept.
+      warm_start: start M from the optimum of the previous order (exact embedding).
+      buckets: orders padded to the smallest listed bucket >= M share compiled programs.
+      evolution_max_order: the evolutionary stage runs up to this order; above, only the
+        refinement (None: at every order).
+      evolution_restarts: seeds of the evolutionary stage per order (the best is kept).
+      warm_refine: the refinement of warm-started orders (None: the search's own).
+      samples_per_harmonic, min_samples: the optimisation grid, max(min_samples,
+        samples_per_harmonic x bucket) samples.
+      report_samples: the common report grid of every order (None: that of the stop).
+    """
+
+    SETTING = "sweep setting"
+
+    start: int = field(3, rule=Whole(min=3))
+    stop: int = field(600, rule=Whole(min=1))
+    step: int = field(1, rule=Whole(min=1))
+    warm_start: bool = field(True, rule=Flag())
+    buckets: tuple[int, ...] = field((8, 16, 32, 64, 128, 256, 400, 600), rule=Wholes(min=3))
+    evolution_max_order: int | None = field(None, rule=Maybe(Whole(min=3)))
+    evolution_restarts: int = field(1, rule=Whole(min=1))
+    warm_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)))
+    samples_per_harmonic: int = field(8, rule=Whole(min=1))
+    min_samples: int = field(1000, rule=Whole(min=1))
+    report_samples: int | None = field(None, rule=Maybe(Whole(min=1)))
+
+    def check(self, prefix: str) -> None:
+        """Rules between fields (``spec.from_config`` calls this last)."""
+        if self.stop < self.start:
+            raise invalid(prefix, self, "stop", f"must be >= {prefix}.start = {self.start}")
+        if max(self.buckets) < self.stop:
+            raise invalid(prefix, self, "buckets", f"must include an order >= {prefix}.stop = {self.stop}")
+        if self.report_samples is not None and self.report_samples < self.samples_for(self.stop):
+            raise invalid(
+                prefix, self, "report_samples", f"must be >= {self.samples_for(self.stop)}, the sample count of the largest order"
+            )
+
+    def orders(self) -> list[int]:
+        return list(range(self.start, self.stop + 1, self.step))
+
+    def bucket(self, M: int) -> int:
+        return F.bucket_order(M, self.buckets)
+
+    def samples_for(self, M: int) -> int:
+        """Optimisation grid of M: the sample count of its bucket."""
+        return F.samples_for_order(F.bucket_order(M, self.buckets), base=self.min_samples, per_harmonic=self.samples_per_harmonic)
+
+    @property
+    def common_samples(self) -> int:
+        """The report grid, one for every order (so embedded optima compare exactly)."""
+        return self.report_samples or self.samples_for(self.stop)
+
+
+def sweep_fingerprint(robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, seed: int) -> str:
+    """What determines every order's result (the range aside, so a sweep can be extended)."""
+    spec = {k: v for k, v in dataclasses.asdict(sweep).items() if k not in ("start", "stop", "step")}
+    return fingerprint({"search": dataclasses.asdict(search), "sweep": spec, "seed": seed}, (robot, task))
+
+
+# ----------------------------------------------------------------------------- one order
+
+
+def method_for(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool) -> SearchSpec:
+    """The search of order M: the preset, or only its refinement above
+    ``evolution_max_order`` (warm-started orders refine with ``warm_refine`` if given)."""
+    cap = sweep.evolution_max_order
+    if cap is None or M <= cap or not search.evolutionary:
+        if warm and not search.evolutionary and sweep.warm_refine is not None:
+            return dataclasses.replace(search, refine=sweep.warm_refine)
+        return search
+    refine = (sweep.warm_refine if warm else None) or search.refine
+    if refine is None:
+        raise ConfigError(f"sweep.evolution_max_order = {cap}: above it search.refine or sweep.warm_refine must say how to refine")
+    return dataclasses.replace(search, strategy="none", refine=refine)
+
+
+def sweep_order(
+    robot: Robot,
+    task: Task,
+    search: SearchSpec,
+    sweep: SweepSpec,
+    M: int,
+    seed: int,
+    previous: tuple[int, np.ndarray] | None,
+    label: str = "",
+    layout: PopulationLayout = DEFAULT_LAYOUT,
+) -> dict[str, Any]:
+    """Optimise order M (from the previous order's optimum if given) and return its record."""
+    t_start = time.perf_counter()
+    bucket = sweep.bucket(M)
+    problem = P.make_problem(robot, task, M, bucket=bucket, samples=sweep.samples_for(M), layout=layout)
+    report = P.make_problem(robot, task, M, bucket=bucket, samples=sweep.common_samples, synthesis=problem.synthesis)
+    q0, qf = problem.q0[:3], problem.qf[:3]
+    K = problem.family.dim_per_joint
+    warm = None
+    if previous is not None:
+        M_prev, z_prev = previous
+        small = F.make_family(M_prev, float(task.duration), scale_power=problem.family.scale_power)
+        warm = F.embed(small, problem.family, jnp.asarray(z_prev), q0, qf).reshape(-1)
+        start = warm
+    else:
+        start = P.poly345_start(robot, task, problem)
+    method = method_for(search, sweep, M, warm is not None)
+    restarts = sweep.evolution_restarts if method.evolutionary else 1
+    runs = []  # independent seeds from the same start; the best is kept, every one is counted
+    for r in range(restarts):
+        z_r, info_r = run_method(method, problem, start, seed + 1000 * r, label=label)
+        runs.append((float(P.total_energy(problem, jnp.asarray(z_r))), r, z_r, info_r))
+    _, _, z, info = min(runs, key=lambda run: run[:2])
+    evaluations = sum(run[3]["evaluations"] for run in runs)
+    times = {k: sum(run[3]["time"][k] for run in runs) for k in ("compile_s", "run_s")}
+    candidates = {"search": jnp.asarray(z)}
+    if warm is not None:
+        candidates["warm_start"] = warm
+    t0 = time.perf_counter()
+    energies = {k: P.trajectory_energy(report, c) for k, c in candidates.items()}
+    totals = {k: float(jnp.sum(e.total)) for k, e in energies.items()}
+    chosen = min(totals, key=totals.get)
+    z_best = candidates[chosen]
+    jerk = jerk_summary(P.motion(report, z_best).jerk, report.grid.weights)
+    report_s = time.perf_counter() - t0
+    wall = time.perf_counter() - t_start
+    return {
+        "M": M,
+        "bucket": bucket,
+        "samples": problem.grid.size,
+        "report_samples": report.grid.size,
+        "search": search.name,
+        "strategy": method.resolved_strategy(problem.dim),
+        "seed": seed,
+        "warm_start": warm is not None,
+        "sweep_warm_starts": sweep.warm_start,
+        "started_from": previous[0] if previous is not None else "poly345",
+        "chosen": chosen,
+        "energy": jax.tree_util.tree_map(np.asarray, energies[chosen]).record(),
+        "search_energy": totals["search"],
+        "jerk": jerk,
+        "boundary_error": P.boundary_error(report, z_best),
+        "evaluations": evaluations,
+        "generations": info["generations"],
+        "restarts": restarts,
+        "time": {
+            "compile_s": times["compile_s"],
+            "run_s": times["run_s"],
+            "report_s": report_s,
+            "wall_s": wall,
+        },
+        "z": pack(np.asarray(z_best).reshape(3, K)[:, : F.n_free(M)]),
+    }
+
+
+# ----------------------------------------------------------------------------- the chain
+
+
+class _ETA:
+    """Time left: seconds per unit of cost (samples × bucket size) as measured so far,
+    separately for orders with an evolutionary stage and for refinement-only orders."""
+
+    def __init__(self, search: SearchSpec, sweep: SweepSpec, todo: Sequence[int]):
+        self.kind = {M: method_for(search, sweep, M, warm=sweep.warm_start).evolutionary for M in todo}
+        self.cost = {M: float(sweep.samples_for(M) * (sweep.bucket(M) + 8)) for M in todo}
+        self.left = {k: sum(c for M, c in self.cost.items() if self.kind[M] == k) for k in (True, False)}
+        self.done = {True: [0.0, 0.0], False: [0.0, 0.0]}  # kind -> [cost, seconds]
+        self.started = time.perf_counter()
+
+    def update(self, M: int, seconds: float) -> tuple[float, float | None]:
+        """(elapsed, seconds left, or None while a kind still to come has no measurement)."""
+        k = self.kind[M]
+        self.done[k][0] += self.cost[M]
+        self.done[k][1] += seconds
+        self.left[k] -= self.cost[M]
+        left = 0.0
+        for kind, cost_left in self.left.items():
+            if cost_left <= 1e-9:
+                continue
+            cost, secs = self.done[kind]
+            if cost == 0.0:
+                return time.perf_counter() - self.started, None
+            left += secs / cost * cost_left
+        return time.perf_counter() - self.started, left
+
+
+def clock(s: float | None) -> str:
+    """Seconds as ``m:ss`` (or ``h:mm:ss``); ``?`` for unknown."""
+    if s is None:
+        return "?"
+    m, s = divmod(round(s), 60)
+    return f"{m // 60}:{m % 60:02d}:{s:02d}" if m >= 60 else f"{m}:{s:02d}"
+
+
+def run_chain(
+    robot: Robot,
+    task: Task,
+    search: SearchSpec,
+    sweep: SweepSpec,
+    seed: int,
+    store: SweepStore,
+    energy_345: float,
+    layout: PopulationLayout = DEFAULT_LAYOUT,
+    say: Callable[[str], None] = print,
+) -> list[dict[str, Any]]:
+    """Optimise every order of the sweep not yet in ``store`` (each warm-started from the
+    highest finished order below it, when ``sweep.warm_start``), appending each record as
+    it finishes; returns the records of all orders of the range, in order."""
+    done = store.load()
+    orders = sweep.orders()
+    todo = [M for M in orders if M not in done]
+    say(
+        f"jaxpallet sweep: M = {sweep.start}..{sweep.stop} step {sweep.step} ({len(orders)} orders, {len(orders) - len(todo)} "
+        f"already done), search {search.name}, warm starts {'on' if sweep.warm_start else 'off'}, "
+        f"buckets {list(sweep.buckets)}, report grid {sweep.common_samples} samples; records in {store.path}"
+    )
+    eta = _ETA(search, sweep, todo)
+    for i, M in enumerate(todo, 1):
+        previous = None
+        if sweep.warm_start:
+            lower = [k for k in done if k < M]
+            if lower:
+                k = max(lower)
+                previous = (k, unpack(done[k]["z"], F.n_free(k)))
+        record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout)
+        record.update(fingerprint=store.fingerprint, energy_345=energy_345)
+        store.append(record)
+        done[M] = record
+        elapsed, left = eta.update(M, record["time"]["wall_s"])
+        e = record["energy"]["sum"]["total"]
+        say(
+            f"[{i:3d}/{len(todo)}] M = {M:3d}  E = {e:8.3f} J ({100 * (e / energy_345 - 1):+.1f}% vs 3-4-5)  "
+            f"{record['time']['wall_s']:5.2f} s ({record['chosen']})  elapsed {clock(elapsed)}  ETA {clock(left)}"
+        )
+    return [done[M] for M in orders]

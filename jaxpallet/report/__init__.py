@@ -1,0 +1,1 @@
+"""Reports: results.json, tables and figures of every job, beside the paper's own numbers."""

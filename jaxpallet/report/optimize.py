@@ -1,0 +1,182 @@
+"""The ``optimize`` job's report: results.json, the Table 16 layout (Markdown, CSV), Figures 19-26."""
+
+from __future__ import annotations
+
+import csv
+import datetime as _dt
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from jaxpallet._version import __version__
+from jaxpallet.io.files import atomic_write
+from jaxpallet.model.robot import JOINT_NAMES, Robot
+from jaxpallet.model.task import Task
+from jaxpallet.report.paper import TABLE_16, is_paper_task
+from jaxpallet.report.plotting import pyplot, save_figure
+from jaxpallet.spec import plain
+
+TABLE_COLUMNS = (
+    "motion law",
+    "total J",
+    "dissipation J",
+    "total waist",
+    "total shoulder",
+    "total elbow",
+    "dissipation waist",
+    "dissipation shoulder",
+    "dissipation elbow",
+    "total vs baseline %",
+    "dissipation vs baseline %",
+    "peak jerk rad/s³ (w, s, e)",
+    "evaluations",
+    "wall s",
+)
+
+
+def reductions(records: list[dict], baseline: str) -> None:
+    """Add ``reduction_vs_baseline`` (positive = saves energy) to every record."""
+    base = next((r for r in records if r["name"] == baseline), None)
+    for r in records:
+        if base is None:
+            r["reduction_vs_baseline"] = None
+            continue
+        s, b = r["energy"]["sum"], base["energy"]["sum"]
+        r["reduction_vs_baseline"] = {
+            "baseline": baseline,
+            "total_pct": 100.0 * (1.0 - s["total"] / b["total"]),
+            "dissipation_pct": 100.0 * (1.0 - s["dissipation"] / b["dissipation"]),
+        }
+
+
+def table16_rows(results: dict) -> list[list[str]]:
+    rows = []
+    for r in results["trajectories"]:
+        e, red = r["energy"], r.get("reduction_vs_baseline")
+        pj = e["per_joint"]
+        rows.append(
+            [
+                r["name"],
+                f"{e['sum']['total']:.2f}",
+                f"{e['sum']['dissipation']:.2f}",
+                *(f"{v:.2f}" for v in pj["total"]),
+                *(f"{v:.3f}" for v in pj["dissipation"]),
+                "" if red is None else f"{red['total_pct']:+.1f}",
+                "" if red is None else f"{red['dissipation_pct']:+.1f}",
+                ", ".join(f"{v:.3g}" for v in r["jerk"]["peak"]),
+                str(r.get("evaluations", "")),
+                f"{r['time']['wall_s']:.1f}",
+            ]
+        )
+    return rows
+
+
+def table16_markdown(results: dict, paper_rows: bool = True) -> str:
+    """The runs laid out as the paper's Table 16, then (with ``paper_rows``, for the
+    paper's task only) the paper's own rows."""
+    lines = ["| " + " | ".join(TABLE_COLUMNS) + " |", "|---|" + "---:|" * (len(TABLE_COLUMNS) - 1)]
+    lines += ["| " + " | ".join(row) + " |" for row in table16_rows(results)]
+    if not paper_rows:
+        return "\n".join(lines)
+    lines += [
+        "",
+        "Paper, Table 16 (J):",
+        "",
+        "| motion law | total | dissipation | total w, s, e | dissipation w, s, e |",
+        "|---|---:|---:|---|---|",
+    ]
+    for law, (total, diss, pt, pd) in TABLE_16.items():
+        lines.append(f"| {law} | {total} | {diss} | {', '.join(map(str, pt))} | {', '.join(map(str, pd))} |")
+    return "\n".join(lines)
+
+
+def table16_csv(results: dict) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(TABLE_COLUMNS)
+    w.writerows(table16_rows(results))
+    return buf.getvalue()
+
+
+def write_all(out: Path, cfg: Any, robot: Robot, task: Task, outputs: list, baseline: str, figures: bool = True) -> dict:
+    """Write results.json, table16.md, table16.csv and (optionally) the figures; returns
+    the results document (with ``paper_task``: whether the paper's rows apply)."""
+    records = [o.record for o in outputs]
+    reductions(records, baseline)
+    results = {
+        "jaxpallet_version": __version__,
+        "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "robot": robot.name,
+        "task": {
+            "name": task.name,
+            "start": np.asarray(task.start).tolist(),
+            "end": np.asarray(task.end).tolist(),
+            "duration": float(task.duration),
+            "payload": float(task.payload),
+        },
+        "baseline": baseline,
+        "trajectories": records,
+        "config": plain(cfg),
+    }
+    paper_rows = is_paper_task(task)
+    atomic_write(out / "results.json", json.dumps(results, indent=1, default=float))
+    atomic_write(out / "table16.md", table16_markdown(results, paper_rows) + "\n")
+    atomic_write(out / "table16.csv", table16_csv(results))
+    if figures:
+        write_figures(out / "figures", outputs)
+    return results
+
+
+# ----------------------------------------------------------------------------- figures
+
+FIGURES = (
+    # file, series key, y label, paper figure
+    ("fig20_joint_angle.png", "q", "joint angle (rad)", 20),
+    ("fig21_joint_velocity.png", "qd", "joint velocity (rad/s)", 21),
+    ("fig22_joint_acceleration.png", "qdd", "joint acceleration (rad/s²)", 22),
+    ("fig23_mechanical_power.png", "mechanical_power", "mechanical power (W)", 23),
+    ("fig24_dissipation_power.png", "dissipation_power", "dissipation power (W)", 24),
+    ("fig25_total_power.png", "total_power", "total power (W)", 25),
+    ("fig26_jerk.png", "jerk", "jerk (rad/s³)", 26),
+)
+
+
+def write_figures(folder: Path, outputs: list) -> list[Path]:
+    """PNG figures like the paper's Figures 19-26, each overlaying every run."""
+    plt = pyplot()
+    written = []
+    fig = plt.figure(figsize=(7, 5.5))
+    ax = fig.add_subplot(projection="3d")
+    for o in outputs:
+        xyz = o.series["tool"]
+        ax.plot(xyz[:, 0], xyz[:, 1], xyz[:, 2], label=o.record["name"], lw=1.2)
+    ax.set(xlabel="X (m)", ylabel="Y (m)", zlabel="Z (m)", title="Tool path (cf. paper Figure 19)")
+    ax.legend(fontsize=8)
+    written.append(save_figure(fig, folder / "fig19_tool_path.png"))
+    for name, key, ylabel, number in FIGURES:
+        fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+        for o in outputs:
+            y = o.series[key]
+            for j, ax in enumerate(axes):
+                ax.plot(o.series["t"], y[:, j], label=o.record["name"], lw=0.9)
+        for j, ax in enumerate(axes):
+            ax.set_ylabel(f"{JOINT_NAMES[j]}\n{ylabel}", fontsize=8)
+            ax.grid(alpha=0.3)
+        axes[0].set_title(f"{ylabel.split(' (')[0].capitalize()} (cf. paper Figure {number})")
+        axes[0].legend(fontsize=8)
+        axes[-1].set_xlabel("time (s)")
+        written.append(save_figure(fig, folder / name))
+    searched = [o for o in outputs if o.record.get("history")]
+    if searched:
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for o in searched:
+            h = o.record["history"]
+            ax.plot(np.arange(len(h)), h, label=o.record["name"])
+        ax.set(xlabel="generation", ylabel="best total energy (J)", title="Search convergence")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        written.append(save_figure(fig, folder / "convergence.png"))
+    return written

@@ -1,0 +1,1 @@
+"""Search over the Fourier family: the batched problem, evolutionary search, gradient refinement."""
