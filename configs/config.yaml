@@ -1,7 +1,8 @@
 # Root config of the jaxpallet app (`python -m jaxpallet`, `jaxpallet`).
 #
 # Groups: robot/, task/, trajectory/ (poly345, fourier), search/ (ga_paper, cma, ...),
-# sweep/ (default, best, cold), experiment/ (files that list only what they change).
+# sweep/ (default, best, cold), limits/ (default, none), experiment/ (files that list only
+# what they change).
 # Override on the command line:
 #   python -m jaxpallet trajectory.M=20 search=ga_paper task=paper
 #   python -m jaxpallet experiment=paper
@@ -11,6 +12,7 @@ defaults:
   - trajectory: fourier
   - search: ga_paper
   - sweep: default
+  - limits: default
   - _self_
   - experiment: null
 

@@ -189,6 +189,24 @@ class Wholes(Rule):
 
 
 @dataclasses.dataclass(frozen=True)
+class Items(Rule):
+    """A non-empty list, each item checked by the inner rule, as a tuple."""
+
+    rule: Rule
+
+    def __call__(self, value: Any) -> tuple[Any, ...]:
+        if isinstance(value, str) or not isinstance(value, Sequence) or not value:
+            raise Invalid("must be a non-empty list")
+        out = []
+        for i, item in enumerate(value):
+            try:
+                out.append(self.rule(item))
+            except Invalid as exc:
+                raise Invalid(f"has item {i} = {show(item)}, which {exc.why}") from None
+        return tuple(out)
+
+
+@dataclasses.dataclass(frozen=True)
 class Maybe(Rule):
     """``null`` or a value the inner rule accepts."""
 
@@ -213,7 +231,8 @@ class Array(Rule):
     """A float64 array of a given shape (None: any), with an optional sign rule.
 
     ``sign``: ``"positive"`` (> 0), ``"nonnegative"`` (>= 0), ``"unit"`` (each element
-    -1, 0 or +1) or None (finite). ``what`` describes the expected shape in messages.
+    -1, 0 or +1) or None (finite). ``what`` describes the expected shape in messages;
+    ``allow_inf`` admits +inf (for a bound, "none").
     """
 
     shape: tuple[int, ...] | None = None
@@ -221,6 +240,7 @@ class Array(Rule):
     what: str = ""
     max: float | None = None
     note: str = ""
+    allow_inf: bool = False
 
     def __call__(self, value: Any) -> Any:
         import jax.numpy as jnp
@@ -233,8 +253,8 @@ class Array(Rule):
             raise Invalid(f"must be {self.what or f'an array of shape {self.shape}'}", arr)
         note = f" {self.note}" if self.note else ""
         why = None
-        if not np.all(np.isfinite(arr)):
-            why = "is not a finite number"
+        if not np.all(np.isfinite(arr) | (self.allow_inf & (arr == np.inf))):
+            why = "is not a finite number" + (" (or .inf)" if self.allow_inf else "")
         elif self.sign == "positive" and not np.all(arr > 0):
             why = f"must be > 0{note}"
         elif (self.sign == "nonnegative" and not np.all(arr >= 0)) or (self.max is not None and not np.all(arr <= self.max)):

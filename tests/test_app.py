@@ -38,16 +38,24 @@ def test_command_line_overrides():
     assert plan.search.population_size == 50 and plan.samples == 1000
 
 
-def test_paper_experiment_plans_the_five_runs():
+def test_paper_experiment_plans_its_runs():
     plans = optimize.plan_runs(compose_config(["experiment=paper"]))
     assert [(p.law, p.M, p.search and p.search.name) for p in plans] == [
         ("poly345", None, None),
+        ("poly4567", None, None),
         ("fourier", 8, "ga_paper"),
         ("fourier", 600, "ga_paper"),
-        ("fourier", 8, "hybrid"),
+        ("fourier", 8, "gradient"),
         ("fourier", 600, "gradient"),
+        ("fourier", 20, "gradient_jerk"),
     ]
-    assert plans[2].samples == 4800  # 8 samples per half-period of harmonic 600
+    assert plans[3].samples == 4800  # 8 samples per half-period of harmonic 600
+    # The paper's GA runs as in the paper, enforcing no limit; the strongest searches run
+    # under the robot's defaults, and one with a jerk bound too.
+    enforced = [(p.limits.speed, p.limits.torque, p.limits.rms, p.limits.jerk_vs_345) for p in plans]
+    assert enforced[2] == enforced[3] == (False, False, False, None)
+    assert enforced[4] == enforced[5] == (True, True, True, None)
+    assert enforced[6] == (True, True, True, 2.0)
 
 
 @pytest.mark.parametrize(

@@ -71,7 +71,7 @@ def test_same_start_and_end_pose_warns_and_reports_no_worse_than_holding(tmp_pat
     ("override", "message"),
     [
         ("+task.speed=2", r"^task\.speed is not a task setting \(known: duration, end, name, payload, start\)$"),
-        ("trajectory.law=spline", r"^trajectory\.law = 'spline' must be poly345 or fourier$"),
+        ("trajectory.law=spline", r"^trajectory\.law = 'spline' must be one of poly345, poly4567 or fourier$"),
         ("+trajectory.order=4", r"^trajectory\.order is not a trajectory setting"),
         ("trajectory.synthesis=dct", r"^trajectory\.synthesis = 'dct' must be one of auto, matmul or fft$"),
     ],

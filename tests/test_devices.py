@@ -29,10 +29,10 @@ robot, task = jp.load_robot(), jp.load_task("paper")
 one = ev.make_problem(robot, task, 8)
 two = ev.make_problem(robot, task, 8, layout=L.make_layout("all"))
 pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.05, size=(50, one.dim)))
-f1, _ = ev.population_energy(one, pop)
-f2, _ = ev.population_energy(two, pop)
+f1, _ = ev.population_fitness(one, pop)
+f2, _ = ev.population_fitness(two, pop)
 spec = dataclasses.replace(from_config(S.SearchSpec, load_preset("search", "ga_paper"), "search"), max_generations=20, progress_every=0)
-z0 = ev.poly345_start(robot, task, one)
+z0 = ev.polynomial_start(robot, task, one)
 r1, _ = S.run_search(spec, one, z0, 0)
 r2, _ = S.run_search(spec, two, z0, 0)
 print(json.dumps({
@@ -59,7 +59,7 @@ def test_chunked_evaluation_equals_all_at_once(robot, task):
     chunked = ev.make_problem(robot, task, 8, layout=L.make_layout(1, chunk_size=7))
     pop = jnp.asarray(np.random.default_rng(1).normal(scale=0.05, size=(30, whole.dim)))
     np.testing.assert_allclose(
-        np.asarray(ev.population_energy(chunked, pop)[0]), np.asarray(ev.population_energy(whole, pop)[0]), rtol=1e-13
+        np.asarray(ev.population_fitness(chunked, pop)[0]), np.asarray(ev.population_fitness(whole, pop)[0]), rtol=1e-13
     )
 
 

@@ -15,7 +15,7 @@ def problem8(robot, task):
 
 def test_batched_equals_one_by_one(problem8):
     pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.05, size=(12, problem8.dim)))
-    fitness, valid = ev.population_energy(problem8, pop)
+    fitness, valid = ev.population_fitness(problem8, pop)
     one_by_one = np.array([float(ev.total_energy(problem8, z)) for z in pop])
     np.testing.assert_allclose(np.asarray(fitness), one_by_one, rtol=1e-12)
     assert bool(np.all(np.asarray(valid)))
@@ -45,7 +45,7 @@ def test_fourier_fit_of_the_345_path_gives_its_energy(robot, task, motion345, M)
 def test_bad_individuals_get_inf_and_a_flag(problem8):
     pop = jnp.asarray(np.random.default_rng(2).normal(scale=0.05, size=(4, problem8.dim)))
     pop = pop.at[1, 3].set(jnp.nan).at[2, 0].set(jnp.inf)
-    fitness, valid = ev.population_energy(problem8, pop)
+    fitness, valid = ev.population_fitness(problem8, pop)
     assert np.asarray(valid).tolist() == [True, False, False, True]
     assert np.isinf(np.asarray(fitness)[[1, 2]]).all() and np.isfinite(np.asarray(fitness)[[0, 3]]).all()
 
@@ -55,13 +55,13 @@ def test_no_recompilation_between_populations(problem8, count_compiles):
     populations = [jnp.asarray(rng.normal(scale=0.05, size=(50, problem8.dim))) for _ in range(4)]
     # Another order in the same bucket: new values, same shapes.
     other = ev.make_problem(problem8.robot, jp.load_task("paper"), 7, bucket=8)
-    ev.population_energy(problem8, populations[0])[0].block_until_ready()
+    ev.population_fitness(problem8, populations[0])[0].block_until_ready()
     with count_compiles() as counter:
         for pop in populations[1:]:
-            ev.population_energy(problem8, pop)[0].block_until_ready()
-        ev.population_energy(other, populations[0])[0].block_until_ready()
+            ev.population_fitness(problem8, pop)[0].block_until_ready()
+        ev.population_fitness(other, populations[0])[0].block_until_ready()
     assert counter.count == 0
     smaller = jnp.asarray(rng.normal(scale=0.05, size=(10, problem8.dim)))
     with count_compiles() as counter:  # the counter does see a compilation when there is one
-        ev.population_energy(problem8, smaller)[0].block_until_ready()
+        ev.population_fitness(problem8, smaller)[0].block_until_ready()
     assert counter.count == 1

@@ -23,7 +23,7 @@ def problem8(robot, task):
 @pytest.fixture(scope="module")
 def ga_best(problem8, robot, task):
     spec = dataclasses.replace(from_config(S.SearchSpec, load_preset("search", "ga_paper"), "search"), progress_every=0)
-    result, _ = S.run_search(spec, problem8, ev.poly345_start(robot, task, problem8), seed=0)
+    result, _ = S.run_search(spec, problem8, ev.polynomial_start(robot, task, problem8), seed=0)
     return np.asarray(result.best), float(result.best_fitness)
 
 
@@ -53,7 +53,7 @@ def test_refinement_never_reports_worse_than_its_start(problem8, ga_best):
 
 
 def test_hybrid_and_gradient_presets_run(problem8, robot, task):
-    z0 = ev.poly345_start(robot, task, problem8)
+    z0 = ev.polynomial_start(robot, task, problem8)
     e0 = float(ev.total_energy(problem8, z0))
     grad = from_config(S.SearchSpec, load_preset("search", "gradient"), "search")
     z, info = run_method(grad, problem8, z0, seed=0)

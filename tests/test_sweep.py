@@ -16,10 +16,12 @@ from jaxpallet.cli import compose_config, run
 from jaxpallet.io.records import SweepStore
 from jaxpallet.plan.sweep import RESULTS_FILE
 
-# A fast sweep: gradient refinement only, few iterations, two buckets, a small report grid.
+# A fast sweep: gradient refinement only, few iterations, two buckets, a small report grid,
+# no limits enforced (each order is still checked against them).
 FAST = [
     "experiment=sweep_m",
     "search=gradient",
+    "limits=none",
     "sweep.buckets=[8,16]",
     "sweep.report_samples=1000",
     "sweep.evolution_max_order=null",
@@ -52,6 +54,7 @@ def test_warm_started_energy_is_non_increasing(short_sweep):
     for prev, rec in itertools.pairwise(recs):
         assert rec["warm_start"] and rec["started_from"] == prev["M"]
         assert rec["boundary_error"] < 1e-9
+        assert rec["limits"]["grid"] == 8 * 1000 + 2 and rec["feasible"] == rec["limits"]["feasible"]
         if rec["chosen"] == "warm_start":  # the embedded optimum of M - 1: exactly its energy
             assert rec["energy"]["sum"]["total"] == pytest.approx(prev["energy"]["sum"]["total"], rel=1e-12)
     assert (out / "figure18.png").stat().st_size > 10_000
@@ -109,6 +112,7 @@ def test_multirun_points_and_report(tmp_path, short_sweep):
         "experiment=sweep_point",
         "trajectory.M=3,5",
         "search=gradient",
+        "limits=none",
         "search.refine.iterations=15",
         "sweep.report_samples=1000",
         f"hydra.sweep.dir={sweep_dir}",

@@ -72,3 +72,18 @@ spring:
   base_distance:        {value: 0.23,    unit: m, source: "§2.2.3 (d)"}
   arm_distance:         {value: 0.6,     unit: m, source: assumed, note: "pivot B on the big arm (the paper's L2 in eq 44)"}
   preload:              {value: null,    unit: N, source: calibrated, bounds: [0.0, 10000.0], note: "F0, eq 41-43"}
+
+limits:
+  # What the robot can do (MODEL.md §9); the energy model has none, so a search enforces
+  # these (see the root config's `limits:` block) and every result is checked against them.
+  # Motor (Table 7: 5.5 kW, k_t 2.37 N·m/A): rated speed 1500 rpm = 157.1 rad/s, so rated
+  # torque 5500 W / 157.1 rad/s = 35.0 N·m; peak 2.5 x rated; maximum speed 2000 rpm.
+  motor_max_speed:     {value: [209.44, 209.44, 209.44], unit: rad/s, source: assumed, note: "2000 rpm on the motor shaft: 86 °/s at the waist (n 139.1), 70 °/s at shoulder and elbow (n 171)"}
+  motor_peak_torque:   {value: [87.5, 87.5, 87.5], unit: N m, source: assumed, note: "2.5 x the rated torque, motor side"}
+  motor_rated_torque:  {value: [35.0, 35.0, 35.0], unit: N m, source: assumed, note: "5500 W / 157.1 rad/s, motor side; the RMS over a motion may not exceed it"}
+  # Reducers, joint side (typical catalogue ratings): waist RV-320C, shoulder and elbow
+  # RV-160E; allowable acceleration/deceleration torque (rated 3136 and 1568 N·m).
+  reducer_peak_torque: {value: [7840.0, 3920.0, 3920.0], unit: N m, source: assumed, note: "allowable acceleration torque, joint side: RV-320C, RV-160E, RV-160E"}
+  # No absolute jerk rating (MODEL.md §9): .inf is none. Bounds for a run are set in the
+  # root config (limits.jerk, limits.jerk_vs_345).
+  jerk:                {value: [.inf, .inf, .inf], unit: rad/s^3, source: "none (MODEL.md §9)"}

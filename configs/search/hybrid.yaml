@@ -14,5 +14,8 @@ refine:
   optimizer: lbfgs
   sign_widths: [1.0, 0.25, 0.05]
   abs_widths: [1.0, 0.25, 0.05]
-  iterations: 200
+  iterations: 300
+  memory: 60
   tolerance: 1.0e-6
+  al_rounds: 3
+  penalty: 1.0

@@ -31,7 +31,7 @@ def main() -> None:
     search_grid = ev.make_problem(robot, task, 8, samples=500)
     fine = {n: ev.make_problem(robot, task, 8, samples=n) for n in (1000, 4800)}
     energy = jax.jit(ev.total_energy)
-    z0 = ev.poly345_start(robot, task, search_grid)
+    z0 = ev.polynomial_start(robot, task, search_grid)
     spec = SearchSpec(
         name="cma", strategy="CMA_ES", population_size=args.population, max_generations=100_000 // args.population,
         stall_generations=100_000, function_tolerance=1e-7, init_std=args.sigma, progress_every=0,

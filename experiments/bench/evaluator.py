@@ -34,9 +34,9 @@ def main() -> None:
             problem = ev.make_problem(robot, task, M)
             pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.02, size=(P, problem.dim)))
             t0 = time.perf_counter()
-            block(ev.population_energy(problem, pop))
+            block(ev.population_fitness(problem, pop))
             compile_s = time.perf_counter() - t0
-            med, best = median_time(lambda: block(ev.population_energy(problem, pop)), args.repeats)
+            med, best = median_time(lambda: block(ev.population_fitness(problem, pop)), args.repeats)
             n = problem.grid.size
             print(f"| {P} | {M} | {n} | {compile_s:.2f} | {med * 1e3:.1f} | {best * 1e3:.1f} | {P * n / med:.3g} |")
 

@@ -34,7 +34,7 @@ def main() -> None:
         preset, M = item.split(":")
         spec = dataclasses.replace(from_config(SearchSpec, load_preset("search", preset), "search"), progress_every=0)
         problem = ev.make_problem(robot, task, int(M))
-        z0 = ev.poly345_start(robot, task, problem)
+        z0 = ev.polynomial_start(robot, task, problem)
         energies, runs, evals, compile_s = [], [], [], 0.0
         for seed in range(args.seeds):
             result, timing = run_search(spec, problem, z0, seed)

@@ -45,7 +45,7 @@ def main() -> None:
                 return jax.vmap(one)(pop)
 
             row[f"synth_{method}"], _ = median_time(lambda: block(synth(problem, pop)), args.repeats)
-            row[f"energy_{method}"], _ = median_time(lambda: block(ev.population_energy(problem, pop)), args.repeats)
+            row[f"energy_{method}"], _ = median_time(lambda: block(ev.population_fitness(problem, pop)), args.repeats)
             row["N"] = problem.grid.size
         faster = "matmul" if row["energy_matmul"] <= row["energy_fft"] else "fft"
         print(

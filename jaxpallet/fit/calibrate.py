@@ -36,7 +36,7 @@ import yaml
 
 from jaxpallet.errors import ConfigError
 from jaxpallet.fit.lsq import Bound, levenberg_marquardt
-from jaxpallet.model.baseline import poly345_baseline
+from jaxpallet.model.baseline import polynomial_baseline
 from jaxpallet.model.energy import Energy, energy
 from jaxpallet.model.robot import JOINT_NAMES, Robot
 from jaxpallet.model.task import Task
@@ -117,7 +117,7 @@ def calibrate(
     for t in targets:
         if t.quantity not in QUANTITIES or t.joint not in JOINT_NAMES:
             raise ConfigError(f"calibrate target {t.joint}.{t.quantity}: joint must be one of {JOINT_NAMES}, quantity one of {QUANTITIES}")
-    base = poly345_baseline(robot, task, samples)
+    base = polynomial_baseline(robot, task, samples)
     grid, motion = base.grid, base.motion
     jidx = jnp.array([JOINT_NAMES.index(t.joint) for t in targets])
     values = jnp.array([t.value for t in targets])

@@ -33,7 +33,7 @@ from jaxpallet.model.task import Task, joint_boundary
 from jaxpallet.motion import fourier as F
 from jaxpallet.motion import synthesis as S
 from jaxpallet.motion.grid import TimeGrid
-from jaxpallet.motion.polynomial import poly345
+from jaxpallet.motion.polynomial import polynomial
 from jaxpallet.motion.sampled import Motion
 from jaxpallet.spec import plain
 
@@ -44,13 +44,13 @@ POWER = tuple(f"power_{j}_W" for j in JOINT_NAMES)
 def trajectory_function(robot: Robot, task: Task, spec: Any) -> Callable[[Any], Motion]:
     """The motion ``t -> Motion`` named by ``validate.trajectory``.
 
-    ``poly345``: the 3-4-5 law of the task. ``{results: DIR, run: NAME}``: the Fourier run
+    ``poly345`` or ``poly4567``: that law of the task. ``{results: DIR, run: NAME}``: the run
     NAME of an ``optimize`` output folder DIR (its ``runs/<name>.json`` and ``.npz``).
     """
     q0, qf = joint_boundary(robot, task)
     T = task.duration
-    if spec == "poly345":
-        return lambda t: poly345(q0, qf, T, jnp.asarray(t))
+    if spec in ("poly345", "poly4567"):
+        return lambda t: polynomial(spec, q0, qf, T, jnp.asarray(t))
     spec = plain(spec)
     if not isinstance(spec, Mapping) or "results" not in spec or "run" not in spec:
         raise ConfigError(f"validate.trajectory = {spec!r} must be poly345 or {{results: <optimize output folder>, run: <run name>}}")
@@ -61,16 +61,18 @@ def trajectory_function(robot: Robot, task: Task, spec: Any) -> Callable[[Any], 
     if found is None:
         raise DataFileError(f"{store.folder}: no run named {name!r} ({record_path.name})")
     record = found[0]
-    if record["law"] == "poly345":
-        return lambda t: poly345(q0, qf, T, jnp.asarray(t))
+    if record["law"] != "fourier":
+        law = record["law"]
+        return lambda t: polynomial(law, q0, qf, T, jnp.asarray(t))
     found = store.load(name)
     if found is None:
         raise DataFileError(f"{z_path}: the decision vector of run {name!r} is missing")
     z = found[1]
-    M = int(record["M"])
-    family = F.make_family(M, float(T))
-    c = F.coefficients(family, jnp.asarray(z).reshape(3, -1)[:, : F.n_free(M)], q0[:3], qf[:3])
-    return lambda t: S.with_wrist(S.evaluate_at(family, c, jnp.asarray(t)), q0, qf, T, jnp.asarray(t))
+    M, zero_jerk = int(record["M"]), record.get("boundary_jerk", "free") == "zero"
+    family = F.make_family(M, float(T), zero_jerk=zero_jerk)
+    c = F.coefficients(family, jnp.asarray(z).reshape(3, -1)[:, : F.n_free(M, zero_jerk)], q0[:3], qf[:3])
+    wrist = "poly4567" if zero_jerk else "poly345"
+    return lambda t: S.with_wrist(S.evaluate_at(family, c, jnp.asarray(t)), q0, qf, T, jnp.asarray(t), wrist)
 
 
 def model_signals(robot: Robot, m: Motion, payload: float) -> tuple[np.ndarray, np.ndarray]:

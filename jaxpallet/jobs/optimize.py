@@ -42,7 +42,7 @@ def run(cfg: Any) -> dict[str, Any]:
             say(f"{label}: resumed from {store.paths(plan.name)[0]}")
         else:
             if plan.law == "fourier":
-                dims = 3 * F.n_free(plan.M)
+                dims = 3 * F.n_free(plan.M, plan.limits.zero_jerk)
                 strategy = plan.search.resolved_strategy(dims)
                 say(f"{label}: Fourier M = {plan.M}, {dims} free values, {plan.samples} samples, {strategy}")
             output, z = execute(plan, robot, task, label=label, layout=layout)

@@ -10,7 +10,8 @@ from typing import Any
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.records import SweepStore
 from jaxpallet.jobs.common import Setup, layout_from_config, load_setup, output_directory, say
-from jaxpallet.model.baseline import poly345_baseline
+from jaxpallet.model.baseline import polynomial_baseline
+from jaxpallet.model.limits import LimitsSpec, limits_from_config
 from jaxpallet.motion.fourier import ORDER
 from jaxpallet.plan.runs import check_seed
 from jaxpallet.plan.sweep import RESULTS_FILE, SweepSpec, run_chain, sweep_fingerprint, sweep_order
@@ -19,26 +20,26 @@ from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import check_value, from_config, plain
 
 
-def _specs(cfg: Any, order: int | None = None) -> tuple[Setup, SearchSpec, SweepSpec, int]:
-    """Setup, search, sweep and seed of a sweep config; ``order`` makes the sweep that one
-    order, cold-started (a multirun point)."""
+def _specs(cfg: Any, order: int | None = None) -> tuple[Setup, SearchSpec, SweepSpec, int, LimitsSpec]:
+    """Setup, search, sweep, seed and limits of a sweep config; ``order`` makes the sweep
+    that one order, cold-started (a multirun point)."""
     setup = load_setup(cfg)
     search = from_config(SearchSpec, cfg.search, "search")
     sweep_cfg = dict(plain(cfg.get("sweep", {})))
     if order is not None:
         sweep_cfg.update(start=order, stop=order, step=1, warm_start=False)
     sweep = from_config(SweepSpec, sweep_cfg, "sweep")
-    return setup, search, sweep, check_seed(cfg.get("seed", 0))
+    return setup, search, sweep, check_seed(cfg.get("seed", 0)), limits_from_config(cfg.get("limits"))
 
 
 def run(cfg: Any) -> dict[str, Any]:
     """The ``sweep`` job: every order of the range in one process, resumable."""
-    setup, search, sweep, seed = _specs(cfg)
+    setup, search, sweep, seed, limits = _specs(cfg)
     robot, task = setup.robot, setup.task
     out = output_directory(cfg)
-    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed))
-    e345 = poly345_baseline(robot, task, sweep.common_samples).total
-    records = run_chain(robot, task, search, sweep, seed, store, e345, layout=layout_from_config(cfg), say=say)
+    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed, limits))
+    e345 = polynomial_baseline(robot, task, sweep.common_samples).total
+    records = run_chain(robot, task, search, sweep, seed, store, e345, layout=layout_from_config(cfg), say=say, limits=limits)
     summary = report.summarise(records, e345)
     report.write_report(out, {report.series_name(records[0]): records}, e345)
     say(report.summary_text(summary))
@@ -51,16 +52,17 @@ def run_point(cfg: Any) -> dict[str, Any]:
     For Hydra multiruns: ``-m experiment=sweep_point 'trajectory.M=range(3,601)'``.
     """
     M = check_value("trajectory.M", cfg.trajectory.get("M"), ORDER)
-    setup, search, sweep, seed = _specs(cfg, order=M)
+    setup, search, sweep, seed, limits = _specs(cfg, order=M)
     robot, task = setup.robot, setup.task
     out = output_directory(cfg)
-    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed))
+    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed, limits))
     done = store.load()
     if M in done:
         say(f"M = {M}: already in {store.path}")
         return done[M]
-    record = sweep_order(robot, task, search, sweep, M, seed, None, label=f"M = {M}", layout=layout_from_config(cfg))
-    record.update(fingerprint=store.fingerprint, energy_345=poly345_baseline(robot, task, sweep.common_samples).total)
+    layout = layout_from_config(cfg)
+    record = sweep_order(robot, task, search, sweep, M, seed, None, label=f"M = {M}", layout=layout, limits=limits)
+    record.update(fingerprint=store.fingerprint, energy_345=polynomial_baseline(robot, task, sweep.common_samples).total)
     store.append(record)
     say(f"M = {M}: E = {record['energy']['sum']['total']:.3f} J, {record['time']['wall_s']:.1f} s -> {store.path}")
     return record

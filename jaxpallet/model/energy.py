@@ -110,6 +110,11 @@ def power_sample(
     ``moving`` (3,) bool: which joints move at all during the motion (None: all).
     """
     tau = joint_torques(robot, q, qd, qdd, payload=payload, sign_width=sign_width, moving=moving)
+    return power_from_torques(robot, tau, qd, abs_width)
+
+
+def power_from_torques(robot: Robot, tau: dict[str, jax.Array], qd: jax.Array, abs_width: jax.Array | float | None = None) -> Power:
+    """The powers at one sample from its driving torques (``joint_torques``'s parts) and speeds."""
     mechanical = smooth_abs(tau["total"] * qd, abs_width)  # |τ_motor θ̇ n| = |τ θ̇|
     copper = jnp.square(motor_current(robot, tau["total"])) * robot.drive.winding_resistance
     friction = smooth_abs(tau["friction"] * qd, abs_width)  # |τ_f θ̇ n| = |F_S θ̇|

@@ -99,6 +99,25 @@ class Spring:
         return self.inner_ring_stiffness / self.inner_coils + self.outer_ring_stiffness / self.outer_coils
 
 
+PER_JOINT = Array(shape=(3,), sign="positive", what="3 numbers (waist, shoulder, elbow)")
+BOUND_PER_JOINT = Array(shape=(3,), sign="positive", what="3 numbers (waist, shoulder, elbow)", allow_inf=True)
+
+
+@pytree_dataclass
+class Limits:
+    """What the robot can do, per joint (waist, shoulder, elbow), (3,) each (MODEL.md §9).
+
+    The energy model has no limits; these are the ratings a motion must respect to run on
+    the real robot (:mod:`jaxpallet.model.limits` checks and enforces them).
+    """
+
+    motor_max_speed: jax.Array = field(rule=PER_JOINT, unit="rad/s")  # motor shaft
+    motor_peak_torque: jax.Array = field(rule=PER_JOINT, unit="N m")  # motor side
+    motor_rated_torque: jax.Array = field(rule=PER_JOINT, unit="N m")  # motor side, RMS over a motion
+    reducer_peak_torque: jax.Array = field(rule=PER_JOINT, unit="N m")  # joint side, allowable acceleration torque
+    jerk: jax.Array = field(rule=BOUND_PER_JOINT, unit="rad/s^3")  # .inf: none
+
+
 @pytree_dataclass
 class Robot:
     """All parameters of the MD1200-YJ model. Leaves are float64 arrays."""
@@ -109,6 +128,7 @@ class Robot:
     friction: Friction = field()
     drive: Drive = field()
     spring: Spring = field()
+    limits: Limits = field()
     name: str = field(static=True, default="robot")
 
     def replace(self, **changes: Any) -> Robot:
@@ -141,7 +161,7 @@ class Robot:
         return robot
 
 
-SECTIONS = {"geometry": Geometry, "bodies": Bodies, "friction": Friction, "spring": Spring}
+SECTIONS = {"geometry": Geometry, "bodies": Bodies, "friction": Friction, "spring": Spring, "limits": Limits}
 """The robot config's sections read field by field (``drive`` has per-joint lists)."""
 
 
@@ -188,4 +208,4 @@ def validate_robot(robot: Robot) -> Robot:
     return robot
 
 
-__all__ = ["JOINT_NAMES", "SECTIONS", "Bodies", "Drive", "Friction", "Geometry", "Robot", "Spring", "validate_robot"]
+__all__ = ["JOINT_NAMES", "SECTIONS", "Bodies", "Drive", "Friction", "Geometry", "Limits", "Robot", "Spring", "validate_robot"]

@@ -8,7 +8,12 @@ sin nω0t = 0 and cos nω0t = (−1)^n at both ends they read
     Σ n b_n = 0,         Σ (−1)^n n b_n = 0,          (velocity)
     Σ n² a_n = 0,        Σ (−1)^n n² a_n = 0,         (acceleration)
 
-leaving 2M + 1 − 6 = 2M − 5 free values per joint (M ≥ 3).
+leaving 2M + 1 − 6 = 2M − 5 free values per joint (M ≥ 3). With ``zero_jerk`` two more
+make the jerk vanish at both ends (MODEL.md §9),
+
+    Σ n³ b_n = 0,        Σ (−1)^n n³ b_n = 0,          (jerk)
+
+leaving 2M − 7 (M ≥ 4).
 
 Null-space parameterisation with per-harmonic scaling. Harmonic n's share of θ̈ grows
 like n², so the coefficients are scaled, c = S c̃ with S = diag(1, n^−p, n^−p) (p = 2 by
@@ -40,13 +45,21 @@ from jaxpallet.motion.grid import DEFAULT_SAMPLES
 from jaxpallet.spec import Whole, check_value, field
 
 N_CONSTRAINTS = 6
+"""Rest to rest: position, velocity and acceleration at both ends."""
+N_ZERO_JERK = 8
+"""... and zero jerk at both ends."""
 ORDER = Whole(min=3)
 """The rule for a truncation order M: six constraints need 2M + 1 > 6 coefficients."""
 
 
-def n_free(M: int) -> int:
-    """Free values per joint for order M: 2M − 5."""
-    return 2 * M - 5
+def n_constraints(zero_jerk: bool = False) -> int:
+    """Linear constraints per joint: 6, or 8 with zero jerk at both ends."""
+    return N_ZERO_JERK if zero_jerk else N_CONSTRAINTS
+
+
+def n_free(M: int, zero_jerk: bool = False) -> int:
+    """Free values per joint for order M: 2M − 5 (2M − 7 with zero jerk at both ends)."""
+    return 2 * M + 1 - n_constraints(zero_jerk)
 
 
 def samples_for_order(M: int, base: int = DEFAULT_SAMPLES, per_harmonic: int = 8) -> int:
@@ -72,8 +85,8 @@ def _positions(Mb: int) -> tuple[np.ndarray, np.ndarray]:
     return harmonic, is_cos
 
 
-def constraint_matrix(M: int, scale_power: float = 2.0) -> tuple[np.ndarray, np.ndarray]:
-    """A S (6, 2M + 1) in interleaved order, rows made dimensionless, and S's diagonal."""
+def constraint_matrix(M: int, scale_power: float = 2.0, zero_jerk: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """A S (6 or 8, 2M + 1) in interleaved order, rows made dimensionless, and S's diagonal."""
     harmonic, is_cos = _positions(M)
     sgn = (-1.0) ** harmonic
     a, b = is_cos.astype(float), (~is_cos).astype(float)
@@ -85,6 +98,7 @@ def constraint_matrix(M: int, scale_power: float = 2.0) -> tuple[np.ndarray, np.
             b * harmonic * sgn,  # θ̇(T) / ω0
             -a * harmonic**2,  # θ̈(0) / ω0²
             -a * harmonic**2 * sgn,  # θ̈(T) / ω0²
+            *([-b * harmonic**3, -b * harmonic**3 * sgn] if zero_jerk else []),  # θ⃛(0), θ⃛(T) / ω0³
         ]
     )
     scale = np.where(harmonic > 0, np.maximum(harmonic, 1.0) ** (-scale_power), 1.0)
@@ -132,10 +146,11 @@ class FourierFamily:
     """The rest-to-rest Fourier family of order M inside a bucket of order M_b.
 
     Leaves (all float64, shapes from M_b, so one compilation serves a whole bucket):
-      reflectors (6, L), tau (6,): Q as Householder reflectors, L = 2 M_b + 1;
+      reflectors (C, L), tau (C,): Q as Householder reflectors, L = 2 M_b + 1, C the
+        constraints per joint (6, or 8 with zero jerk at both ends);
       particular (2, L): c̃_p = particular[0] θ0 + particular[1] θf;
       scale (L,): S; harmonic (L,): n per position; is_cos (L,): 1 for a_n, 0 for b_n;
-      free_mask (K,): 1 for the 2M − 5 free values in use, K = 2 M_b − 5;
+      free_mask (K,): 1 for the 2M + 1 − C free values in use, K = 2 M_b + 1 − C;
       order (): M; duration (): T.
     """
 
@@ -150,6 +165,7 @@ class FourierFamily:
     duration: jax.Array
     bucket: int = field(static=True, default=0)
     scale_power: float = field(static=True, default=2.0)
+    zero_jerk: bool = field(static=True, default=False)
 
     @property
     def omega0(self) -> jax.Array:
@@ -157,26 +173,33 @@ class FourierFamily:
         return jnp.pi / self.duration
 
     @property
+    def n_constraints(self) -> int:
+        """Linear constraints per joint (6, or 8 with zero jerk at both ends)."""
+        return n_constraints(self.zero_jerk)
+
+    @property
     def dim_per_joint(self) -> int:
-        """Decision values per joint in the bucket, 2 M_b − 5."""
-        return n_free(self.bucket)
+        """Decision values per joint in the bucket, 2 M_b + 1 − C."""
+        return n_free(self.bucket, self.zero_jerk)
 
 
-def make_family(M: int, duration: float, bucket: int | None = None, scale_power: float = 2.0) -> FourierFamily:
-    """Build the family of order ``M`` (≥ 3) for duration T, padded to ``bucket`` ≥ M."""
-    M = check_value("trajectory.M", M, ORDER)
+def make_family(M: int, duration: float, bucket: int | None = None, scale_power: float = 2.0, zero_jerk: bool = False) -> FourierFamily:
+    """Build the family of order ``M`` (≥ 3, ≥ 4 with ``zero_jerk``) for duration T,
+    padded to ``bucket`` ≥ M."""
+    M = check_value("trajectory.M", M, Whole(min=4) if zero_jerk else ORDER)
     Mb = M if bucket is None else int(bucket)
     if Mb < M:
         raise ConfigError(f"bucket {Mb} is smaller than trajectory.M = {M}")
     if not np.isfinite(duration) or duration <= 0:
         raise ConfigError(f"task.duration = {duration} s must be > 0")
-    AS, _scale = constraint_matrix(M, scale_power)
+    nc = n_constraints(zero_jerk)
+    AS, _scale = constraint_matrix(M, scale_power, zero_jerk)
     V, tau, R = _householder_qr(AS.T)
     L, Lb = 2 * M + 1, 2 * Mb + 1
-    # Minimum-norm particular solutions for unit θ0 and unit θf: c̃ = Q₆ R^-ᵀ b.
-    y = np.linalg.solve(R.T, np.eye(N_CONSTRAINTS)[:, :2])  # (6, 2)
-    Q6 = np.eye(L)[:N_CONSTRAINTS]  # rows Q e_j, j < 6, by the reflectors (NumPy: setup code)
-    for j in reversed(range(N_CONSTRAINTS)):
+    # Minimum-norm particular solutions for unit θ0 and unit θf: c̃ = Q_C R^-ᵀ b.
+    y = np.linalg.solve(R.T, np.eye(nc)[:, :2])  # (C, 2)
+    Q6 = np.eye(L)[:nc]  # rows Q e_j, j < C, by the reflectors (NumPy: setup code)
+    for j in reversed(range(nc)):
         Q6 = Q6 - tau[j] * np.outer(Q6 @ V[j], V[j])
     particular = y.T @ Q6
     pad = lambda a: np.concatenate([a, np.zeros((*a.shape[:-1], Lb - L))], axis=-1)
@@ -189,18 +212,19 @@ def make_family(M: int, duration: float, bucket: int | None = None, scale_power:
         scale=jnp.asarray(scale_b),
         harmonic=jnp.asarray(harmonic),
         is_cos=jnp.asarray(is_cos.astype(float)),
-        free_mask=jnp.asarray((np.arange(n_free(Mb)) < n_free(M)).astype(float)),
+        free_mask=jnp.asarray((np.arange(n_free(Mb, zero_jerk)) < n_free(M, zero_jerk)).astype(float)),
         order=jnp.asarray(float(M)),
         duration=jnp.asarray(float(duration)),
         bucket=Mb,
         scale_power=float(scale_power),
+        zero_jerk=bool(zero_jerk),
     )
 
 
 def scaled_coefficients(family: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
     """c̃ = c̃_p + Q [0; z]: (J, L) scaled coefficients from z (J, K) and θ0, θf (J,)."""
     z = z * along_last(family.free_mask, z)
-    x = jnp.concatenate([jnp.zeros((*z.shape[:-1], N_CONSTRAINTS), z.dtype), z], axis=-1)
+    x = jnp.concatenate([jnp.zeros((*z.shape[:-1], family.n_constraints), z.dtype), z], axis=-1)
     x = _apply_q(family.reflectors, family.tau, x)
     return _particular_added(family, x, q0, qf, 1.0)
 
@@ -224,7 +248,7 @@ def decision_from_coefficients(family: FourierFamily, c: jax.Array, q0: jax.Arra
     lies in the null space, whose orthonormal basis is Q's last columns.
     """
     ct = _particular_added(family, c / along_last(family.scale, c), q0, qf, -1.0)
-    z = _apply_qt(family.reflectors, family.tau, ct)[..., N_CONSTRAINTS:]
+    z = _apply_qt(family.reflectors, family.tau, ct)[..., family.n_constraints :]
     return z * along_last(family.free_mask, z)
 
 

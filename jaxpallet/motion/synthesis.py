@@ -16,7 +16,7 @@ from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
 from jaxpallet.motion.fourier import FourierFamily, along_last, coefficients
 from jaxpallet.motion.grid import TimeGrid
-from jaxpallet.motion.polynomial import poly345
+from jaxpallet.motion.polynomial import polynomial
 from jaxpallet.motion.sampled import Motion
 
 FFT_ABOVE_M = 800
@@ -115,12 +115,28 @@ def evaluate_at(family: FourierFamily, c: jax.Array, t: jax.Array) -> tuple[jax.
 
 
 def with_wrist(
-    joints: tuple[jax.Array, jax.Array, jax.Array, jax.Array], q0: jax.Array, qf: jax.Array, duration: jax.Array, t: jax.Array
+    joints: tuple[jax.Array, jax.Array, jax.Array, jax.Array],
+    q0: jax.Array,
+    qf: jax.Array,
+    duration: jax.Array,
+    t: jax.Array,
+    law: str = "poly345",
 ) -> Motion:
     """The Motion (N, 4) of the three Fourier joints ``joints`` = (q, q̇, q̈, jerk), each
-    (N, 3), and the wrist on the 3-4-5 law from q0[3] to qf[3] (q0, qf of shape (4,))."""
+    (N, 3), and the wrist on a polynomial law (3-4-5, or 4-5-6-7 when the Fourier joints
+    have zero jerk at both ends) from q0[3] to qf[3] (q0, qf of shape (4,))."""
     q, qd, qdd, jerk = joints
-    return Motion(q=q, qd=qd, qdd=qdd, jerk=jerk).joined(poly345(q0[3:], qf[3:], duration, t))
+    return Motion(q=q, qd=qd, qdd=qdd, jerk=jerk).joined(polynomial(law, q0[3:], qf[3:], duration, t))
+
+
+def evaluate_chunked(family: FourierFamily, c: jax.Array, t: jax.Array, chunk: int = 4096) -> tuple[jax.Array, ...]:
+    """:func:`evaluate_at` on many times (a dense grid), ``chunk`` times at a time (the
+    basis of one chunk is (chunk, M_b + 1)); each output (n, J)."""
+    n = t.shape[0]
+    pad = (-n) % chunk
+    tt = jnp.concatenate([t, jnp.full((pad,), t[-1])]).reshape(-1, chunk)
+    out = jax.lax.map(lambda ti: evaluate_at(family, c, ti), tt)
+    return tuple(y.reshape(-1, y.shape[-1])[:n] for y in out)
 
 
 @jax.jit
@@ -130,3 +146,12 @@ def boundary_error(family: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.A
     q, qd, qdd, _ = evaluate_at(family, c, jnp.stack([jnp.zeros(()), family.duration]))
     target = jnp.stack([q0, qf])
     return jnp.max(jnp.abs(jnp.stack([q - target, qd, qdd])))
+
+
+def dense(family: FourierFamily, c: jax.Array, n: int) -> tuple[jax.Array, tuple[jax.Array, ...]]:
+    """q, q̇, q̈, jerk on a dense grid: the midpoints of ``n`` equal cells (by FFT) and both
+    ends. Returns (t (n + 2,), (q, q̇, q̈, jerk) each (n + 2, J)), times increasing."""
+    inner = synthesize(family, SynthesisBasis(cos=jnp.zeros((0, 0)), sin=jnp.zeros((0, 0))), c, n, "fft")
+    ends = evaluate_at(family, c, jnp.stack([jnp.zeros(()), family.duration]))
+    t = jnp.concatenate([jnp.zeros((1,)), TimeGrid.midpoint(family.duration, n).t, family.duration[None]])
+    return t, tuple(jnp.concatenate([e[:1], y, e[1:]]) for y, e in zip(inner, ends, strict=True))

@@ -1,8 +1,10 @@
 """The runs of an ``optimize`` job: each a motion law, its settings and its search.
 
-A *run* is a motion law (the 3-4-5 polynomial, or the Fourier law of order M found by a
-search) with a seed. ``cfg.runs`` lists them (``experiment=paper``); with ``runs: null``
-the job compares the 3-4-5 baseline with the configured ``trajectory`` and ``search``.
+A *run* is a motion law (the 3-4-5 or 4-5-6-7 polynomial, or the Fourier law of order M
+found by a search) with a seed and the limits its search enforces. ``cfg.runs`` lists them
+(``experiment=paper``); with ``runs: null`` the job compares the 3-4-5 baseline with the
+configured ``trajectory`` and ``search``. A run's ``limits`` (``none``, or settings over the
+root ``limits:``) says what its search enforces; every run is checked against all limits.
 """
 
 from __future__ import annotations
@@ -14,12 +16,14 @@ from typing import Any
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.configs import load_preset
 from jaxpallet.io.records import fingerprint
+from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
 from jaxpallet.motion import fourier as F
 from jaxpallet.motion.synthesis import SYNTHESES
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import Choice, Maybe, Real, Whole, check_value, field, from_config, plain
 
-LAWS = ("poly345", "fourier")
+LAWS = ("poly345", "poly4567", "fourier")
+POLYNOMIAL_LAWS = ("poly345", "poly4567")
 SEED = Whole(min=0)
 """The rule for a PRNG seed."""
 
@@ -34,7 +38,7 @@ class TrajectorySpec:
     """A motion law's settings (``configs/trajectory/*.yaml``).
 
     Attributes:
-      law: ``poly345`` or ``fourier``.
+      law: ``poly345``, ``poly4567`` or ``fourier``.
       M: truncation order of the Fourier law (>= 3); unused by poly345.
       samples: midpoint cells; None: 1000 for poly345, max(1000, 8 M) for Fourier.
       synthesis: ``matmul``, ``fft`` or ``auto``.
@@ -56,7 +60,8 @@ class TrajectorySpec:
 
 @dataclasses.dataclass(frozen=True)
 class RunPlan:
-    """One run: a law, its settings, the search that finds it (None for 3-4-5), a seed."""
+    """One run: a law, its settings, the search that finds it (None for a polynomial), a
+    seed, and the limits its search enforces (and every result is checked against)."""
 
     name: str
     law: str
@@ -65,13 +70,16 @@ class RunPlan:
     synthesis: str
     scale_power: float
     search: SearchSpec | None
-    seed: int | None  # None for the 3-4-5 law: nothing random about it
+    seed: int | None  # None for a polynomial law: nothing random about it
+    limits: LimitsSpec = DEFAULT
+
+    @property
+    def polynomial(self) -> bool:
+        return self.law in POLYNOMIAL_LAWS
 
     def describe(self) -> dict[str, Any]:
         """The plan as plain data (what its fingerprint hashes)."""
-        out = {k: v for k, v in dataclasses.asdict(self).items() if k != "search"}
-        out["search"] = None if self.search is None else dataclasses.asdict(self.search)
-        return out
+        return dataclasses.asdict(self)
 
 
 def _trajectory_settings(entry: Any) -> dict:
@@ -96,12 +104,13 @@ def _search_settings(entry: Any) -> dict | None:
     return {**(load_preset("search", preset) if preset else {}), **entry}
 
 
-def make_plan(name: str, trajectory: Mapping, search: Mapping | None, seed: Any) -> RunPlan:
+def make_plan(name: str, trajectory: Mapping, search: Mapping | None, seed: Any, limits: LimitsSpec = DEFAULT) -> RunPlan:
     """Check one run's settings and fix its sample count."""
     traj = from_config(TrajectorySpec, trajectory, "trajectory")
     if traj.law == "fourier" and search is None:
         raise ConfigError(f"run {name!r}: a Fourier trajectory needs a search")
-    M = traj.M if traj.law == "fourier" else None
+    polynomial = traj.law in POLYNOMIAL_LAWS
+    M = None if polynomial else traj.M
     samples = traj.samples if traj.samples is not None else (F.samples_for_order(M) if M else 1000)
     return RunPlan(
         name=name,
@@ -110,9 +119,21 @@ def make_plan(name: str, trajectory: Mapping, search: Mapping | None, seed: Any)
         samples=samples,
         synthesis=traj.synthesis,
         scale_power=traj.scale_power,
-        search=None if traj.law == "poly345" else from_config(SearchSpec, search, "search"),
-        seed=None if traj.law == "poly345" else check_seed(seed),
+        search=None if polynomial else from_config(SearchSpec, search, "search"),
+        seed=None if polynomial else check_seed(seed),
+        limits=limits,
     )
+
+
+def _run_limits(entry: Any, root: Any, i: int) -> LimitsSpec:
+    """A run's limits: ``none``, or its settings over the root ``limits:`` block."""
+    if entry is None:
+        return limits_from_config(root)
+    if entry in ("none", "off", False):
+        return limits_from_config("none")
+    if not isinstance(entry, Mapping):
+        raise ConfigError(f"runs[{i}].limits = {entry!r} must be none or a mapping of limits settings")
+    return limits_from_config({**(root or {}), **entry}, f"runs[{i}].limits")
 
 
 def plan_runs(cfg: Any) -> list[RunPlan]:
@@ -120,24 +141,29 @@ def plan_runs(cfg: Any) -> list[RunPlan]:
     cfg = plain(cfg)
     seed = cfg.get("seed", 0)
     check_seed(seed)
+    root_limits = cfg.get("limits") or {}
     if cfg.get("runs"):
         plans = []
         for i, entry in enumerate(cfg["runs"]):
             if not isinstance(entry, Mapping) or "name" not in entry:
                 raise ConfigError(f"runs[{i}] needs a name and a trajectory")
             traj = _trajectory_settings(entry.get("trajectory"))
-            plans.append(make_plan(str(entry["name"]), traj, _search_settings(entry.get("search")), entry.get("seed", seed)))
+            limits = _run_limits(entry.get("limits"), root_limits, i)
+            plans.append(make_plan(str(entry["name"]), traj, _search_settings(entry.get("search")), entry.get("seed", seed), limits))
         names = [p.name for p in plans]
         if len(set(names)) != len(names):
             raise ConfigError(f"runs: names must be unique, got {names}")
         return plans
     traj = dict(cfg["trajectory"])
-    baseline = make_plan(str(cfg.get("baseline", "3-4-5")), load_preset("trajectory", "poly345"), None, seed)
+    limits = limits_from_config(root_limits)
+    baseline = make_plan(str(cfg.get("baseline", "3-4-5")), load_preset("trajectory", "poly345"), None, seed, limits)
     if traj.get("law") == "poly345":
         return [baseline]
+    if traj.get("law") in POLYNOMIAL_LAWS:
+        return [baseline, make_plan(str(traj["law"]), traj, None, seed, limits)]
     search = dict(cfg["search"])
     name = f"M0={traj.get('M')} {search.get('name', 'search')}"
-    return [baseline, make_plan(name, traj, search, seed)]
+    return [baseline, make_plan(name, traj, search, seed, limits)]
 
 
 def plan_fingerprint(plan: RunPlan, robot, task) -> str:

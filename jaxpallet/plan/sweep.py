@@ -37,10 +37,12 @@ import numpy as np
 
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.records import SweepStore, fingerprint, pack, unpack
+from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
 from jaxpallet.motion import fourier as F
 from jaxpallet.motion.sampled import jerk_summary
+from jaxpallet.plan.execute import fourier_check, start_point
 from jaxpallet.search import problem as P
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
@@ -109,10 +111,11 @@ class SweepSpec:
         return self.report_samples or self.samples_for(self.stop)
 
 
-def sweep_fingerprint(robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, seed: int) -> str:
+def sweep_fingerprint(robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, seed: int, limits: LimitsSpec) -> str:
     """What determines every order's result (the range aside, so a sweep can be extended)."""
     spec = {k: v for k, v in dataclasses.asdict(sweep).items() if k not in ("start", "stop", "step")}
-    return fingerprint({"search": dataclasses.asdict(search), "sweep": spec, "seed": seed}, (robot, task))
+    content = {"search": dataclasses.asdict(search), "sweep": spec, "seed": seed, "limits": dataclasses.asdict(limits)}
+    return fingerprint(content, (robot, task))
 
 
 # ----------------------------------------------------------------------------- one order
@@ -142,28 +145,30 @@ def sweep_order(
     previous: tuple[int, np.ndarray] | None,
     label: str = "",
     layout: PopulationLayout = DEFAULT_LAYOUT,
+    limits: LimitsSpec = DEFAULT,
 ) -> dict[str, Any]:
-    """Optimise order M (from the previous order's optimum if given) and return its record."""
+    """Optimise order M (from the previous order's optimum if given) under ``limits`` and
+    return its record (with its feasibility on the dense grid)."""
     t_start = time.perf_counter()
     bucket = sweep.bucket(M)
-    problem = P.make_problem(robot, task, M, bucket=bucket, samples=sweep.samples_for(M), layout=layout)
-    report = P.make_problem(robot, task, M, bucket=bucket, samples=sweep.common_samples, synthesis=problem.synthesis)
+    problem = P.make_problem(robot, task, M, bucket=bucket, samples=sweep.samples_for(M), layout=layout, limits=limits)
+    report = P.make_problem(robot, task, M, bucket=bucket, samples=sweep.common_samples, synthesis=problem.synthesis, limits=limits)
     q0, qf = problem.q0[:3], problem.qf[:3]
     K = problem.family.dim_per_joint
     warm = None
     if previous is not None:
         M_prev, z_prev = previous
-        small = F.make_family(M_prev, float(task.duration), scale_power=problem.family.scale_power)
+        small = F.make_family(M_prev, float(task.duration), scale_power=problem.family.scale_power, zero_jerk=limits.zero_jerk)
         warm = F.embed(small, problem.family, jnp.asarray(z_prev), q0, qf).reshape(-1)
         start = warm
     else:
-        start = P.poly345_start(robot, task, problem)
+        start = start_point(robot, task, problem, search)
     method = method_for(search, sweep, M, warm is not None)
     restarts = sweep.evolution_restarts if method.evolutionary else 1
     runs = []  # independent seeds from the same start; the best is kept, every one is counted
     for r in range(restarts):
         z_r, info_r = run_method(method, problem, start, seed + 1000 * r, label=label)
-        runs.append((float(P.total_energy(problem, jnp.asarray(z_r))), r, z_r, info_r))
+        runs.append((float(P.fitness(problem, jnp.asarray(z_r))), r, z_r, info_r))
     _, _, z, info = min(runs, key=lambda run: run[:2])
     evaluations = sum(run[3]["evaluations"] for run in runs)
     times = {k: sum(run[3]["time"][k] for run in runs) for k in ("compile_s", "run_s")}
@@ -173,9 +178,11 @@ def sweep_order(
     t0 = time.perf_counter()
     energies = {k: P.trajectory_energy(report, c) for k, c in candidates.items()}
     totals = {k: float(jnp.sum(e.total)) for k, e in energies.items()}
-    chosen = min(totals, key=totals.get)
+    fitnesses = {k: float(P.fitness(report, c)) for k, c in candidates.items()}  # within the limits first
+    chosen = min(fitnesses, key=fitnesses.get)
     z_best = candidates[chosen]
     jerk = jerk_summary(P.motion(report, z_best).jerk, report.grid.weights)
+    checked = fourier_check(report, z_best, limits, report.grid.size)
     report_s = time.perf_counter() - t0
     wall = time.perf_counter() - t_start
     return {
@@ -194,6 +201,9 @@ def sweep_order(
         "search_energy": totals["search"],
         "jerk": jerk,
         "boundary_error": P.boundary_error(report, z_best),
+        "boundary_jerk": limits.boundary_jerk,
+        "limits": checked,
+        "feasible": checked["feasible"],
         "evaluations": evaluations,
         "generations": info["generations"],
         "restarts": restarts,
@@ -203,7 +213,7 @@ def sweep_order(
             "report_s": report_s,
             "wall_s": wall,
         },
-        "z": pack(np.asarray(z_best).reshape(3, K)[:, : F.n_free(M)]),
+        "z": pack(np.asarray(z_best).reshape(3, K)[:, : F.n_free(M, limits.zero_jerk)]),
     }
 
 
@@ -256,6 +266,7 @@ def run_chain(
     energy_345: float,
     layout: PopulationLayout = DEFAULT_LAYOUT,
     say: Callable[[str], None] = print,
+    limits: LimitsSpec = DEFAULT,
 ) -> list[dict[str, Any]]:
     """Optimise every order of the sweep not yet in ``store`` (each warm-started from the
     highest finished order below it, when ``sweep.warm_start``), appending each record as
@@ -275,8 +286,8 @@ def run_chain(
             lower = [k for k in done if k < M]
             if lower:
                 k = max(lower)
-                previous = (k, unpack(done[k]["z"], F.n_free(k)))
-        record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout)
+                previous = (k, unpack(done[k]["z"], F.n_free(k, limits.zero_jerk)))
+        record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout, limits=limits)
         record.update(fingerprint=store.fingerprint, energy_345=energy_345)
         store.append(record)
         done[M] = record
@@ -284,6 +295,7 @@ def run_chain(
         e = record["energy"]["sum"]["total"]
         say(
             f"[{i:3d}/{len(todo)}] M = {M:3d}  E = {e:8.3f} J ({100 * (e / energy_345 - 1):+.1f}% vs 3-4-5)  "
-            f"{record['time']['wall_s']:5.2f} s ({record['chosen']})  elapsed {clock(elapsed)}  ETA {clock(left)}"
+            f"{'feasible' if record['feasible'] else 'INFEASIBLE'}  {record['time']['wall_s']:5.2f} s ({record['chosen']})  "
+            f"elapsed {clock(elapsed)}  ETA {clock(left)}"
         )
     return [done[M] for M in orders]

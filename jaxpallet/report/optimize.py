@@ -32,9 +32,25 @@ TABLE_COLUMNS = (
     "total vs baseline %",
     "dissipation vs baseline %",
     "peak jerk rad/s³ (w, s, e)",
+    "peak jerk / 3-4-5 (w, s, e)",
+    "reducer torque / allowable",
+    "feasible",
     "evaluations",
     "wall s",
 )
+
+
+def feasibility_cells(r: dict) -> list[str]:
+    """The table's cells from a record's ``limits``: jerk ratio to 3-4-5 per joint, peak
+    reducer torque over its allowable torque, and whether the robot can run the motion
+    (else the limit it breaks first)."""
+    lim = r.get("limits")
+    if lim is None:  # a record written before limits were checked
+        return ["", "", ""]
+    jerk = ", ".join("-" if v is None else f"{v:.3g}" for v in lim["jerk_vs_345"])
+    worst = lim["worst"]
+    verdict = "yes" if lim["feasible"] else f"no: {worst['limit']} {worst['joint']} {worst['ratio']:.2f}x"
+    return [jerk, f"{lim['reducer_ratio']:.2f}", verdict]
 
 
 def reductions(records: list[dict], baseline: str) -> None:
@@ -53,6 +69,7 @@ def reductions(records: list[dict], baseline: str) -> None:
 
 
 def table16_rows(results: dict) -> list[list[str]]:
+    """One row of cells per run, in the order of :data:`TABLE_COLUMNS`."""
     rows = []
     for r in results["trajectories"]:
         e, red = r["energy"], r.get("reduction_vs_baseline")
@@ -67,6 +84,7 @@ def table16_rows(results: dict) -> list[list[str]]:
                 "" if red is None else f"{red['total_pct']:+.1f}",
                 "" if red is None else f"{red['dissipation_pct']:+.1f}",
                 ", ".join(f"{v:.3g}" for v in r["jerk"]["peak"]),
+                *feasibility_cells(r),
                 str(r.get("evaluations", "")),
                 f"{r['time']['wall_s']:.1f}",
             ]
@@ -173,7 +191,7 @@ def write_figures(folder: Path, outputs: list) -> list[Path]:
     if searched:
         fig, ax = plt.subplots(figsize=(7, 4))
         for o in searched:
-            h = o.record["history"]
+            h = np.array([np.nan if v is None else v for v in o.record["history"]], dtype=float)  # None: none within the limits yet
             ax.plot(np.arange(len(h)), h, label=o.record["name"])
         ax.set(xlabel="generation", ylabel="best total energy (J)", title="Search convergence")
         ax.grid(alpha=0.3)

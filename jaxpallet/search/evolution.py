@@ -35,7 +35,7 @@ from evosax.algorithms import CMA_ES, Sep_CMA_ES, SimpleGA
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.search._compile import compiled, run_timed
-from jaxpallet.search.problem import Problem, population_energy, safe_fitness, total_energy
+from jaxpallet.search.problem import Problem, fitness, population_fitness, safe_fitness
 from jaxpallet.search.refine import RefineSpec
 from jaxpallet.spec import Choice, Maybe, Nested, Real, Text, Whole, field, invalid
 
@@ -109,7 +109,8 @@ class SearchSpec:
 class SearchResult:
     """What a search returns (host arrays, from :func:`run_search`).
 
-    best: (dim,) best decision vector found; best_fitness: its energy, J;
+    best: (dim,) best decision vector found; best_fitness: its fitness (its energy, J,
+    when no limit is enforced or the motion is within the limits);
     generations: generations run; evaluations: energy evaluations used;
     history: (max_generations + 1,) best energy after each generation (NaN after the stop);
     invalid: individuals whose energy was NaN or inf (given inf fitness);
@@ -217,11 +218,11 @@ def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array,
         key, k_pop, k_init = jax.random.split(key, 3)
         # The start's own energy is a candidate for a distribution-based strategy; a
         # population-based one evaluates the start as member 0 and archives it itself.
-        f0 = jnp.asarray(jnp.inf) if population_based else safe_fitness(total_energy(problem, z0))[0]
+        f0 = jnp.asarray(jnp.inf) if population_based else safe_fitness(fitness(problem, z0))[0]
         if population_based:
             noise = spec.init_std * jax.random.normal(k_pop, (P, dim))
             pop0 = (z0[None, :] + noise).at[0].set(z0)  # the centre itself is a member
-            fit0, valid0 = population_energy(problem, pop0)
+            fit0, valid0 = population_fitness(problem, pop0)
             state = strategy.init(k_init, pop0, fit0, params)  # seeds the archive from pop0
             used0, invalid0 = P, jnp.sum(~valid0)
         else:
@@ -246,7 +247,7 @@ def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array,
             key, k_ask, k_tell = jax.random.split(c.key, 3)
             best_before = _best(c, z0, f0)[1]
             pop, state = strategy.ask(k_ask, c.state, params)
-            fit, valid = population_energy(problem, pop)
+            fit, valid = population_fitness(problem, pop)
             state, _ = strategy.tell(k_tell, pop, fit, state, params)
             gen = c.generation + 1
             improved = jnp.min(fit) < best_before - spec.function_tolerance * jnp.abs(best_before)

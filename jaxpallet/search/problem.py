@@ -6,10 +6,19 @@ One name per quantity, each jitted:
 
 - :func:`trajectory_energy`: the :class:`~jaxpallet.model.energy.Energy` (per joint) of one
   decision vector;
-- :func:`total_energy`: its total W_S, the fitness;
-- :func:`population_energy`: the totals of a population, mapped with ``jax.vmap`` (in
+- :func:`total_energy`: its total W_S, J;
+- :func:`constraint_values`: the enforced limits, sample by sample (for the refinement's
+  augmented Lagrangian), and :func:`violation`, the worst excess over any enforced bound;
+- :func:`fitness`: what a search minimises: the total energy, or, under limits, a
+  feasibility-first value (feasible motions by energy, then infeasible ones by violation);
+- :func:`population_fitness`: the fitness of a population, mapped with ``jax.vmap`` (in
   cache-sized chunks by default, optionally sharded over devices:
   :class:`~jaxpallet.search.layout.PopulationLayout`), with a validity flag.
+
+A problem carries the bounds its search must respect (:mod:`jaxpallet.model.limits`), set
+``margin`` under the robot's ratings (+inf for a limit not enforced, so one compiled program
+serves any set of limits); with none enforced the energy is the fitness, as before limits
+existed.
 
 Shapes depend only on the family's bucket and the sample count, so a search compiles once
 per (bucket, N), never per generation.
@@ -26,13 +35,16 @@ from jax.sharding import NamedSharding, PartitionSpec
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
-from jaxpallet.model.energy import Energy, energy_from_power, power
+from jaxpallet.model import limits as L
+from jaxpallet.model.dynamics import joint_torques
+from jaxpallet.model.energy import Energy, energy_from_power, power, power_from_torques
+from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary
 from jaxpallet.motion import fourier as F
 from jaxpallet.motion import synthesis as S
 from jaxpallet.motion.grid import TimeGrid
-from jaxpallet.motion.polynomial import poly345
+from jaxpallet.motion.polynomial import polynomial
 from jaxpallet.motion.sampled import Motion
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.spec import field
@@ -60,13 +72,22 @@ class Problem:
     q0: jax.Array  # (4,) joint angles at S0
     qf: jax.Array  # (4,) joint angles at Sf
     payload: jax.Array
+    bounds: L.Bounds  # what the search must respect: the enforced bounds x (1 - margin); inf elsewhere
+    slack: jax.Array  # a violation up to this counts as within the limits on the grid
     synthesis: str = field(static=True, default="matmul")
     layout: PopulationLayout = field(static=True, default=DEFAULT_LAYOUT)
+    constrained: bool = field(static=True, default=False)  # some limit is enforced (one program serves any of them)
+    wrist: str = field(static=True, default="poly345")  # the wrist's law (4-5-6-7 with zero boundary jerk)
 
     @property
     def dim(self) -> int:
-        """Length of a decision vector: 3 (2 M_b − 5)."""
+        """Length of a decision vector: 3 (2 M_b + 1 − C)."""
         return 3 * self.family.dim_per_joint
+
+    @property
+    def limits(self) -> tuple[str, ...]:
+        """The limits the search enforces (those with a finite bound; host-side)."""
+        return self.bounds.active()
 
     @property
     def order(self) -> int:
@@ -83,20 +104,24 @@ def make_problem(
     synthesis: str = "auto",
     scale_power: float = 2.0,
     layout: PopulationLayout = DEFAULT_LAYOUT,
+    limits: L.LimitsSpec = L.NONE,
 ) -> Problem:
     """Build the :class:`Problem` for order M of a task.
 
     Args:
       bucket: pad to this order (≥ M) so several M share one compiled program.
-      samples: midpoint cells; default :func:`jaxpallet.fourier.samples_for_order` of the bucket.
+      samples: midpoint cells; default :func:`jaxpallet.motion.fourier.samples_for_order` of the bucket.
       synthesis: ``"matmul"``, ``"fft"`` or ``"auto"`` (by the bucket's order).
       layout: sharding over devices and chunking of populations (:func:`make_layout`).
+      limits: which limits the search enforces (default none), and the family's boundary
+        jerk (``boundary_jerk: zero`` adds two constraints per joint).
     """
     q0, qf = joint_boundary(robot, task)
-    family = F.make_family(M, float(task.duration), bucket=bucket, scale_power=scale_power)
+    family = F.make_family(M, float(task.duration), bucket=bucket, scale_power=scale_power, zero_jerk=limits.zero_jerk)
     method = S.resolve_synthesis(synthesis, family.bucket)
     n = int(samples) if samples else F.samples_for_order(family.bucket)
     grid = TimeGrid.midpoint(task.duration, n)
+    enforced = L.bounds(robot, limits, q0, qf, float(task.duration), enforced=True)
     return Problem(
         robot=robot,
         family=family,
@@ -105,8 +130,12 @@ def make_problem(
         q0=q0,
         qf=qf,
         payload=task.payload,
+        bounds=enforced.scaled(1.0 - limits.margin),
+        slack=jnp.asarray(limits.grid_slack),
         synthesis=method,
         layout=layout,
+        constrained=bool(enforced.active()),
+        wrist="poly4567" if limits.zero_jerk else "poly345",
     )
 
 
@@ -124,7 +153,7 @@ def motion(problem: Problem, z: jax.Array) -> Motion:
     """q, q̇, q̈, jerk of all four joints on the problem's grid, each (N, 4)."""
     c = coefficients(problem, z)
     joints = S.synthesize(problem.family, problem.basis, c, problem.grid.size, problem.synthesis)
-    return S.with_wrist(joints, problem.q0, problem.qf, problem.family.duration, problem.grid.t)
+    return S.with_wrist(joints, problem.q0, problem.qf, problem.family.duration, problem.grid.t, problem.wrist)
 
 
 @jax.jit
@@ -144,6 +173,46 @@ def total_energy(problem: Problem, z: jax.Array, smoothing: Smoothing | None = N
     return jnp.sum(trajectory_energy(problem, z, smoothing).total)
 
 
+INFEASIBLE = 1e9
+"""J: the floor of the fitness of a motion that breaks an enforced limit (feasible motions
+cost ~1e3 J here), so that every feasible motion ranks before every infeasible one."""
+
+
+def _limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None) -> tuple[Energy, jax.Array, jax.Array]:
+    """Energy, per-sample ratios of the peak limits (N, 4, 3) and the RMS-torque ratio (3,)
+    of a decision vector, from one pass of the dynamics."""
+    c = coefficients(problem, z)
+    q, qd, qdd, jerk = S.synthesize(problem.family, problem.basis, c, problem.grid.size, problem.synthesis)
+    sw = None if smoothing is None else smoothing.sign_width
+    aw = None if smoothing is None else smoothing.abs_width
+    robot, bounds, moving = problem.robot, problem.bounds, moving_joints(qd)
+
+    def sample(a, b, d, j):
+        tau = joint_torques(robot, a, b, d, payload=problem.payload, sign_width=sw, moving=moving)
+        tau_motor = tau["total"] / robot.drive.gear_ratio
+        return power_from_torques(robot, tau, b, aw), L.sample_ratios(robot, bounds, b, tau["total"], j), tau_motor
+
+    p, ratios, tau_motor = jax.vmap(sample)(q, qd, qdd, jerk)
+    rms = jnp.sqrt(problem.grid.integrate(tau_motor**2) / problem.family.duration) / bounds.rms_torque
+    return energy_from_power(problem.grid, p), ratios, rms
+
+
+@jax.jit
+def constraint_values(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> tuple[jax.Array, jax.Array]:
+    """The enforced limits as g <= 0: per sample (N, 4, 3), ratio − 1 of each peak limit
+    (:data:`jaxpallet.model.limits.PEAK_LIMITS`, −1 where not enforced), and (3,) for the
+    RMS torque. With ``smoothing``, from the smoothed model (the refinement's)."""
+    _, ratios, rms = _limit_terms(problem, z, smoothing)
+    return ratios - 1.0, rms - 1.0
+
+
+@jax.jit
+def violation(problem: Problem, z: jax.Array) -> jax.Array:
+    """The worst excess over an enforced bound on the grid (0 when every limit holds), exact model."""
+    _, ratios, rms = _limit_terms(problem, z, None)
+    return jnp.maximum(jnp.maximum(jnp.max(ratios), jnp.max(rms)) - 1.0, 0.0)
+
+
 def safe_fitness(value: jax.Array) -> tuple[jax.Array, jax.Array]:
     """(fitness, valid): NaN or ±inf become +inf, flagged invalid."""
     valid = jnp.isfinite(value)
@@ -151,14 +220,26 @@ def safe_fitness(value: jax.Array) -> tuple[jax.Array, jax.Array]:
 
 
 @jax.jit
-def population_energy(problem: Problem, population: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """Total energy of every individual: population (P, dim) → (fitness (P,), valid (P,)).
+def fitness(problem: Problem, z: jax.Array) -> jax.Array:
+    """What a search minimises, exact model: the total energy (J) when no limit is enforced;
+    under limits, the total energy of a motion within them (violation <= ``problem.slack``),
+    else :data:`INFEASIBLE` x (1 + violation)."""
+    if not problem.constrained:
+        return total_energy(problem, z)
+    e, ratios, rms = _limit_terms(problem, z, None)
+    v = jnp.maximum(jnp.maximum(jnp.max(ratios), jnp.max(rms)) - 1.0, 0.0)
+    return jnp.where(v <= problem.slack, jnp.sum(e.total), INFEASIBLE * (1.0 + v))
+
+
+@jax.jit
+def population_fitness(problem: Problem, population: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """:func:`fitness` of every individual: population (P, dim) → (fitness (P,), valid (P,)).
 
     With ``problem.layout`` the population is sharded over the devices of its mesh
     (population size a multiple of the device count) and evaluated in chunks. Compiles once
     per shape; inside a compiled search it is traced in place.
     """
-    one = lambda z: total_energy(problem, z)
+    one = lambda z: fitness(problem, z)
     layout = problem.layout
     sharding = None
     if layout.mesh is not None:
@@ -169,12 +250,12 @@ def population_energy(problem: Problem, population: jax.Array) -> tuple[jax.Arra
         population = jax.lax.with_sharding_constraint(population, sharding)
     chunk = layout.chunk_for(population.shape[0], problem.grid.size)
     if chunk is not None:
-        energies = jax.lax.map(one, population, batch_size=chunk)
+        values = jax.lax.map(one, population, batch_size=chunk)
     else:
-        energies = jax.vmap(one)(population)
+        values = jax.vmap(one)(population)
     if sharding is not None:
-        energies = jax.lax.with_sharding_constraint(energies, sharding)
-    return safe_fitness(energies)
+        values = jax.lax.with_sharding_constraint(values, sharding)
+    return safe_fitness(values)
 
 
 @jax.jit
@@ -209,16 +290,18 @@ def fit_path(problem: Problem, target: Motion, weights: tuple[float, float, floa
     return jnp.stack(out).reshape(-1)
 
 
-def poly345_start(robot: Robot, task: Task, problem: Problem, fit_order: int = 16) -> jax.Array:
-    """The 3-4-5 path as a decision vector of ``problem``: its least-squares fit at order
-    min(M, ``fit_order``), embedded exactly into M.
+def polynomial_start(robot: Robot, task: Task, problem: Problem, law: str = "poly345", fit_order: int = 16) -> jax.Array:
+    """A polynomial law's path (3-4-5 or 4-5-6-7) as a decision vector of ``problem``: its
+    least-squares fit at order min(M, ``fit_order``), embedded exactly into M.
 
     The 3-4-5 path is all but inside the family already at M = 8 (its energy to 1e-9), so
     fitting at a low order and embedding loses nothing and costs O(M) instead of O(M²N).
     """
     M = min(problem.order, fit_order)
-    small = problem if M == problem.order else make_problem(robot, task, M)
-    z = fit_path(small, poly345(small.q0, small.qf, small.family.duration, small.grid.t))
+    small = problem
+    if M != problem.order:
+        small = make_problem(robot, task, M, limits=L.LimitsSpec(boundary_jerk="zero" if problem.family.zero_jerk else "free"))
+    z = fit_path(small, polynomial(law, small.q0, small.qf, small.family.duration, small.grid.t))
     if small is problem:
         return z
     return F.embed(small.family, problem.family, _joint_z(small, z), problem.q0[:3], problem.qf[:3]).reshape(-1)

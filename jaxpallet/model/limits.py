@@ -1,0 +1,260 @@
+"""The robot's limits: which are enforced, their bounds per joint, and the feasibility check.
+
+The paper's energy model has no limits, so an optimiser may pick motions the robot cannot
+run (MODEL.md §9). Five limits per joint (waist, shoulder, elbow):
+
+- ``speed``: motor speed |θ̇| n <= the motor's maximum speed;
+- ``motor_torque``: |τ_motor| = |τ| / n <= the motor's peak torque;
+- ``rms_torque``: the RMS of τ_motor over the motion <= the motor's rated torque;
+- ``reducer_torque``: |τ| (joint side) <= the reducer's allowable acceleration torque
+  (conservative: the reducer's own friction is counted as if it passed its output);
+- ``jerk``: |θ⃛| <= a bound given per joint (``limits.jerk``), as a ratio to the 3-4-5 law's
+  own peak jerk on the same task, 60 |Δθ| / T³ (``limits.jerk_vs_345``), or by the robot
+  config (none by default).
+
+The ratings come from the robot config (``robot.limits``); :class:`LimitsSpec` (the root
+config's ``limits:`` block) says which of them a search enforces, and adds jerk bounds.
+:func:`check` is the feasibility check of a sampled motion, on a grid at least eight
+times denser than the report grid: every result reports it, enforced or not. The wrist
+carries no dynamics in this model (§2.3) and is not checked.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxpallet._pytree import pytree_dataclass
+from jaxpallet.model.dynamics import joint_torques
+from jaxpallet.model.friction import moving_joints
+from jaxpallet.model.robot import JOINT_NAMES, Robot
+from jaxpallet.motion.polynomial import PEAK_JERK_345
+from jaxpallet.motion.sampled import Motion
+from jaxpallet.spec import Choice, Flag, Maybe, Real, Reals, Whole, field, from_config, invalid
+
+PEAK_LIMITS = ("speed", "motor_torque", "reducer_torque", "jerk")
+"""Limits on a peak over the motion, checked sample by sample."""
+LIMITS = ("speed", "motor_torque", "rms_torque", "reducer_torque", "jerk")
+"""Every limit, in the order of reports."""
+UNITS = {"speed": "rad/s", "motor_torque": "N m", "rms_torque": "N m", "reducer_torque": "N m", "jerk": "rad/s^3"}
+"""The unit of each limit's peak and bound (speeds and torques of the motor are motor side)."""
+JERK_FLOOR = 1e-6
+"""rad/s³: the smallest jerk bound (a joint that does not move has a 3-4-5 jerk of 0)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class LimitsSpec:
+    """Which limits a search enforces (the root config's ``limits:`` block).
+
+    Attributes:
+      speed: enforce the motors' maximum speed.
+      torque: enforce the motors' peak torque and the reducers' allowable torque.
+      rms: enforce the motors' rated (RMS) torque over the motion.
+      jerk: a jerk bound, rad/s³: one number for every joint or [w, s, e]; None: none.
+      jerk_vs_345: a jerk bound per joint as a ratio to the 3-4-5 law's own peak jerk on the
+        same task; None: none. With both, and with the robot's own jerk rating (if it has
+        one), the tightest holds.
+      boundary_jerk: ``free``, or ``zero`` (zero jerk at both ends: two more linear
+        constraints per joint in the Fourier family; the wrist then follows 4-5-6-7).
+      tolerance: a motion is feasible when every checked peak is within (1 + tolerance) of
+        its bound, on the dense grid; on a search's own grid, within (1 + tolerance / 10).
+      margin: a search aims this far (relative) under each enforced bound (0: at the bound;
+        a peak between the search's samples that breaks the tolerance is caught by the
+        dense check, and the search tightens that bound and refines again).
+      dense_factor: the feasibility grid is this many times denser than the report grid.
+    """
+
+    SETTING = "limits setting"
+
+    speed: bool = field(True, rule=Flag())
+    torque: bool = field(True, rule=Flag())
+    rms: bool = field(True, rule=Flag())
+    jerk: tuple[float, ...] | None = field(None, rule=Maybe(Reals(above=0.0)), unit="rad/s^3")
+    jerk_vs_345: float | None = field(None, rule=Maybe(Real(above=0.0)))
+    boundary_jerk: str = field("free", rule=Choice(("free", "zero")))
+    tolerance: float = field(1e-3, rule=Real(min=0.0, max=0.1))
+    margin: float = field(0.0, rule=Real(min=0.0, max=0.1))
+    dense_factor: int = field(8, rule=Whole(min=8))
+
+    def check(self, prefix: str) -> None:
+        """Rules between fields (``spec.from_config`` calls this last)."""
+        if self.jerk is not None and len(self.jerk) not in (1, 3):
+            raise invalid(prefix, self, "jerk", "must be one number or 3 (waist, shoulder, elbow)")
+
+    @property
+    def zero_jerk(self) -> bool:
+        return self.boundary_jerk == "zero"
+
+    @property
+    def grid_slack(self) -> float:
+        """The excess over a bound that a search still counts as within it, on its own grid."""
+        return 0.1 * self.tolerance
+
+    @property
+    def jerk_bounded(self) -> bool:
+        return self.jerk is not None or self.jerk_vs_345 is not None
+
+    def enforced(self, limit: str) -> bool:
+        """Whether a search enforces ``limit`` (a jerk bound is enforced when one is set here;
+        the robot's own jerk rating, if finite, always is)."""
+        return {
+            "speed": self.speed,
+            "motor_torque": self.torque,
+            "reducer_torque": self.torque,
+            "rms_torque": self.rms,
+            "jerk": self.jerk_bounded,
+        }[limit]
+
+
+DEFAULT = LimitsSpec()
+"""The defaults: the robot's speed and torque limits enforced, no jerk bound."""
+NONE = LimitsSpec(speed=False, torque=False, rms=False)
+"""Nothing enforced (the paper's search): results are still checked."""
+
+
+def limits_from_config(cfg: Any, prefix: str = "limits") -> LimitsSpec:
+    """A :class:`LimitsSpec` from config; ``none`` (or ``off``) means :data:`NONE`."""
+    if cfg in ("none", "off", False):
+        return NONE
+    return from_config(LimitsSpec, cfg, prefix)
+
+
+@pytree_dataclass
+class Bounds:
+    """Bounds per limit and joint, (3,) each; +inf where a limit is not in force.
+
+    speed: joint side, rad/s (the motor's maximum speed / n); motor_torque, rms_torque:
+    motor side, N·m; reducer_torque: joint side, N·m; jerk: joint side, rad/s³.
+    """
+
+    speed: jax.Array
+    motor_torque: jax.Array
+    rms_torque: jax.Array
+    reducer_torque: jax.Array
+    jerk: jax.Array
+
+    def scaled(self, factor: float | jax.Array) -> Bounds:
+        """Every bound times ``factor`` (e.g. 1 − margin, the search's target)."""
+        return jax.tree_util.tree_map(lambda b: b * factor, self)
+
+    def active(self) -> tuple[str, ...]:
+        """The limits with a finite bound for some joint (host-side: concrete bounds only)."""
+        return tuple(k for k in LIMITS if np.any(np.isfinite(np.asarray(getattr(self, k)))))
+
+
+def peak_jerk_345(q0: jax.Array, qf: jax.Array, duration: jax.Array | float) -> jax.Array:
+    """The 3-4-5 law's peak |jerk| per joint, 60 |Δθ| / T³ (at both ends), rad/s³."""
+    return PEAK_JERK_345 * jnp.abs(jnp.asarray(qf) - jnp.asarray(q0)) / jnp.asarray(duration) ** 3
+
+
+def bounds(robot: Robot, spec: LimitsSpec, q0: jax.Array, qf: jax.Array, duration: float, *, enforced: bool) -> Bounds:
+    """The bounds of a task under ``spec``: all the robot's ratings and the jerk bounds
+    (``enforced=False``: what a result is checked against), or only those the spec
+    enforces (``enforced=True``: what a search must respect). q0, qf: (≥ 3,) joint angles."""
+    lim, n = robot.limits, robot.drive.gear_ratio
+    inf = jnp.full((3,), jnp.inf)
+    jerk = lim.jerk
+    if spec.jerk is not None:
+        jerk = jnp.minimum(jerk, jnp.broadcast_to(jnp.asarray(spec.jerk), (3,)))
+    if spec.jerk_vs_345 is not None:
+        jerk = jnp.minimum(jerk, jnp.maximum(spec.jerk_vs_345 * peak_jerk_345(q0[:3], qf[:3], duration), JERK_FLOOR))
+    out = Bounds(
+        speed=lim.motor_max_speed / n,
+        motor_torque=lim.motor_peak_torque,
+        rms_torque=lim.motor_rated_torque,
+        reducer_torque=lim.reducer_peak_torque,
+        jerk=jerk,
+    )
+    if enforced:  # the robot's own jerk rating (if any) holds whatever the spec says
+        out = Bounds(**{k: getattr(out, k) if spec.enforced(k) or k == "jerk" else inf for k in LIMITS})
+    return out
+
+
+def sample_ratios(robot: Robot, b: Bounds, qd: jax.Array, tau: jax.Array, jerk: jax.Array) -> jax.Array:
+    """Peak-limit ratios at one sample, (4, 3) in the order of :data:`PEAK_LIMITS`: each
+    |value| / bound (0 where the bound is +inf). qd, jerk: (3,) joint side; tau: (3,) joint-side
+    driving torque, N·m."""
+    tau_motor = tau / robot.drive.gear_ratio
+    values = (jnp.abs(qd), jnp.abs(tau_motor), jnp.abs(tau), jnp.abs(jerk))
+    return jnp.stack([v / getattr(b, k) for v, k in zip(values, PEAK_LIMITS, strict=True)])
+
+
+def motion_peaks(robot: Robot, t: jax.Array, m: Motion, payload: jax.Array | float = 0.0) -> dict[str, jax.Array]:
+    """The peak of each limited quantity over a sampled motion, (3,) each: motor speed
+    (rad/s), motor torque, RMS motor torque (N·m, motor side), reducer torque (N·m, joint
+    side), jerk (rad/s³). ``t``: (K,) increasing times of the samples (RMS by the trapezoid rule)."""
+    q, qd, qdd, jerk = (x[:, :3] for x in (m.q, m.qd, m.qdd, m.jerk))
+    moving = moving_joints(qd)
+    tau = jax.vmap(lambda a, b, c: joint_torques(robot, a, b, c, payload=payload, moving=moving)["total"])(q, qd, qdd)
+    n = robot.drive.gear_ratio
+    tau_motor = tau / n[None, :]
+    dt = jnp.diff(t)
+    mean_square = jnp.sum(0.5 * (tau_motor[1:] ** 2 + tau_motor[:-1] ** 2) * dt[:, None], axis=0) / (t[-1] - t[0])
+    return {
+        "speed": jnp.max(jnp.abs(qd), axis=0) * n,
+        "motor_torque": jnp.max(jnp.abs(tau_motor), axis=0),
+        "rms_torque": jnp.sqrt(mean_square),
+        "reducer_torque": jnp.max(jnp.abs(tau), axis=0),
+        "jerk": jnp.max(jnp.abs(jerk), axis=0),
+    }
+
+
+motion_peaks_jit = jax.jit(motion_peaks)
+
+
+def check(
+    robot: Robot,
+    spec: LimitsSpec,
+    q0: jax.Array,
+    qf: jax.Array,
+    duration: float,
+    t: jax.Array,
+    m: Motion,
+    payload: jax.Array | float = 0.0,
+) -> dict[str, Any]:
+    """The feasibility record of a motion sampled densely at times ``t`` (endpoints included).
+
+    Per limit: the peak, the bound and their ratio per joint, and whether the spec enforces
+    it; ``feasible``: every ratio within 1 + ``spec.tolerance``; ``worst``: the largest
+    ratio; ``jerk_vs_345``: peak jerk over the 3-4-5 law's, per joint; ``reducer_ratio``: the
+    largest reducer-torque ratio. Bounds of +inf are ``null``.
+    """
+    peaks = {k: np.asarray(v) for k, v in motion_peaks_jit(robot, jnp.asarray(t), m, payload).items()}
+    b = bounds(robot, spec, q0, qf, duration, enforced=False)
+    in_force = bounds(robot, spec, q0, qf, duration, enforced=True).active()
+    n = np.asarray(robot.drive.gear_ratio)
+    record: dict[str, Any] = {}
+    worst = ("", "", 0.0)
+    for k in LIMITS:
+        bound = np.asarray(getattr(b, k)) * (n if k == "speed" else 1.0)  # speed is reported on the motor shaft
+        ratio = np.where(np.isfinite(bound), peaks[k] / bound, 0.0)
+        record[k] = {
+            "peak": peaks[k].tolist(),
+            "bound": [float(x) if np.isfinite(x) else None for x in bound],
+            "ratio": ratio.tolist(),
+            "unit": UNITS[k],
+            "enforced": k in in_force,
+        }
+        j = int(np.argmax(ratio))
+        if ratio[j] > worst[2]:
+            worst = (k, JOINT_NAMES[j], float(ratio[j]))
+    ref = np.asarray(peak_jerk_345(q0[:3], qf[:3], duration))
+    return {
+        "feasible": bool(worst[2] <= 1.0 + spec.tolerance),
+        "tolerance": spec.tolerance,
+        "grid": int(np.shape(t)[0]),
+        "worst": {"limit": worst[0], "joint": worst[1], "ratio": worst[2]},
+        "jerk_vs_345": [float(p / r) if r > 0 else None for p, r in zip(peaks["jerk"], ref, strict=True)],
+        "reducer_ratio": max(record["reducer_torque"]["ratio"]),
+        "limits": record,
+        "spec": dataclasses.asdict(spec),
+    }
+
+
+def dense_times(duration: float, report_samples: int, spec: LimitsSpec) -> np.ndarray:
+    """The feasibility grid: ``dense_factor`` x the report grid, both endpoints included."""
+    return np.linspace(0.0, float(duration), spec.dense_factor * int(report_samples) + 1)
