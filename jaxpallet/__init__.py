@@ -23,25 +23,37 @@ jax.config.update("jax_enable_x64", True)
 from jaxpallet._version import __version__  # noqa: E402
 from jaxpallet.errors import ConfigError, DataFileError, JaxpalletError, UnreachablePoseError  # noqa: E402
 from jaxpallet.model.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402
+from jaxpallet.model.drive import ACCOUNTINGS, EnergySpec  # noqa: E402
 from jaxpallet.model.energy import ENERGY_FIELDS, Energy, Power, energy, power  # noqa: E402
 from jaxpallet.model.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
+from jaxpallet.model.limits import LimitsSpec  # noqa: E402
 from jaxpallet.model.load import load_robot, robot_from_config  # noqa: E402
 from jaxpallet.model.robot import JOINT_NAMES, Robot  # noqa: E402
 from jaxpallet.model.task import Task, joint_boundary, load_task, task_from_config  # noqa: E402
 from jaxpallet.motion.grid import TimeGrid  # noqa: E402
-from jaxpallet.motion.polynomial import poly345, poly345_coefficients  # noqa: E402
+from jaxpallet.motion.polynomial import poly345, poly345_coefficients, poly4567, poly4567_coefficients  # noqa: E402  # noqa: E402
 from jaxpallet.motion.sampled import Motion  # noqa: E402
+from jaxpallet.plan.api import FourierCoefficients, Result, load_result, optimize  # noqa: E402
+from jaxpallet.search.evolution import SearchSpec  # noqa: E402
+from jaxpallet.search.refine import RefineSpec  # noqa: E402
 
 __all__ = [
+    "ACCOUNTINGS",
     "ENERGY_FIELDS",
     "JOINT_NAMES",
     "ConfigError",
     "DataFileError",
     "Energy",
+    "EnergySpec",
+    "FourierCoefficients",
     "JaxpalletError",
+    "LimitsSpec",
     "Motion",
     "Power",
+    "RefineSpec",
+    "Result",
     "Robot",
+    "SearchSpec",
     "Task",
     "TimeGrid",
     "UnreachablePoseError",
@@ -51,11 +63,15 @@ __all__ = [
     "inverse_dynamics",
     "inverse_kinematics",
     "joint_boundary",
+    "load_result",
     "load_robot",
     "load_task",
     "mass_matrix",
+    "optimize",
     "poly345",
     "poly345_coefficients",
+    "poly4567",
+    "poly4567_coefficients",
     "potential_energy",
     "power",
     "robot_from_config",

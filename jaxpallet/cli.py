@@ -44,7 +44,7 @@ def exit_on_error(fn: Callable[[], Any]) -> int:
 
 
 def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
-    from jaxpallet.jobs import calibrate, identify, jerk_front, optimize, sweep, validate
+    from jaxpallet.jobs import calibrate, export, identify, jerk_front, optimize, sweep, validate
 
     return {
         "optimize": optimize.run,
@@ -55,6 +55,7 @@ def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
         "identify": identify.run,
         "validate": validate.run,
         "jerk_front": jerk_front.run,
+        "export": export.run,
     }
 
 

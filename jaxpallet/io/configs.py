@@ -10,8 +10,10 @@ import yaml
 from jaxpallet.errors import ConfigError
 from jaxpallet.spec import plain
 
-CONFIG_DIR = Path(os.environ.get("JAXPALLET_CONFIGS", Path(__file__).resolve().parents[2] / "configs"))
-"""Root of the config tree (override with the ``JAXPALLET_CONFIGS`` environment variable)."""
+CONFIG_DIR = Path(os.environ.get("JAXPALLET_CONFIGS") or Path(__file__).resolve().parents[1] / "configs")
+"""Root of the config tree: the package's ``configs`` folder (in a checkout a link to the
+repository's top-level ``configs/``; in a wheel, a copy of it), or the folder named by the
+``JAXPALLET_CONFIGS`` environment variable."""
 
 
 def read_yaml(path: Path, what: str) -> dict:

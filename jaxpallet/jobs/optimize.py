@@ -1,6 +1,7 @@
 """The ``optimize`` job: run and compare motion laws on one task, in one output folder.
 
-Each finished run is recorded in ``<output>/runs/`` (:class:`~jaxpallet.io.records.RunStore`)
+Each run is :func:`jaxpallet.optimize` (so the command line and the Python API can never
+differ) and its record is kept in ``<output>/runs/`` (:class:`~jaxpallet.io.records.RunStore`)
 with a fingerprint of everything that determines it; a rerun into the same folder
 (``hydra.run.dir=...`` or ``output_dir=...``) reuses matching records, so an interrupted
 job resumes with the run it was in. Then results.json, the tables and the figures are
@@ -15,10 +16,32 @@ from typing import Any
 from jaxpallet.io.records import RunStore
 from jaxpallet.jobs.common import layout_from_config, load_setup, output_directory, say
 from jaxpallet.motion import fourier as F
-from jaxpallet.plan.execute import RunOutput, execute
-from jaxpallet.plan.runs import plan_fingerprint, plan_runs
+from jaxpallet.plan.api import optimize
+from jaxpallet.plan.execute import execute
+from jaxpallet.plan.runs import RunPlan, plan_fingerprint, plan_runs
 from jaxpallet.report import optimize as report
 from jaxpallet.report.paper import is_paper_task
+
+
+def _run(plan: RunPlan, setup, layout, label: str):
+    """One plan through the Python API."""
+    return optimize(
+        setup.robot,
+        setup.task,
+        law=plan.law,
+        M=plan.M,
+        search=plan.search,
+        limits=plan.limits,
+        seed=plan.seed,
+        samples=plan.samples,
+        progress=True,
+        name=plan.name,
+        energy=plan.energy,
+        synthesis=plan.synthesis,
+        scale_power=plan.scale_power,
+        layout=layout,
+        label=label,
+    )
 
 
 def run(cfg: Any) -> dict[str, Any]:
@@ -29,7 +52,8 @@ def run(cfg: Any) -> dict[str, Any]:
     layout = layout_from_config(cfg)
     out = output_directory(cfg)
     store = RunStore(out)
-    outputs: list[RunOutput] = []
+    accounting = plans[0].energy.accounting
+    outputs = []
     say(f"jaxpallet: {len(plans)} run(s) on task '{task.name}', output in {out}")
     for i, plan in enumerate(plans, 1):
         fp = plan_fingerprint(plan, robot, task)
@@ -45,17 +69,30 @@ def run(cfg: Any) -> dict[str, Any]:
                 dims = 3 * F.n_free(plan.M, plan.limits.zero_jerk)
                 strategy = plan.search.resolved_strategy(dims)
                 say(f"{label}: Fourier M = {plan.M}, {dims} free values, {plan.samples} samples, {strategy}")
-            output, z = execute(plan, robot, task, label=label, layout=layout)
-            store.save(plan.name, fp, output.record, z)
+            result = _run(plan, setup, layout, label)
+            store.save(plan.name, fp, result.record, result.z)
+            output = result
         outputs.append(output)
         r = output.record
         extra = ""
         if plan.law == "fourier":
             t = r["time"]
             extra = f", {r['evaluations']} evaluations, compile {t['compile_s']:.1f} s, run {t['run_s']:.1f} s"
-        say(f"{label}: total {r['energy']['sum']['total']:.2f} J, dissipation {r['energy']['sum']['dissipation']:.2f} J{extra}")
+        feasible = (
+            "" if "limits" not in r else ("; feasible" if r["limits"]["feasible"] else f"; INFEASIBLE ({r['limits']['worst']['limit']})")
+        )
+        e = r["energy"]["sum"]
+        bus = r["drive"]["shared_bus"]
+        say(f"{label}: total {e['total']:.2f} J, dissipation {e['dissipation']:.2f} J, shared bus {bus:.2f} J{extra}{feasible}")
     results = report.write_all(
-        out, cfg, robot, task, outputs, baseline=str(cfg.get("baseline", "3-4-5")), figures=bool(cfg.get("figures", True))
+        out,
+        cfg,
+        robot,
+        task,
+        outputs,
+        baseline=str(cfg.get("baseline", "3-4-5")),
+        figures=bool(cfg.get("figures", True)),
+        accounting=accounting,
     )
     say(report.table16_markdown(results, paper_rows=is_paper_task(task)))
     print(f"\nwrote {out / 'results.json'}", file=sys.stderr, flush=True)

@@ -11,6 +11,7 @@ from jaxpallet.errors import ConfigError
 from jaxpallet.io.records import SweepStore
 from jaxpallet.jobs.common import Setup, layout_from_config, load_setup, output_directory, say
 from jaxpallet.model.baseline import polynomial_baseline
+from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import LimitsSpec, limits_from_config
 from jaxpallet.motion.fourier import ORDER
 from jaxpallet.plan.runs import check_seed
@@ -20,26 +21,28 @@ from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import check_value, from_config, plain
 
 
-def _specs(cfg: Any, order: int | None = None) -> tuple[Setup, SearchSpec, SweepSpec, int, LimitsSpec]:
-    """Setup, search, sweep, seed and limits of a sweep config; ``order`` makes the sweep
-    that one order, cold-started (a multirun point)."""
+def _specs(cfg: Any, order: int | None = None) -> tuple[Setup, SearchSpec, SweepSpec, int, LimitsSpec, EnergySpec]:
+    """Setup, search, sweep, seed, limits and energy accounting of a sweep config; ``order``
+    makes the sweep that one order, cold-started (a multirun point)."""
     setup = load_setup(cfg)
     search = from_config(SearchSpec, cfg.search, "search")
     sweep_cfg = dict(plain(cfg.get("sweep", {})))
     if order is not None:
         sweep_cfg.update(start=order, stop=order, step=1, warm_start=False)
     sweep = from_config(SweepSpec, sweep_cfg, "sweep")
-    return setup, search, sweep, check_seed(cfg.get("seed", 0)), limits_from_config(cfg.get("limits"))
+    energy = from_config(EnergySpec, cfg.get("energy"), "energy")
+    return setup, search, sweep, check_seed(cfg.get("seed", 0)), limits_from_config(cfg.get("limits")), energy
 
 
 def run(cfg: Any) -> dict[str, Any]:
     """The ``sweep`` job: every order of the range in one process, resumable."""
-    setup, search, sweep, seed, limits = _specs(cfg)
+    setup, search, sweep, seed, limits, energy = _specs(cfg)
     robot, task = setup.robot, setup.task
     out = output_directory(cfg)
-    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed, limits))
+    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed, limits, energy))
     e345 = polynomial_baseline(robot, task, sweep.common_samples).total
-    records = run_chain(robot, task, search, sweep, seed, store, e345, layout=layout_from_config(cfg), say=say, limits=limits)
+    layout = layout_from_config(cfg)
+    records = run_chain(robot, task, search, sweep, seed, store, e345, layout=layout, say=say, limits=limits, energy=energy)
     summary = report.summarise(records, e345)
     report.write_report(out, {report.series_name(records[0]): records}, e345)
     say(report.summary_text(summary))
@@ -52,16 +55,16 @@ def run_point(cfg: Any) -> dict[str, Any]:
     For Hydra multiruns: ``-m experiment=sweep_point 'trajectory.M=range(3,601)'``.
     """
     M = check_value("trajectory.M", cfg.trajectory.get("M"), ORDER)
-    setup, search, sweep, seed, limits = _specs(cfg, order=M)
+    setup, search, sweep, seed, limits, energy = _specs(cfg, order=M)
     robot, task = setup.robot, setup.task
     out = output_directory(cfg)
-    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed, limits))
+    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed, limits, energy))
     done = store.load()
     if M in done:
         say(f"M = {M}: already in {store.path}")
         return done[M]
     layout = layout_from_config(cfg)
-    record = sweep_order(robot, task, search, sweep, M, seed, None, label=f"M = {M}", layout=layout, limits=limits)
+    record = sweep_order(robot, task, search, sweep, M, seed, None, label=f"M = {M}", layout=layout, limits=limits, energy=energy)
     record.update(fingerprint=store.fingerprint, energy_345=polynomial_baseline(robot, task, sweep.common_samples).total)
     store.append(record)
     say(f"M = {M}: E = {record['energy']['sum']['total']:.3f} J, {record['time']['wall_s']:.1f} s -> {store.path}")

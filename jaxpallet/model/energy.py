@@ -35,11 +35,17 @@ from jaxpallet.motion.grid import TimeGrid
 
 @pytree_dataclass
 class Power:
-    """Power time series per joint, each (N, 3) in W."""
+    """Power time series per joint, each (N, 3) in W.
+
+    mechanical: |τ θ̇| (eq 57, braking counts as spent); copper: i² R (eq 53); friction:
+    |τ_f θ̇ n| (eq 55); shaft: τ θ̇, signed (negative while the joint brakes), for the
+    drive-level accounting of :mod:`jaxpallet.model.drive`.
+    """
 
     mechanical: jax.Array
     copper: jax.Array
     friction: jax.Array
+    shaft: jax.Array
 
     @property
     def dissipation(self) -> jax.Array:
@@ -115,10 +121,11 @@ def power_sample(
 
 def power_from_torques(robot: Robot, tau: dict[str, jax.Array], qd: jax.Array, abs_width: jax.Array | float | None = None) -> Power:
     """The powers at one sample from its driving torques (``joint_torques``'s parts) and speeds."""
+    shaft = tau["total"] * qd  # τ_motor θ̇ n = τ θ̇, signed
     mechanical = smooth_abs(tau["total"] * qd, abs_width)  # |τ_motor θ̇ n| = |τ θ̇|
     copper = jnp.square(motor_current(robot, tau["total"])) * robot.drive.winding_resistance
     friction = smooth_abs(tau["friction"] * qd, abs_width)  # |τ_f θ̇ n| = |F_S θ̇|
-    return Power(mechanical=mechanical, copper=copper, friction=friction)
+    return Power(mechanical=mechanical, copper=copper, friction=friction, shaft=shaft)
 
 
 def over_motions(fn, *arrays: jax.Array):

@@ -141,4 +141,44 @@ def load_robot(
     return robot_from_config(cfg, config_dir)
 
 
-__all__ = ["load_robot", "read_calibration", "robot_config", "robot_from_config", "set_parameter"]
+__all__ = [
+    "load_robot",
+    "read_calibration",
+    "robot_config",
+    "robot_from_config",
+    "robot_from_parameters",
+    "robot_parameters",
+    "set_parameter",
+]
+
+
+def robot_parameters(robot: Robot) -> dict[str, Any]:
+    """Every parameter of a robot by config name, ``{"section.key": value}`` (plain lists),
+    with ``name``: what results files store so that a result can be rebuilt exactly."""
+    out: dict[str, Any] = {"name": robot.name, "gravity": float(robot.gravity)}
+    for section in SECTIONS:
+        node = getattr(robot, section)
+        for f in dataclasses.fields(node):
+            out[f"{section}.{f.name}"] = np.asarray(getattr(node, f.name)).tolist()
+    d = robot.drive
+    for key in ("gear_ratio", "torque_constant", "winding_resistance"):
+        out[f"drive.{key}"] = np.asarray(getattr(d, key)).tolist()
+    for j, stages, signs in zip(JOINT_NAMES, d.stages, d.stage_signs, strict=True):
+        out[f"drive.{j}_stages"] = np.asarray(stages).tolist()
+        out[f"drive.{j}_stage_signs"] = np.asarray(signs).tolist()
+    return out
+
+
+def robot_from_parameters(params: Mapping[str, Any], config_dir: Path = CONFIG_DIR) -> Robot:
+    """The robot that :func:`robot_parameters` described (its config file supplies units,
+    sources and anything the parameters lack)."""
+    params = dict(params)
+    name = str(params.pop("name", "md1200yj"))
+    try:
+        cfg = robot_config(name, config_dir)
+    except ConfigError:
+        cfg = robot_config("md1200yj", config_dir)
+    for dotted, value in params.items():
+        set_parameter(cfg, dotted, value)
+    cfg["name"] = name
+    return robot_from_config(cfg, config_dir)

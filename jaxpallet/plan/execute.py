@@ -22,6 +22,7 @@ import numpy as np
 
 from jaxpallet.model import limits as L
 from jaxpallet.model.baseline import polynomial_baseline
+from jaxpallet.model.drive import bus_power, drive_energy
 from jaxpallet.model.energy import power
 from jaxpallet.model.kinematics import forward_kinematics
 from jaxpallet.model.robot import Robot
@@ -50,10 +51,12 @@ class RunOutput:
 
 
 def motion_series(robot: Robot, grid: TimeGrid, m: Motion, payload) -> dict[str, np.ndarray]:
-    """Time series of a motion for the figures: q, q̇, q̈, jerk, powers and the tool path."""
+    """Time series of a motion for the figures: q, q̇, q̈, jerk, powers (the bus's too) and
+    the tool path."""
     p = power(robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3], payload=payload)
     pose = forward_kinematics(robot, m.q)
     return {
+        "bus_power": np.asarray(bus_power(p)),
         "t": np.asarray(grid.t),
         "q": np.asarray(m.q),
         "qd": np.asarray(m.qd),
@@ -64,6 +67,12 @@ def motion_series(robot: Robot, grid: TimeGrid, m: Motion, payload) -> dict[str,
         "total_power": np.asarray(p.total),
         "tool": np.asarray(pose[:, :3]),
     }
+
+
+def drive_record(robot: Robot, grid: TimeGrid, m: Motion, payload, efficiency: float) -> dict[str, float]:
+    """The drive-level accountings of a sampled motion (:mod:`jaxpallet.model.drive`)."""
+    p = power(robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3], payload=payload)
+    return drive_energy(grid, p, efficiency).record(efficiency)
 
 
 def _common_record(plan: RunPlan) -> dict[str, Any]:
@@ -115,6 +124,7 @@ def execute_polynomial(plan: RunPlan, robot: Robot, task: Task) -> tuple[RunOutp
     record = {
         **_common_record(plan),
         "energy": e.record(),
+        "drive": drive_record(robot, base.grid, base.motion, task.payload, plan.energy.efficiency),
         "jerk": jerk_summary(base.motion.jerk, base.grid.weights),
         "boundary_error": boundary,
         "limits": limits,
@@ -164,7 +174,13 @@ def execute_fourier(
     """Search (or, with ``z`` given, only re-evaluate) a Fourier run; ``start`` (a decision
     vector of the same family) replaces the polynomial start (a warm start)."""
     t_start = time.perf_counter()
-    settings = {"samples": plan.samples, "synthesis": plan.synthesis, "scale_power": plan.scale_power, "limits": plan.limits}
+    settings = {
+        "samples": plan.samples,
+        "synthesis": plan.synthesis,
+        "scale_power": plan.scale_power,
+        "limits": plan.limits,
+        "energy": plan.energy,
+    }
     problem = P.make_problem(robot, task, plan.M, layout=layout, **settings)
     spec = plan.search
     search_info: dict[str, Any] = {}
@@ -189,6 +205,7 @@ def execute_fourier(
         "decision_dim": problem.dim,
         "synthesis": problem.synthesis,
         "energy": e.record(),
+        "drive": P.trajectory_drive(problem, z).record(plan.energy.efficiency),
         "jerk": jerk_summary(m.jerk, problem.grid.weights),
         "boundary_error": P.boundary_error(problem, z),
         "quadrature_change_at_2N": abs(e_fine - total) / total,

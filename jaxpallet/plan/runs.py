@@ -16,6 +16,7 @@ from typing import Any
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.configs import load_preset
 from jaxpallet.io.records import fingerprint
+from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
 from jaxpallet.motion import fourier as F
 from jaxpallet.motion.synthesis import SYNTHESES
@@ -72,6 +73,7 @@ class RunPlan:
     search: SearchSpec | None
     seed: int | None  # None for a polynomial law: nothing random about it
     limits: LimitsSpec = DEFAULT
+    energy: EnergySpec = PAPER
 
     @property
     def polynomial(self) -> bool:
@@ -104,7 +106,9 @@ def _search_settings(entry: Any) -> dict | None:
     return {**(load_preset("search", preset) if preset else {}), **entry}
 
 
-def make_plan(name: str, trajectory: Mapping, search: Mapping | None, seed: Any, limits: LimitsSpec = DEFAULT) -> RunPlan:
+def make_plan(
+    name: str, trajectory: Mapping, search: Mapping | None, seed: Any, limits: LimitsSpec = DEFAULT, energy: EnergySpec = PAPER
+) -> RunPlan:
     """Check one run's settings and fix its sample count."""
     traj = from_config(TrajectorySpec, trajectory, "trajectory")
     if traj.law == "fourier" and search is None:
@@ -122,6 +126,7 @@ def make_plan(name: str, trajectory: Mapping, search: Mapping | None, seed: Any,
         search=None if polynomial else from_config(SearchSpec, search, "search"),
         seed=None if polynomial else check_seed(seed),
         limits=limits,
+        energy=energy,
     )
 
 
@@ -142,6 +147,7 @@ def plan_runs(cfg: Any) -> list[RunPlan]:
     seed = cfg.get("seed", 0)
     check_seed(seed)
     root_limits = cfg.get("limits") or {}
+    energy = from_config(EnergySpec, cfg.get("energy"), "energy")
     if cfg.get("runs"):
         plans = []
         for i, entry in enumerate(cfg["runs"]):
@@ -149,21 +155,22 @@ def plan_runs(cfg: Any) -> list[RunPlan]:
                 raise ConfigError(f"runs[{i}] needs a name and a trajectory")
             traj = _trajectory_settings(entry.get("trajectory"))
             limits = _run_limits(entry.get("limits"), root_limits, i)
-            plans.append(make_plan(str(entry["name"]), traj, _search_settings(entry.get("search")), entry.get("seed", seed), limits))
+            search = _search_settings(entry.get("search"))
+            plans.append(make_plan(str(entry["name"]), traj, search, entry.get("seed", seed), limits, energy))
         names = [p.name for p in plans]
         if len(set(names)) != len(names):
             raise ConfigError(f"runs: names must be unique, got {names}")
         return plans
     traj = dict(cfg["trajectory"])
     limits = limits_from_config(root_limits)
-    baseline = make_plan(str(cfg.get("baseline", "3-4-5")), load_preset("trajectory", "poly345"), None, seed, limits)
+    baseline = make_plan(str(cfg.get("baseline", "3-4-5")), load_preset("trajectory", "poly345"), None, seed, limits, energy)
     if traj.get("law") == "poly345":
         return [baseline]
     if traj.get("law") in POLYNOMIAL_LAWS:
-        return [baseline, make_plan(str(traj["law"]), traj, None, seed, limits)]
+        return [baseline, make_plan(str(traj["law"]), traj, None, seed, limits, energy)]
     search = dict(cfg["search"])
     name = f"M0={traj.get('M')} {search.get('name', 'search')}"
-    return [baseline, make_plan(name, traj, search, seed, limits)]
+    return [baseline, make_plan(name, traj, search, seed, limits, energy)]
 
 
 def plan_fingerprint(plan: RunPlan, robot, task) -> str:

@@ -37,6 +37,7 @@ import numpy as np
 
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.records import SweepStore, fingerprint, pack, unpack
+from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
@@ -111,10 +112,14 @@ class SweepSpec:
         return self.report_samples or self.samples_for(self.stop)
 
 
-def sweep_fingerprint(robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, seed: int, limits: LimitsSpec) -> str:
+def sweep_fingerprint(
+    robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, seed: int, limits: LimitsSpec, energy: EnergySpec = PAPER
+) -> str:
     """What determines every order's result (the range aside, so a sweep can be extended)."""
     spec = {k: v for k, v in dataclasses.asdict(sweep).items() if k not in ("start", "stop", "step")}
     content = {"search": dataclasses.asdict(search), "sweep": spec, "seed": seed, "limits": dataclasses.asdict(limits)}
+    if energy != PAPER:  # (so that sweeps from before drive accounting keep their fingerprint)
+        content["energy"] = dataclasses.asdict(energy)
     return fingerprint(content, (robot, task))
 
 
@@ -146,13 +151,15 @@ def sweep_order(
     label: str = "",
     layout: PopulationLayout = DEFAULT_LAYOUT,
     limits: LimitsSpec = DEFAULT,
+    energy: EnergySpec = PAPER,
 ) -> dict[str, Any]:
     """Optimise order M (from the previous order's optimum if given) under ``limits`` and
     return its record (with its feasibility on the dense grid)."""
     t_start = time.perf_counter()
     bucket = sweep.bucket(M)
-    problem = P.make_problem(robot, task, M, bucket=bucket, samples=sweep.samples_for(M), layout=layout, limits=limits)
-    report = P.make_problem(robot, task, M, bucket=bucket, samples=sweep.common_samples, synthesis=problem.synthesis, limits=limits)
+    settings = {"bucket": bucket, "limits": limits, "energy": energy}
+    problem = P.make_problem(robot, task, M, samples=sweep.samples_for(M), layout=layout, **settings)
+    report = P.make_problem(robot, task, M, samples=sweep.common_samples, synthesis=problem.synthesis, **settings)
     q0, qf = problem.q0[:3], problem.qf[:3]
     K = problem.family.dim_per_joint
     warm = None
@@ -198,6 +205,7 @@ def sweep_order(
         "started_from": previous[0] if previous is not None else "poly345",
         "chosen": chosen,
         "energy": jax.tree_util.tree_map(np.asarray, energies[chosen]).record(),
+        "drive": P.trajectory_drive(report, z_best).record(float(report.efficiency)),
         "search_energy": totals["search"],
         "jerk": jerk,
         "boundary_error": P.boundary_error(report, z_best),
@@ -267,6 +275,7 @@ def run_chain(
     layout: PopulationLayout = DEFAULT_LAYOUT,
     say: Callable[[str], None] = print,
     limits: LimitsSpec = DEFAULT,
+    energy: EnergySpec = PAPER,
 ) -> list[dict[str, Any]]:
     """Optimise every order of the sweep not yet in ``store`` (each warm-started from the
     highest finished order below it, when ``sweep.warm_start``), appending each record as
@@ -287,7 +296,7 @@ def run_chain(
             if lower:
                 k = max(lower)
                 previous = (k, unpack(done[k]["z"], F.n_free(k, limits.zero_jerk)))
-        record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout, limits=limits)
+        record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout, limits=limits, energy=energy)
         record.update(fingerprint=store.fingerprint, energy_345=energy_345)
         store.append(record)
         done[M] = record

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import csv
-import datetime as _dt
 import io
 import json
 from pathlib import Path
@@ -11,13 +10,12 @@ from typing import Any
 
 import numpy as np
 
-from jaxpallet._version import __version__
 from jaxpallet.io.files import atomic_write
 from jaxpallet.model.robot import JOINT_NAMES, Robot
 from jaxpallet.model.task import Task
+from jaxpallet.plan.api import results_document
 from jaxpallet.report.paper import TABLE_16, is_paper_task
 from jaxpallet.report.plotting import pyplot, save_figure
-from jaxpallet.spec import plain
 
 TABLE_COLUMNS = (
     "motion law",
@@ -31,6 +29,8 @@ TABLE_COLUMNS = (
     "dissipation elbow",
     "total vs baseline %",
     "dissipation vs baseline %",
+    "shared bus J",
+    "regenerative J",
     "peak jerk rad/s³ (w, s, e)",
     "peak jerk / 3-4-5 (w, s, e)",
     "reducer torque / allowable",
@@ -53,8 +53,14 @@ def feasibility_cells(r: dict) -> list[str]:
     return [jerk, f"{lim['reducer_ratio']:.2f}", verdict]
 
 
-def reductions(records: list[dict], baseline: str) -> None:
-    """Add ``reduction_vs_baseline`` (positive = saves energy) to every record."""
+def headline(r: dict, accounting: str) -> float:
+    """A record's energy in an accounting (``paper``: the total W_S), J."""
+    return r["energy"]["sum"]["total"] if accounting == "paper" or "drive" not in r else r["drive"][accounting]
+
+
+def reductions(records: list[dict], baseline: str, accounting: str = "paper") -> None:
+    """Add ``reduction_vs_baseline`` (positive = saves energy) to every record: of the
+    total in ``accounting`` and of the dissipation."""
     base = next((r for r in records if r["name"] == baseline), None)
     for r in records:
         if base is None:
@@ -63,7 +69,8 @@ def reductions(records: list[dict], baseline: str) -> None:
         s, b = r["energy"]["sum"], base["energy"]["sum"]
         r["reduction_vs_baseline"] = {
             "baseline": baseline,
-            "total_pct": 100.0 * (1.0 - s["total"] / b["total"]),
+            "accounting": accounting,
+            "total_pct": 100.0 * (1.0 - headline(r, accounting) / headline(base, accounting)),
             "dissipation_pct": 100.0 * (1.0 - s["dissipation"] / b["dissipation"]),
         }
 
@@ -83,6 +90,7 @@ def table16_rows(results: dict) -> list[list[str]]:
                 *(f"{v:.3f}" for v in pj["dissipation"]),
                 "" if red is None else f"{red['total_pct']:+.1f}",
                 "" if red is None else f"{red['dissipation_pct']:+.1f}",
+                *((f"{r['drive']['shared_bus']:.2f}", f"{r['drive']['regenerative']:.2f}") if "drive" in r else ("", "")),
                 ", ".join(f"{v:.3g}" for v in r["jerk"]["peak"]),
                 *feasibility_cells(r),
                 str(r.get("evaluations", "")),
@@ -119,26 +127,14 @@ def table16_csv(results: dict) -> str:
     return buf.getvalue()
 
 
-def write_all(out: Path, cfg: Any, robot: Robot, task: Task, outputs: list, baseline: str, figures: bool = True) -> dict:
+def write_all(
+    out: Path, cfg: Any, robot: Robot, task: Task, outputs: list, baseline: str, figures: bool = True, accounting: str = "paper"
+) -> dict:
     """Write results.json, table16.md, table16.csv and (optionally) the figures; returns
-    the results document (with ``paper_task``: whether the paper's rows apply)."""
+    the results document. Reductions are measured in ``accounting``."""
     records = [o.record for o in outputs]
-    reductions(records, baseline)
-    results = {
-        "jaxpallet_version": __version__,
-        "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "robot": robot.name,
-        "task": {
-            "name": task.name,
-            "start": np.asarray(task.start).tolist(),
-            "end": np.asarray(task.end).tolist(),
-            "duration": float(task.duration),
-            "payload": float(task.payload),
-        },
-        "baseline": baseline,
-        "trajectories": records,
-        "config": plain(cfg),
-    }
+    reductions(records, baseline, accounting)
+    results = results_document(robot, task, records, baseline=baseline, accounting=accounting, cfg=cfg)
     paper_rows = is_paper_task(task)
     atomic_write(out / "results.json", json.dumps(results, indent=1, default=float))
     atomic_write(out / "table16.md", table16_markdown(results, paper_rows) + "\n")
@@ -175,14 +171,21 @@ def write_figures(folder: Path, outputs: list) -> list[Path]:
     ax.legend(fontsize=8)
     written.append(save_figure(fig, folder / "fig19_tool_path.png"))
     for name, key, ylabel, number in FIGURES:
-        fig, axes = plt.subplots(3, 1, figsize=(8, 8), sharex=True)
+        bus = key == "total_power"  # Figure 25 gains the DC bus
+        fig, axes = plt.subplots(4 if bus else 3, 1, figsize=(8, 10.5 if bus else 8), sharex=True)
         for o in outputs:
             y = o.series[key]
-            for j, ax in enumerate(axes):
+            for j, ax in enumerate(axes[:3]):
                 ax.plot(o.series["t"], y[:, j], label=o.record["name"], lw=0.9)
-        for j, ax in enumerate(axes):
+            if bus and "bus_power" in o.series:
+                axes[3].plot(o.series["t"], o.series["bus_power"], label=o.record["name"], lw=0.9)
+        for j, ax in enumerate(axes[:3]):
             ax.set_ylabel(f"{JOINT_NAMES[j]}\n{ylabel}", fontsize=8)
             ax.grid(alpha=0.3)
+        if bus:
+            axes[3].set_ylabel("DC bus power (W)\nΣ (τ θ̇ + copper)", fontsize=8)
+            axes[3].axhline(0.0, color="k", lw=0.6)
+            axes[3].grid(alpha=0.3)
         axes[0].set_title(f"{ylabel.split(' (')[0].capitalize()} (cf. paper Figure {number})")
         axes[0].legend(fontsize=8)
         axes[-1].set_xlabel("time (s)")

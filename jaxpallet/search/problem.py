@@ -36,8 +36,9 @@ from jax.sharding import NamedSharding, PartitionSpec
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
 from jaxpallet.model import limits as L
+from jaxpallet.model.drive import PAPER, DriveEnergy, EnergySpec, drive_energy
 from jaxpallet.model.dynamics import joint_torques
-from jaxpallet.model.energy import Energy, energy_from_power, power, power_from_torques
+from jaxpallet.model.energy import Energy, Power, energy_from_power, power, power_from_torques
 from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary
@@ -74,10 +75,12 @@ class Problem:
     payload: jax.Array
     bounds: L.Bounds  # what the search must respect: the enforced bounds x (1 - margin); inf elsewhere
     slack: jax.Array  # a violation up to this counts as within the limits on the grid
+    efficiency: jax.Array  # η of a regenerative supply (the regenerative accounting)
     synthesis: str = field(static=True, default="matmul")
     layout: PopulationLayout = field(static=True, default=DEFAULT_LAYOUT)
     constrained: bool = field(static=True, default=False)  # some limit is enforced (one program serves any of them)
     wrist: str = field(static=True, default="poly345")  # the wrist's law (4-5-6-7 with zero boundary jerk)
+    objective: str = field(static=True, default="paper")  # the accounting a search minimises (model.drive)
 
     @property
     def dim(self) -> int:
@@ -105,6 +108,7 @@ def make_problem(
     scale_power: float = 2.0,
     layout: PopulationLayout = DEFAULT_LAYOUT,
     limits: L.LimitsSpec = L.NONE,
+    energy: EnergySpec = PAPER,
 ) -> Problem:
     """Build the :class:`Problem` for order M of a task.
 
@@ -115,6 +119,8 @@ def make_problem(
       layout: sharding over devices and chunking of populations (:func:`make_layout`).
       limits: which limits the search enforces (default none), and the family's boundary
         jerk (``boundary_jerk: zero`` adds two constraints per joint).
+      energy: the accounting the search minimises (:mod:`jaxpallet.model.drive`; default
+        the paper's) and the regenerative supply's efficiency.
     """
     q0, qf = joint_boundary(robot, task)
     family = F.make_family(M, float(task.duration), bucket=bucket, scale_power=scale_power, zero_jerk=limits.zero_jerk)
@@ -132,10 +138,12 @@ def make_problem(
         payload=task.payload,
         bounds=enforced.scaled(1.0 - limits.margin),
         slack=jnp.asarray(limits.grid_slack),
+        efficiency=jnp.asarray(energy.efficiency),
         synthesis=method,
         layout=layout,
         constrained=bool(enforced.active()),
         wrist="poly4567" if limits.zero_jerk else "poly345",
+        objective=energy.minimised,
     )
 
 
@@ -156,21 +164,41 @@ def motion(problem: Problem, z: jax.Array) -> Motion:
     return S.with_wrist(joints, problem.q0, problem.qf, problem.family.duration, problem.grid.t, problem.wrist)
 
 
-@jax.jit
-def trajectory_energy(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> Energy:
-    """The :class:`Energy` (fields (3,), J) of the trajectory a decision vector encodes."""
+def _power(problem: Problem, z: jax.Array, smoothing: Smoothing | None) -> Power:
+    """The power series (N, 3) of the trajectory a decision vector encodes."""
     c = coefficients(problem, z)
     q, qd, qdd, _ = S.synthesize(problem.family, problem.basis, c, problem.grid.size, problem.synthesis)
     sw = None if smoothing is None else smoothing.sign_width
     aw = None if smoothing is None else smoothing.abs_width
-    p = power(problem.robot, q, qd, qdd, payload=problem.payload, sign_width=sw, abs_width=aw)
-    return energy_from_power(problem.grid, p)
+    return power(problem.robot, q, qd, qdd, payload=problem.payload, sign_width=sw, abs_width=aw)
+
+
+@jax.jit
+def trajectory_energy(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> Energy:
+    """The :class:`Energy` (fields (3,), J) of the trajectory a decision vector encodes."""
+    return energy_from_power(problem.grid, _power(problem, z, smoothing))
 
 
 @jax.jit
 def total_energy(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> jax.Array:
-    """W_S, the total energy of joints 1-3 (eq 54), J: the fitness to minimise."""
+    """W_S, the total energy of joints 1-3 (eq 54), J."""
     return jnp.sum(trajectory_energy(problem, z, smoothing).total)
+
+
+@jax.jit
+def trajectory_drive(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> DriveEnergy:
+    """The drive-level accountings of a decision vector (:mod:`jaxpallet.model.drive`), J."""
+    aw = None if smoothing is None else smoothing.abs_width
+    return drive_energy(problem.grid, _power(problem, z, smoothing), problem.efficiency, aw)
+
+
+@jax.jit
+def objective(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> jax.Array:
+    """The energy a search minimises, J: the total energy W_S (the paper's accounting), or
+    the problem's drive-level accounting."""
+    if problem.objective == "paper":
+        return total_energy(problem, z, smoothing)
+    return getattr(trajectory_drive(problem, z, smoothing), problem.objective)
 
 
 INFEASIBLE = 1e9
@@ -178,9 +206,9 @@ INFEASIBLE = 1e9
 cost ~1e3 J here), so that every feasible motion ranks before every infeasible one."""
 
 
-def _limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None) -> tuple[Energy, jax.Array, jax.Array]:
-    """Energy, per-sample ratios of the peak limits (N, 4, 3) and the RMS-torque ratio (3,)
-    of a decision vector, from one pass of the dynamics."""
+def _limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """The objective (J), per-sample ratios of the peak limits (N, 4, 3) and the RMS-torque
+    ratio (3,) of a decision vector, from one pass of the dynamics."""
     c = coefficients(problem, z)
     q, qd, qdd, jerk = S.synthesize(problem.family, problem.basis, c, problem.grid.size, problem.synthesis)
     sw = None if smoothing is None else smoothing.sign_width
@@ -194,7 +222,11 @@ def _limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None) ->
 
     p, ratios, tau_motor = jax.vmap(sample)(q, qd, qdd, jerk)
     rms = jnp.sqrt(problem.grid.integrate(tau_motor**2) / problem.family.duration) / bounds.rms_torque
-    return energy_from_power(problem.grid, p), ratios, rms
+    if problem.objective == "paper":
+        value = jnp.sum(energy_from_power(problem.grid, p).total)
+    else:
+        value = getattr(drive_energy(problem.grid, p, problem.efficiency, aw), problem.objective)
+    return value, ratios, rms
 
 
 @jax.jit
@@ -221,14 +253,14 @@ def safe_fitness(value: jax.Array) -> tuple[jax.Array, jax.Array]:
 
 @jax.jit
 def fitness(problem: Problem, z: jax.Array) -> jax.Array:
-    """What a search minimises, exact model: the total energy (J) when no limit is enforced;
-    under limits, the total energy of a motion within them (violation <= ``problem.slack``),
-    else :data:`INFEASIBLE` x (1 + violation)."""
+    """What a search minimises, exact model: the :func:`objective` (J) when no limit is
+    enforced; under limits, the objective of a motion within them (violation <=
+    ``problem.slack``), else :data:`INFEASIBLE` x (1 + violation)."""
     if not problem.constrained:
-        return total_energy(problem, z)
-    e, ratios, rms = _limit_terms(problem, z, None)
+        return objective(problem, z)
+    value, ratios, rms = _limit_terms(problem, z, None)
     v = jnp.maximum(jnp.maximum(jnp.max(ratios), jnp.max(rms)) - 1.0, 0.0)
-    return jnp.where(v <= problem.slack, jnp.sum(e.total), INFEASIBLE * (1.0 + v))
+    return jnp.where(v <= problem.slack, value, INFEASIBLE * (1.0 + v))
 
 
 @jax.jit

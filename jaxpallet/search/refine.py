@@ -36,7 +36,7 @@ import optax
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.search._compile import compiled, run_timed
-from jaxpallet.search.problem import Problem, Smoothing, constraint_values, safe_fitness, total_energy, violation
+from jaxpallet.search.problem import Problem, Smoothing, constraint_values, objective, safe_fitness, violation
 from jaxpallet.spec import Choice, Real, Reals, Whole, field, invalid
 
 
@@ -187,14 +187,14 @@ def compiled_refine(spec: RefineSpec) -> Callable[[Problem, jax.Array], RefineRe
     widths = (jnp.asarray(spec.sign_widths), jnp.asarray(spec.abs_widths))
 
     def refine(problem: Problem, z0: jax.Array) -> RefineResult:
-        exact = lambda z: safe_fitness(total_energy(problem, z))[0]
+        exact = lambda z: safe_fitness(objective(problem, z))[0]
         constrained = problem.constrained
         exact_violation = (lambda z: violation(problem, z)) if constrained else (lambda z: jnp.zeros(()))
         e0, v0 = exact(z0), exact_violation(z0)
         scale = jnp.maximum(e0, 1.0)  # the AL's energy unit (finite and positive)
 
         def minimise(z, smoothing, lam, rho):
-            energy = lambda x: total_energy(problem, x, smoothing)
+            energy = lambda x: objective(problem, x, smoothing)
             if not constrained:
                 return _minimise_stage(spec, energy, z, spec.iterations)
 
