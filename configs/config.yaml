@@ -24,6 +24,7 @@ runs: null
 resume: true         # skip runs whose records already sit in the output folder
 output_dir: null     # null: Hydra's run folder (outputs/<job>/<date_time>)
 figures: true        # write the PNG figures (paper Figures 19-26)
+compilation_cache: true   # keep compiled programs on disk ($JAXPALLET_CACHE, else ~/.cache/jaxpallet/xla)
 baseline: "3-4-5"    # the run that reductions are measured against
 energy:
   accounting: paper  # paper | shared_bus | regenerative: the energy reductions are measured in (all three are reported)

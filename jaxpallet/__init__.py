@@ -20,6 +20,10 @@ import jax
 
 jax.config.update("jax_enable_x64", True)
 
+from jaxpallet._cache import compilation_cache_dir, default_cache_dir, set_compilation_cache  # noqa: E402
+
+set_compilation_cache(default_cache_dir())
+
 from jaxpallet._version import __version__  # noqa: E402
 from jaxpallet.errors import ConfigError, DataFileError, JaxpalletError, UnreachablePoseError  # noqa: E402
 from jaxpallet.model.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402
@@ -58,6 +62,7 @@ __all__ = [
     "TimeGrid",
     "UnreachablePoseError",
     "__version__",
+    "compilation_cache_dir",
     "energy",
     "forward_kinematics",
     "inverse_dynamics",
@@ -75,5 +80,6 @@ __all__ = [
     "potential_energy",
     "power",
     "robot_from_config",
+    "set_compilation_cache",
     "task_from_config",
 ]

@@ -61,6 +61,11 @@ def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
 
 def run(cfg: DictConfig) -> Any:
     """Run the job ``cfg.job`` on a composed config and return its results."""
+    from jaxpallet._cache import default_cache_dir, set_compilation_cache
+    from jaxpallet.spec import Flag, check_value
+
+    use_cache = check_value("compilation_cache", cfg.get("compilation_cache", True), Flag())
+    set_compilation_cache(default_cache_dir() if use_cache else None)
     jobs = _jobs()
     job = cfg.get("job")
     if job not in jobs:
