@@ -1,7 +1,7 @@
 # Root config of the jaxpallet app (`python -m jaxpallet`, `jaxpallet`).
 #
 # Groups: robot/, task/, trajectory/ (poly345, fourier), search/ (ga_paper, cma, ...),
-# sweep/ (default, best, cold), limits/ (default, none), experiment/ (files that list only
+# sweep/ (default, best, cold), limits/ (default, none), pallet/ (default), experiment/ (files that list only
 # what they change).
 # Override on the command line:
 #   python -m jaxpallet trajectory.M=20 search=ga_paper task=paper
@@ -13,10 +13,11 @@ defaults:
   - search: ga_paper
   - sweep: default
   - limits: default
+  - pallet: default
   - _self_
   - experiment: null
 
-job: optimize        # optimize | export | jerk_front | calibrate | sweep | sweep_point | sweep_report | identify | validate
+job: optimize        # optimize | export | jerk_front | pallet | time_energy | calibrate | sweep | sweep_point | sweep_report | identify | validate
 seed: 0              # PRNG seed of every search (a run with the same seed is identical)
 # runs: a list of trajectories to compare in one output folder (see experiment/paper.yaml).
 # null: the 3-4-5 baseline and the trajectory/search configured above.

@@ -9,6 +9,7 @@ fraction of its first run's compile time compiling (it loads the programs instea
 
 from __future__ import annotations
 
+import logging
 import os
 from pathlib import Path
 
@@ -16,6 +17,7 @@ import jax
 from jax.experimental.compilation_cache import compilation_cache as _jax_cache
 
 OFF = ("off", "0", "false", "no", "none")
+logging.getLogger("jax._src.compilation_cache").setLevel(logging.WARNING)  # not a line per reset under Hydra's INFO logging
 
 
 def default_cache_dir() -> Path | None:

@@ -44,7 +44,7 @@ def exit_on_error(fn: Callable[[], Any]) -> int:
 
 
 def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
-    from jaxpallet.jobs import calibrate, export, identify, jerk_front, optimize, sweep, validate
+    from jaxpallet.jobs import calibrate, export, identify, jerk_front, optimize, pallet, sweep, time_energy, validate
 
     return {
         "optimize": optimize.run,
@@ -56,6 +56,8 @@ def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
         "validate": validate.run,
         "jerk_front": jerk_front.run,
         "export": export.run,
+        "pallet": pallet.run,
+        "time_energy": time_energy.run,
     }
 
 

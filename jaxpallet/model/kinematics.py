@@ -134,4 +134,8 @@ def _inverse_kinematics(robot: Robot, pose: jax.Array, elbow_up: bool) -> jax.Ar
     th2 = jnp.arctan2(z, r) + (alpha if elbow_up else -alpha)
     er, ez = L2 * jnp.cos(th2), L2 * jnp.sin(th2)
     th3 = jnp.arctan2(ez - z, er - r)
+    # θ3 on the branch's side of θ2, so that neighbouring poses get neighbouring angles
+    # (atan2 alone jumps by 2π where the forearm points straight back, e.g. high poses).
+    gap = jnp.mod(th3 - th2, 2.0 * jnp.pi) if elbow_up else -jnp.mod(th2 - th3, 2.0 * jnp.pi)
+    th3 = th2 + gap
     return jnp.stack([th1, th2, th3, pose[..., 3] - th1], axis=-1)

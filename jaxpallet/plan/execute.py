@@ -170,9 +170,14 @@ def execute_fourier(
     label: str = "",
     layout: PopulationLayout = DEFAULT_LAYOUT,
     start: np.ndarray | None = None,
+    searched: tuple[np.ndarray, dict[str, Any]] | None = None,
 ) -> tuple[RunOutput, np.ndarray]:
     """Search (or, with ``z`` given, only re-evaluate) a Fourier run; ``start`` (a decision
-    vector of the same family) replaces the polynomial start (a warm start)."""
+    vector of the same family) replaces the polynomial start (a warm start).
+
+    ``searched``: the (answer, search info) of a search from ``start`` that ran elsewhere
+    (batched with other tasks, :mod:`jaxpallet.plan.batch`): it is checked, tightened if
+    need be and recorded as if this run had searched it."""
     t_start = time.perf_counter()
     settings = {
         "samples": plan.samples,
@@ -186,7 +191,10 @@ def execute_fourier(
     search_info: dict[str, Any] = {}
     if z is None:
         z0 = start_point(robot, task, problem, spec) if start is None else jnp.asarray(start)
-        z, search_info = run_method(spec, problem, z0, plan.seed, label=label or plan.name)
+        if searched is None:
+            z, search_info = run_method(spec, problem, z0, plan.seed, label=label or plan.name)
+        else:
+            z, search_info = searched
         z, checked = _within_limits(problem, z0, z, plan, search_info)
         search_info.update(
             strategy=spec.resolved_strategy(problem.dim), start_energy=float(jnp.sum(P.trajectory_energy(problem, z0).total))

@@ -1,0 +1,54 @@
+"""The ``pallet`` job: plan every transfer of a pallet pattern (``experiment=pallet``)."""
+
+from __future__ import annotations
+
+import dataclasses
+import sys
+from typing import Any
+
+from jaxpallet.jobs.common import layout_from_config, output_directory, say
+from jaxpallet.model.drive import EnergySpec
+from jaxpallet.model.limits import limits_from_config
+from jaxpallet.model.load import robot_from_config
+from jaxpallet.model.pallet import PalletSpec
+from jaxpallet.plan.pallet import plan_pallet
+from jaxpallet.plan.runs import make_plan
+from jaxpallet.report import pallet as report
+from jaxpallet.spec import Whole, check_value, from_config, plain
+
+
+def run(cfg: Any) -> dict[str, Any]:
+    """Plan the pallet of ``cfg.pallet``; write moves.csv, pallet.json and the figures."""
+    robot = robot_from_config(cfg.robot)
+    spec = from_config(PalletSpec, cfg.get("pallet"), "pallet")
+    batching = plain(cfg.get("batch") or {})
+    chunk = check_value("batch.chunk", batching.get("chunk", 16), Whole(min=1))
+    batch_size = check_value("batch.vmap", batching.get("vmap", 1), Whole(min=1))
+    energy = from_config(EnergySpec, cfg.get("energy"), "energy")
+    plan = make_plan("pallet", plain(cfg.trajectory), plain(cfg.search), cfg.get("seed", 0), limits_from_config(cfg.get("limits")), energy)
+    if plan.polynomial:
+        from jaxpallet.errors import ConfigError
+
+        raise ConfigError("experiment=pallet plans Fourier transfers: trajectory.law must be fourier")
+    out = output_directory(cfg)
+    out.mkdir(parents=True, exist_ok=True)
+    say(f"jaxpallet pallet: {spec.name}, search {plan.search.name}, output in {out}")
+    result = plan_pallet(plan, robot, spec, out, chunk=chunk, batch_size=batch_size, layout=layout_from_config(cfg), progress=say)
+    meta = {
+        "pallet": {k: plain(v) if not hasattr(v, "tolist") else v.tolist() for k, v in dataclasses.asdict(spec).items()},
+        "M": plan.M,
+        "search": plan.search.name,
+        "limits": dataclasses.asdict(plan.limits),
+        "robot": robot.name,
+    }
+    files = report.write(out, result, meta)
+    if cfg.get("figures", True):
+        files += report.figures(out, result["rows"], spec)
+    t = result["totals"]
+    say("")
+    say(report.summary(t))
+    broken = f"{len(t['infeasible'])} transfers break a limit: " + "; ".join(t["infeasible"])
+    feasible = "every transfer within the limits" if t["feasible"] else broken
+    say(f"\n{t['cases']} cases, {t['transfers']} transfers: {feasible}; planned in {result['planning_s']:.1f} s")
+    print(f"wrote {', '.join(str(p) for p in files)}", file=sys.stderr, flush=True)
+    return result

@@ -1,0 +1,248 @@
+"""Pallet patterns, pick-and-place cycles, batched planning and the time-energy trade-off."""
+
+from __future__ import annotations
+
+import cmath
+import dataclasses
+import math
+import subprocess
+import sys
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxpallet as jp
+from jaxpallet.io.configs import load_preset
+from jaxpallet.model.cycle import line_motion
+from jaxpallet.model.pallet import CycleSpec, PalletSpec, approach, placements, transfers
+from jaxpallet.plan.batch import plan_batch
+from jaxpallet.plan.pallet import move_row, plan_pallet, retime, vertical_segments
+from jaxpallet.plan.runs import RunPlan
+from jaxpallet.plan.time_energy import speed_bound
+from jaxpallet.search.evolution import SearchSpec
+from jaxpallet.spec import from_config
+
+
+def pallet(**settings) -> PalletSpec:
+    return from_config(PalletSpec, settings, "pallet")
+
+
+@pytest.fixture(scope="module")
+def quick_plan() -> RunPlan:
+    """The gradient preset cut to two short stages: what batching must not change holds
+    for any schedule, and this one keeps the tests quick."""
+    spec = from_config(SearchSpec, load_preset("search", "gradient"), "search")
+    refine = dataclasses.replace(spec.refine, sign_widths=(5.0, 0.25), abs_widths=(5.0, 0.25), iterations=40)
+    spec = dataclasses.replace(spec, refine=refine)
+    return RunPlan(name="pallet", law="fourier", M=8, samples=300, synthesis="auto", scale_power=2.0, search=spec, seed=0)
+
+
+def test_default_pattern_is_reachable_and_realistic(robot):
+    spec = pallet()
+    moves, skipped = transfers(robot, spec)
+    assert (spec.layers, spec.rows * spec.columns) == (5, 8) and len(moves) == 80 and not skipped
+    assert [m.leg for m in moves[:2]] == ["loaded", "return"] and float(moves[0].task.payload) == 20.0
+    assert float(moves[1].task.payload) == 0.0
+    # the layer fills the EUR pallet's 1.2 m x 0.8 m: 4 x 0.3 m by 2 x 0.4 m
+    layer = np.asarray([p.pose for p in placements(spec)[:8]])
+    assert np.ptp(layer[:, 0]) + 0.3 == pytest.approx(1.2) and np.ptp(layer[:, 1]) + 0.4 == pytest.approx(0.8)
+
+
+def test_expansion_puts_each_case_where_the_config_says():
+    cases = [[0.2, -0.1, 0.0], [-0.3, 0.25, 90.0], [0.0, 0.3, 45.0]]
+    spec = pallet(origin=[1.7, -0.2, 0.12], yaw=30.0, case=[0.4, 0.3, 0.2], layers=3, cases=cases, alternate_yaw=90.0)
+    got = placements(spec)
+    assert [(p.layer, p.case) for p in got] == [(k, i) for k in (1, 2, 3) for i in (1, 2, 3)]
+    for p in got:
+        x, y, yaw = cases[p.case - 1]
+        turn = math.radians(90.0) if p.layer % 2 == 0 else 0.0
+        w = complex(1.7, -0.2) + cmath.exp(1j * math.radians(30.0)) * cmath.exp(1j * turn) * complex(x, y)
+        expected = [w.real, w.imag, 0.12 + 0.2 * p.layer]
+        assert np.allclose(p.pose[:3], expected, atol=1e-9, rtol=0.0)
+        phi = math.radians(30.0 + yaw) + turn
+        assert abs(cmath.exp(1j * p.pose[3]) - cmath.exp(1j * phi)) < 1e-9
+
+
+def test_grid_rows_and_columns_with_turned_cases():
+    spec = pallet(layers=1, rows=2, columns=3, case=[0.5, 0.2, 0.3], case_yaw=90.0, origin=[2.0, 0.0, 0.1], alternate_yaw=0.0)
+    poses = np.asarray([p.pose for p in placements(spec)])
+    # turned 90 degrees a case is 0.2 m along x and 0.5 m along y
+    assert np.allclose(sorted(set(np.round(poses[:, 0], 12))), [1.8, 2.0, 2.2])
+    assert np.allclose(sorted(set(np.round(poses[:, 1], 12))), [-0.25, 0.25])
+    assert np.allclose(poses[:, 2], 0.4) and np.allclose(poses[:, 3], math.pi / 2)
+
+
+@pytest.mark.parametrize(
+    "settings, named",
+    [
+        ({"case": [0.4, -0.3, 0.25]}, "pallet.case"),
+        ({"layers": 0}, "pallet.layers = 0"),
+        ({"case_mass": 130.0}, "pallet.case_mass = 130"),
+        ({"cycle": {"approach": -0.1}}, "pallet.cycle.approach"),
+        ({"cases": [[0.1, 0.2]]}, "pallet.cases"),
+        ({"unknown": 1}, "pallet.unknown"),
+    ],
+)
+def test_bad_pattern_values_are_named(settings, named):
+    with pytest.raises(jp.ConfigError, match=named.replace(".", r"\.")) as err:
+        pallet(**settings)
+    assert "\n" not in str(err.value)
+
+
+def test_unreachable_place_is_named_or_skipped(robot):
+    far = pallet(origin=[2.9, 0.0, 0.15], layers=1, rows=1, columns=2, case_yaw=0.0)
+    with pytest.raises(jp.UnreachablePoseError, match=r"pallet layer 1, case 2: place pose \(X, Y, Z, Φ\) = \(3\.1") as err:
+        transfers(robot, far)
+    assert "\n" not in str(err.value)
+    some = pallet(origin=[2.75, 0.0, 0.15], layers=1, rows=1, columns=2, case=[0.3, 0.3, 0.25], case_yaw=0.0, skip_unreachable=True)
+    moves, skipped = transfers(robot, some)
+    assert len(skipped) == 1 and "layer 1, case 2" in skipped[0] and {m.placement.case for m in moves} == {1}
+
+
+def test_cli_names_a_bad_pallet_value():
+    proc = subprocess.run(
+        [sys.executable, "-m", "jaxpallet", "experiment=pallet", "pallet.case_mass=150"], capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode != 0
+    lines = [line for line in proc.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and "pallet.case_mass = 150" in lines[0] and "120" in lines[0]
+
+
+def test_vertical_segments_stay_vertical_and_join_at_rest(robot):
+    spec = pallet()
+    place = placements(spec)[-1]  # the top layer: the highest reach
+    for name, seg in vertical_segments(robot, spec, place, 0.9).items():
+        assert seg["off_vertical_m"] < 1e-3, name
+    p0, p1 = jnp.asarray(place.pose), jnp.asarray(approach(place.pose, 0.3))
+    for law in ("poly345", "poly4567"):
+        t = jnp.linspace(0.0, 0.6, 2001)
+        m = line_motion(robot, p0, p1, jnp.asarray(0.6), t, law)
+        tool = np.asarray(jp.forward_kinematics(robot, m.q))
+        assert np.max(np.hypot(tool[:, 0] - place.pose[0], tool[:, 1] - place.pose[1])) < 1e-3
+        assert np.allclose(tool[[0, -1], 2], [place.pose[2], place.pose[2] + 0.3], atol=1e-12)
+        ends = np.asarray(jnp.stack([m.qd[0], m.qd[-1], m.qdd[0], m.qdd[-1]]))
+        assert np.max(np.abs(ends)) < 1e-9
+        assert np.allclose(np.asarray(m.q[-1]), np.asarray(jp.inverse_kinematics(robot, p1)), atol=1e-12)
+        # the joint-space derivatives are those of the path: finite differences agree
+        dt = float(t[1] - t[0])
+        fd = np.gradient(np.asarray(m.q), dt, axis=0)
+        assert np.max(np.abs(fd[5:-5] - np.asarray(m.qd)[5:-5])) < 1e-4
+
+
+def test_payload_changes_the_loaded_transfer_and_not_the_return(robot, quick_plan):
+    light, heavy = (transfers(robot, pallet(layers=1, rows=1, columns=1, case_mass=m))[0] for m in (10.0, 60.0))
+    energies = {}
+    for name, moves in (("light", light), ("heavy", heavy)):
+        rows = []
+        for m in moves:
+            base = [jp.optimize(robot, m.task, law=law, limits="none").record for law in ("poly345", "poly4567")]
+            rows.append(move_row(m, base[0], base[0], base[1]))
+        energies[name] = {r["leg"]: r["energy_345_J"] for r in rows}
+    assert energies["heavy"]["loaded"] > energies["light"]["loaded"] + 20.0
+    assert energies["heavy"]["return"] == energies["light"]["return"]
+
+
+def test_batched_moves_equal_the_same_moves_planned_alone(robot, quick_plan):
+    spec = pallet(layers=2, rows=1, columns=2)
+    moves = [m for m in transfers(robot, spec)[0] if m.leg == "loaded"]
+    assert len(moves) == 4
+    batched = plan_batch(quick_plan, robot, [m.task for m in moves], batch_size=1)
+    for m, (output, _) in zip(moves, batched, strict=True):
+        alone = jp.optimize(robot, m.task, M=8, search=quick_plan.search, samples=300)
+        e_batch, e_alone = output.record["energy"]["sum"]["total"], alone.total
+        assert abs(e_batch - e_alone) <= 5e-3 * e_alone, m.key
+        assert output.record["feasible"] and e_batch < output.record["start_energy"]
+        # the transfer starts and ends at rest at the approach points, where the vertical segments stop
+        assert output.record["boundary_error"] < 1e-9
+
+
+def test_pallet_plan_resumes_and_reports_every_accounting(robot, quick_plan, tmp_path):
+    spec = pallet(layers=1, rows=1, columns=2)
+    first = plan_pallet(quick_plan, robot, spec, tmp_path, chunk=3, batch_size=2)
+    lines = []
+    again = plan_pallet(quick_plan, robot, spec, tmp_path, chunk=3, progress=lines.append)
+    assert any("4 of 4 transfers read back" in line for line in lines)
+    assert [r["energy_opt_J"] for r in again["rows"]] == [r["energy_opt_J"] for r in first["rows"]]
+    t = first["totals"]
+    for a in ("paper", "shared_bus", "regenerative"):
+        cycle = t[a]["pallet_J"]
+        assert cycle["opt"] < cycle["345"] < cycle["4567"]
+        assert t[a]["pallet_kWh"]["opt"] == pytest.approx(cycle["opt"] / 3.6e6)
+    segs = sum(s["energy"]["paper"] for seg in first["segments"].values() for s in seg.values())
+    transfers_opt = sum(r["energy_opt_J"] for r in first["rows"])
+    assert t["paper"]["pallet_J"]["opt"] == pytest.approx(transfers_opt + segs)
+
+
+def test_retime_is_the_best_choice_under_the_budget():
+    rng = np.random.default_rng(3)
+    candidates = {}
+    for i in range(5):
+        T = np.array([2.4, 2.7, 3.0, 3.45, 3.9])
+        a, b = rng.uniform(200, 400), rng.uniform(1500, 3000)
+        candidates[f"m{i}"] = [(float(t), float(a + b / t**2), True) for t in T]
+    budget = 15.5
+    pick, lam = retime(candidates, budget)
+    total_T = sum(candidates[k][i][0] for k, i in pick.items())
+    total_E = sum(candidates[k][i][1] for k, i in pick.items())
+    assert total_T <= budget and lam > 0
+    # brute force over every combination (5^5)
+    import itertools
+
+    best = min(
+        sum(candidates[k][i][1] for k, i in zip(candidates, combo, strict=True))
+        for combo in itertools.product(range(5), repeat=5)
+        if sum(candidates[k][i][0] for k, i in zip(candidates, combo, strict=True)) <= budget
+    )
+    assert total_E <= best * 1.01  # the relaxation's duality gap on a discrete grid is small
+    with pytest.raises(jp.ConfigError, match="shorter than the shortest feasible plan"):
+        retime(candidates, 5.0)
+
+
+def test_speed_bound_is_the_mean_speed_bound(robot, task):
+    q0, qf = jp.joint_boundary(robot, task)
+    n, w = np.asarray(robot.drive.gear_ratio), np.asarray(robot.limits.motor_max_speed)
+    T = speed_bound(robot, task)
+    assert T == pytest.approx(max(abs(float(qf[j] - q0[j])) * n[j] / w[j] for j in range(3)), rel=1e-12)
+    # the 3-4-5 law's peak speed is 1.875 x its mean: at 1.875 T_bound it just reaches the motor's maximum speed
+    assert T < 3.5
+
+
+def test_cycle_spec_defaults():
+    c = from_config(CycleSpec, {}, "pallet.cycle")
+    assert (c.approach, c.lift, c.transfer, c.lower) == (0.30, 0.6, 3.0, 0.6)
+
+
+QUICK_CLI = [
+    "search.refine.iterations=30", "search.refine.sign_widths=[1.0]", "search.refine.abs_widths=[1.0]",
+    "trajectory.samples=300", "pallet.layers=1", "pallet.rows=1", "pallet.columns=2",
+]  # fmt: skip
+
+
+def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
+    args = [sys.executable, "-m", "jaxpallet", "experiment=pallet", *QUICK_CLI, f"output_dir={tmp_path}"]
+    first = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert first.returncode == 0, first.stderr[-2000:]
+    assert "4/4 transfers planned" in first.stdout and "| paper |" in first.stdout
+    for name in ("moves.csv", "pallet.json", "pallet_top.png", "pallet_layers.png"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    lines = (tmp_path / "moves.csv").read_text().splitlines()
+    assert lines[0].startswith("layer,case,leg,X0_m") and len(lines) == 5
+    import json
+
+    doc = json.loads((tmp_path / "pallet.json").read_text())
+    assert set(doc["totals"]) >= {"paper", "shared_bus", "regenerative", "per_layer_J"} and len(doc["moves"]) == 4
+    again = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0 and "4 of 4 transfers read back" in again.stdout
+
+
+@pytest.mark.slow
+def test_retimed_pallet_keeps_the_time_budget_and_saves_energy(robot, quick_plan, tmp_path):
+    spec = pallet(layers=1, rows=1, columns=2, retime="energy_per_cycle_time")
+    out = plan_pallet(quick_plan, robot, spec, tmp_path)
+    total = sum(r["T_s"] for r in out["rows"])
+    assert total <= 4 * 3.0 + 1e-9 and out["retime"]["budget_s"] == 12.0
+    assert len({r["T_s"] for r in out["rows"]}) > 1, "every move kept the same duration"
+    plain = plan_pallet(quick_plan, robot, pallet(layers=1, rows=1, columns=2), tmp_path / "plain")
+    # the plain plan (every move at T) is one of the choices; the relaxation may miss it only by its duality gap
+    assert sum(r["energy_opt_J"] for r in out["rows"]) <= 1.01 * sum(r["energy_opt_J"] for r in plain["rows"])
