@@ -34,7 +34,10 @@ def _probe(env_cache, tag, config=None):
     env = dict(os.environ, JAXPALLET_CACHE=str(env_cache))
     proc = subprocess.run(
         [sys.executable, "-c", PROBE.format(tag=tag, config=config)],
-        capture_output=True, text=True, timeout=120, env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
     )
     assert proc.returncode == 0, proc.stderr[-2000:]
     lines = dict(line.split(" ", 1) for line in proc.stdout.splitlines() if line[:4] in ("DIR ", "HITS"))

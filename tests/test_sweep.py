@@ -21,6 +21,7 @@ from jaxpallet.plan.sweep import RESULTS_FILE
 FAST = [
     "experiment=sweep_m",
     "search=gradient",
+    "sweep=best",
     "limits=none",
     "sweep.buckets=[8,16]",
     "sweep.report_samples=1000",
@@ -154,3 +155,38 @@ def test_report_of_nothing_is_a_clean_error(tmp_path):
     proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines() == [f"error: no sweep.jsonl under {tmp_path}"]
+
+
+def _multirun(launcher_args: list[str], sweep_dir) -> dict[int, dict]:
+    args = [
+        sys.executable, "-m", "jaxpallet", "-m", *launcher_args, "trajectory.M=3,4,5", "search=gradient", "limits=none",
+        "search.refine.iterations=15", "sweep.report_samples=1000", f"hydra.sweep.dir={sweep_dir}",
+    ]  # fmt: skip
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return {r["M"]: r for f in sorted(sweep_dir.rglob(RESULTS_FILE)) for r in _records(f)}
+
+
+def test_submitit_local_jobs_write_the_joblib_records(tmp_path):
+    """The SLURM experiment's launcher config, run for real by submitit's local executor
+    (real submitit jobs, as local processes), gives the records the joblib multirun gives."""
+    submitit = _multirun(["experiment=sweep_slurm", "hydra/launcher=submitit_local"], tmp_path / "submitit")
+    joblib = _multirun(["experiment=sweep_point"], tmp_path / "joblib")
+    assert sorted(submitit) == sorted(joblib) == [3, 4, 5]
+    assert list((tmp_path / "submitit").rglob("*_submitted.pkl")), "no submitit job files: not run by submitit"
+    for M in (3, 4, 5):
+        a, b = submitit[M], joblib[M]
+        assert a["energy"] == b["energy"] and a["z"] == b["z"] and a["feasible"] == b["feasible"]
+        assert not a["warm_start"] and a["search"] == b["search"] == "gradient"
+
+
+def test_cold_restart_keeps_the_better_of_the_warm_and_the_cold_search(tmp_path):
+    base = [*FAST, "sweep.stop=5", "sweep.evolution_max_order=5"]
+    run(compose_config([*base, f"output_dir={tmp_path / 'warm'}"]))
+    run(compose_config([*base, "sweep.cold_restart=true", f"output_dir={tmp_path / 'both'}"]))
+    w = {r["M"]: r for r in _records(tmp_path / "warm" / RESULTS_FILE)}
+    b = {r["M"]: r for r in _records(tmp_path / "both" / RESULTS_FILE)}
+    assert [b[M]["restarts"] for M in (3, 4, 5)] == [1, 2, 2]  # M = 3 has no warm start
+    # M = 4 starts from the same M = 3 optimum in both: the cold search can only add
+    assert b[3]["energy"] == w[3]["energy"]
+    assert b[4]["energy"]["sum"]["total"] <= w[4]["energy"]["sum"]["total"] * (1 + 1e-9)

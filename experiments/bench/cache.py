@@ -61,7 +61,7 @@ def run_once(overrides: list[str], cache: Path, out: Path) -> dict:
     if proc.returncode != 0:
         sys.exit(f"run failed:\n{proc.stderr[-3000:]}")
     line = next(line for line in proc.stdout.splitlines() if line.startswith("CACHE-PROBE "))
-    return json.loads(line[len("CACHE-PROBE "):])
+    return json.loads(line[len("CACHE-PROBE ") :])
 
 
 def main() -> None:

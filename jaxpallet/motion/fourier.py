@@ -252,8 +252,13 @@ def decision_from_coefficients(family: FourierFamily, c: jax.Array, q0: jax.Arra
     return z * along_last(family.free_mask, z)
 
 
+@jax.jit
 def embed(small: FourierFamily, large: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
-    """Carry z from a family of lower order into a larger one: the same motion, exactly."""
+    """Carry z from a family of lower order into a larger one: the same motion, exactly.
+
+    Compiled once per pair of shapes: pad the small family to the large one's bucket
+    (``make_family(M_small, T, bucket=large.bucket)``, z padded with zeros) and one
+    program serves every pair of orders of a bucket."""
     c = coefficients(small, z, q0, qf)
     Lb = large.scale.shape[0]
     c = c[..., :Lb] if c.shape[-1] >= Lb else jnp.concatenate([c, jnp.zeros((*c.shape[:-1], Lb - c.shape[-1]))], axis=-1)

@@ -63,8 +63,11 @@ class SweepSpec:
       warm_start: start M from the optimum of the previous order (exact embedding).
       buckets: orders padded to the smallest listed bucket >= M share compiled programs.
       evolution_max_order: the evolutionary stage runs up to this order; above, only the
-        refinement (None: at every order).
+        refinement (None: at every order). For a gradient-only search, its full schedule
+        runs up to this order and ``warm_refine`` above it.
       evolution_restarts: seeds of the evolutionary stage per order (the best is kept).
+      cold_restart: up to ``evolution_max_order``, also search each warm-started order
+        from the polynomial start, and keep the better (low orders have several optima).
       warm_refine: the refinement of warm-started orders (None: the search's own).
       samples_per_harmonic, min_samples: the optimisation grid, max(min_samples,
         samples_per_harmonic x bucket) samples.
@@ -80,6 +83,7 @@ class SweepSpec:
     buckets: tuple[int, ...] = field((8, 16, 32, 64, 128, 256, 400, 600), rule=Wholes(min=3))
     evolution_max_order: int | None = field(None, rule=Maybe(Whole(min=3)))
     evolution_restarts: int = field(1, rule=Whole(min=1))
+    cold_restart: bool = field(False, rule=Flag())
     warm_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)))
     samples_per_harmonic: int = field(8, rule=Whole(min=1))
     min_samples: int = field(1000, rule=Whole(min=1))
@@ -117,6 +121,8 @@ def sweep_fingerprint(
 ) -> str:
     """What determines every order's result (the range aside, so a sweep can be extended)."""
     spec = {k: v for k, v in dataclasses.asdict(sweep).items() if k not in ("start", "stop", "step")}
+    if not sweep.cold_restart:  # (so that sweeps from before the setting keep their fingerprint)
+        del spec["cold_restart"]
     content = {"search": dataclasses.asdict(search), "sweep": spec, "seed": seed, "limits": dataclasses.asdict(limits)}
     if energy != PAPER:  # (so that sweeps from before drive accounting keep their fingerprint)
         content["energy"] = dataclasses.asdict(energy)
@@ -131,7 +137,8 @@ def method_for(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool) -> Sear
     ``evolution_max_order`` (warm-started orders refine with ``warm_refine`` if given)."""
     cap = sweep.evolution_max_order
     if cap is None or M <= cap or not search.evolutionary:
-        if warm and not search.evolutionary and sweep.warm_refine is not None:
+        # a gradient-only search runs its full schedule up to the cap, warm_refine above it
+        if warm and not search.evolutionary and sweep.warm_refine is not None and (cap is None or M > cap):
             return dataclasses.replace(search, refine=sweep.warm_refine)
         return search
     refine = (sweep.warm_refine if warm else None) or search.refine
@@ -165,17 +172,25 @@ def sweep_order(
     warm = None
     if previous is not None:
         M_prev, z_prev = previous
-        small = F.make_family(M_prev, float(task.duration), scale_power=problem.family.scale_power, zero_jerk=limits.zero_jerk)
+        # the previous order padded to this bucket: one compiled embedding per bucket
+        fam = problem.family
+        small = F.make_family(M_prev, float(task.duration), bucket=bucket, scale_power=fam.scale_power, zero_jerk=limits.zero_jerk)
+        z_prev = np.pad(np.asarray(z_prev), ((0, 0), (0, K - np.shape(z_prev)[1])))
         warm = F.embed(small, problem.family, jnp.asarray(z_prev), q0, qf).reshape(-1)
         start = warm
     else:
         start = start_point(robot, task, problem, search)
     method = method_for(search, sweep, M, warm is not None)
     restarts = sweep.evolution_restarts if method.evolutionary else 1
-    runs = []  # independent seeds from the same start; the best is kept, every one is counted
-    for r in range(restarts):
-        z_r, info_r = run_method(method, problem, start, seed + 1000 * r, label=label)
-        runs.append((float(P.fitness(problem, jnp.asarray(z_r))), r, z_r, info_r))
+    starts = [start]
+    cap = sweep.evolution_max_order
+    if warm is not None and sweep.cold_restart and (cap is None or M <= cap):
+        starts.append(start_point(robot, task, problem, search))  # also from the polynomial path
+    runs = []  # independent seeds (and starts); the best is kept, every one is counted
+    for s, z_start in enumerate(starts):
+        for r in range(restarts):
+            z_r, info_r = run_method(method, problem, z_start, seed + 1000 * r, label=label)
+            runs.append((float(P.fitness(problem, jnp.asarray(z_r))), r + restarts * s, z_r, info_r))
     _, _, z, info = min(runs, key=lambda run: run[:2])
     evaluations = sum(run[3]["evaluations"] for run in runs)
     times = {k: sum(run[3]["time"][k] for run in runs) for k in ("compile_s", "run_s")}
@@ -214,7 +229,7 @@ def sweep_order(
         "feasible": checked["feasible"],
         "evaluations": evaluations,
         "generations": info["generations"],
-        "restarts": restarts,
+        "restarts": len(runs),
         "time": {
             "compile_s": times["compile_s"],
             "run_s": times["run_s"],

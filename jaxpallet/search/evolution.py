@@ -30,6 +30,7 @@ from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import optax
 from evosax.algorithms import CMA_ES, Sep_CMA_ES, SimpleGA
 
@@ -205,16 +206,23 @@ def _best(carry: Generation, z0: jax.Array, f0: jax.Array) -> tuple[jax.Array, j
     return jnp.where(better, carry.state.best_solution, z0), jnp.where(better, carry.state.best_fitness, f0)
 
 
-@lru_cache(maxsize=64)
-def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array, jax.Array], SearchResult]:
-    """The jitted whole-run function ``(problem, key, z0) -> SearchResult`` for a spec.
+@dataclasses.dataclass(frozen=True)
+class _Loop:
+    """The pieces of a compiled search: ``start(problem, key, z0) -> (carry, f0)``,
+    ``advance(problem, carry, z0, f0, until) -> carry`` (generations up to ``until`` or a
+    stop), ``finish(carry, z0, f0) -> SearchResult``, each jitted."""
 
-    Cached per (spec, dim); jit caches per problem shapes on top.
-    """
+    start: Callable
+    advance: Callable
+    finish: Callable
+
+
+@lru_cache(maxsize=64)
+def _loop(spec: SearchSpec, dim: int) -> _Loop:
     strategy, params, population_based = _make_strategy(spec, dim)
     P, G = spec.population_size, spec.max_generations
 
-    def run(problem: Problem, key: jax.Array, z0: jax.Array) -> SearchResult:
+    def start(problem: Problem, key: jax.Array, z0: jax.Array) -> tuple[Generation, jax.Array]:
         key, k_pop, k_init = jax.random.split(key, 3)
         # The start's own energy is a candidate for a distribution-based strategy; a
         # population-based one evaluates the start as member 0 and archives it itself.
@@ -237,11 +245,13 @@ def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array,
             evaluations=jnp.asarray(used0),
             invalid=invalid0,
         )
-        carry = carry.replace(history=carry.history.at[0].set(_best(carry, z0, f0)[1]))
+        return carry.replace(history=carry.history.at[0].set(_best(carry, z0, f0)[1])), f0
 
+    def advance(problem: Problem, carry: Generation, z0: jax.Array, f0: jax.Array, until: jax.Array) -> Generation:
         def cond(c: Generation):
             best = _best(c, z0, f0)[1]
-            return (c.generation < G) & (best > spec.fitness_limit) & (c.generation - c.last_improvement < spec.stall_generations)
+            going = (c.generation < G) & (best > spec.fitness_limit) & (c.generation - c.last_improvement < spec.stall_generations)
+            return going & (c.generation < until)
 
         def body(c: Generation) -> Generation:
             key, k_ask, k_tell = jax.random.split(c.key, 3)
@@ -259,12 +269,11 @@ def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array,
                 evaluations=c.evaluations + P,
                 invalid=c.invalid + jnp.sum(~valid),
             )
-            best = _best(c, z0, f0)[1]
-            if spec.progress_every:
-                jax.lax.cond(gen % spec.progress_every == 0, lambda: jax.debug.callback(PROGRESS, gen, best), lambda: None)
-            return c.replace(history=c.history.at[gen].set(best))
+            return c.replace(history=c.history.at[gen].set(_best(c, z0, f0)[1]))
 
-        c = jax.lax.while_loop(cond, body, carry)
+        return jax.lax.while_loop(cond, body, carry)
+
+    def finish(c: Generation, z0: jax.Array, f0: jax.Array) -> SearchResult:
         best_z, best = _best(c, z0, f0)
         stall = c.generation - c.last_improvement >= spec.stall_generations
         stop = jnp.where(best <= spec.fitness_limit, 2, jnp.where(stall, 1, 0))
@@ -278,6 +287,20 @@ def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array,
             stop=stop,
         )
 
+    return _Loop(start=jax.jit(start), advance=jax.jit(advance), finish=jax.jit(finish))
+
+
+@lru_cache(maxsize=64)
+def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array, jax.Array], SearchResult]:
+    """The jitted whole-run function ``(problem, key, z0) -> SearchResult`` for a spec:
+    one ``while_loop`` over the generations. Cached per (spec, dim); jit caches per
+    problem shapes on top."""
+    loop = _loop(spec, dim)
+
+    def run(problem: Problem, key: jax.Array, z0: jax.Array) -> SearchResult:
+        carry, f0 = loop.start(problem, key, z0)
+        return loop.finish(loop.advance(problem, carry, z0, f0, jnp.asarray(spec.max_generations)), z0, f0)
+
     return jax.jit(run)
 
 
@@ -285,10 +308,34 @@ def run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, lab
     """Run a search from ``z0``; returns the result (host arrays) and timings.
 
     The compiled executable is kept per (spec, shapes of the problem): ``compile_s`` is 0
-    when it already existed, ``run_s`` is the compiled run alone.
+    when it already existed, ``run_s`` is the compiled run alone. With
+    ``spec.progress_every``, the loop runs in compiled segments of that many generations
+    and the progress is printed between them (no callback from inside the program, so
+    the program can be kept in the persistent compilation cache).
     """
     key = jax.random.key(seed)
-    executable, compile_s = compiled((spec, problem.dim), compiled_search(spec, problem.dim), problem, key, z0, allow_rank_promotion=True)
+    if not spec.progress_every:
+        executable, compile_s = compiled(
+            (spec, problem.dim), compiled_search(spec, problem.dim), problem, key, z0, allow_rank_promotion=True
+        )
+        result, run_s = run_timed(executable, problem, key, z0)
+        return result, {"compile_s": compile_s, "run_s": run_s}
+    loop = _loop(spec, problem.dim)
+    start, c0 = compiled(("start", spec, problem.dim), loop.start, problem, key, z0, allow_rank_promotion=True)
     PROGRESS.start(label or spec.name, spec.max_generations)
-    result, run_s = run_timed(executable, problem, key, z0)
-    return result, {"compile_s": compile_s, "run_s": run_s}
+    t0 = time.perf_counter()
+    carry, f0 = start(problem, key, z0)
+    paused = time.perf_counter()
+    advance, c1 = compiled(("advance", spec, problem.dim), loop.advance, problem, carry, z0, f0, jnp.asarray(0), allow_rank_promotion=True)
+    finish, c2 = compiled(("finish", spec, problem.dim), loop.finish, carry, z0, f0, allow_rank_promotion=True)
+    t0 += time.perf_counter() - paused  # compiling is not running
+    generation = 0
+    while generation < spec.max_generations:
+        carry = advance(problem, carry, z0, f0, jnp.asarray(generation + spec.progress_every))
+        reached = int(carry.generation)
+        if reached < generation + spec.progress_every:  # stopped early (stall or fitness limit)
+            break
+        generation = reached
+        PROGRESS(generation, float(carry.history[generation]))
+    result = jax.tree_util.tree_map(np.asarray, jax.block_until_ready(finish(carry, z0, f0)))
+    return result, {"compile_s": c0 + c1 + c2, "run_s": time.perf_counter() - t0}
