@@ -32,12 +32,15 @@ from jaxpallet.model.energy import ENERGY_FIELDS, Energy, Power, energy, power  
 from jaxpallet.model.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
 from jaxpallet.model.limits import LimitsSpec  # noqa: E402
 from jaxpallet.model.load import load_robot, robot_from_config  # noqa: E402
+from jaxpallet.model.pallet import CycleSpec, PalletSpec, placements, transfers  # noqa: E402
 from jaxpallet.model.robot import JOINT_NAMES, Robot  # noqa: E402
 from jaxpallet.model.task import Task, joint_boundary, load_task, task_from_config  # noqa: E402
 from jaxpallet.motion.grid import TimeGrid  # noqa: E402
 from jaxpallet.motion.polynomial import poly345, poly345_coefficients, poly4567, poly4567_coefficients  # noqa: E402  # noqa: E402
 from jaxpallet.motion.sampled import Motion  # noqa: E402
 from jaxpallet.plan.api import FourierCoefficients, Result, load_result, optimize  # noqa: E402
+from jaxpallet.plan.pallet import plan_pallet  # noqa: E402
+from jaxpallet.plan.time_energy import TimeEnergySpec, time_energy  # noqa: E402
 from jaxpallet.search.evolution import SearchSpec  # noqa: E402
 from jaxpallet.search.refine import RefineSpec  # noqa: E402
 
@@ -46,6 +49,7 @@ __all__ = [
     "ENERGY_FIELDS",
     "JOINT_NAMES",
     "ConfigError",
+    "CycleSpec",
     "DataFileError",
     "Energy",
     "EnergySpec",
@@ -53,12 +57,14 @@ __all__ = [
     "JaxpalletError",
     "LimitsSpec",
     "Motion",
+    "PalletSpec",
     "Power",
     "RefineSpec",
     "Result",
     "Robot",
     "SearchSpec",
     "Task",
+    "TimeEnergySpec",
     "TimeGrid",
     "UnreachablePoseError",
     "__version__",
@@ -73,6 +79,8 @@ __all__ = [
     "load_task",
     "mass_matrix",
     "optimize",
+    "placements",
+    "plan_pallet",
     "poly345",
     "poly345_coefficients",
     "poly4567",
@@ -82,4 +90,6 @@ __all__ = [
     "robot_from_config",
     "set_compilation_cache",
     "task_from_config",
+    "time_energy",
+    "transfers",
 ]
