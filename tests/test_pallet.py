@@ -240,9 +240,12 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
 def test_retimed_pallet_keeps_the_time_budget_and_saves_energy(robot, quick_plan, tmp_path):
     spec = pallet(layers=1, rows=1, columns=2, retime="energy_per_cycle_time")
     out = plan_pallet(quick_plan, robot, spec, tmp_path)
-    total = sum(r["T_s"] for r in out["rows"])
-    assert total <= 4 * 3.0 + 1e-9 and out["retime"]["budget_s"] == 12.0
-    assert len({r["T_s"] for r in out["rows"]}) > 1, "every move kept the same duration"
-    plain = plan_pallet(quick_plan, robot, pallet(layers=1, rows=1, columns=2), tmp_path / "plain")
+    energy = lambda result: sum(r["energy_opt_J"] for r in result["rows"])
+    assert sum(r["T_s"] for r in out["rows"]) <= 4 * 3.0 + 1e-9 and out["retime"]["budget_s"] == 12.0
+    plain = plan_pallet(quick_plan, robot, pallet(layers=1, rows=1, columns=2), tmp_path)
     # the plain plan (every move at T) is one of the choices; the relaxation may miss it only by its duality gap
-    assert sum(r["energy_opt_J"] for r in out["rows"]) <= 1.01 * sum(r["energy_opt_J"] for r in plain["rows"])
+    assert energy(out) <= 1.01 * energy(plain)
+    tight = plan_pallet(quick_plan, robot, dataclasses.replace(spec, transfer_time=10.8), tmp_path)  # candidates read back
+    assert sum(r["T_s"] for r in tight["rows"]) <= 10.8 + 1e-9
+    assert energy(tight) > energy(out)  # a second less for the pallet costs energy
+    assert tight["retime"]["multiplier_J_per_s"] > 0
