@@ -6,6 +6,7 @@ import dataclasses
 import sys
 from typing import Any
 
+from jaxpallet.errors import ConfigError
 from jaxpallet.jobs.common import layout_from_config, output_directory, say
 from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import limits_from_config
@@ -27,8 +28,6 @@ def run(cfg: Any) -> dict[str, Any]:
     energy = from_config(EnergySpec, cfg.get("energy"), "energy")
     plan = make_plan("pallet", plain(cfg.trajectory), plain(cfg.search), cfg.get("seed", 0), limits_from_config(cfg.get("limits")), energy)
     if plan.polynomial:
-        from jaxpallet.errors import ConfigError
-
         raise ConfigError("experiment=pallet plans Fourier transfers: trajectory.law must be fourier")
     out = output_directory(cfg)
     out.mkdir(parents=True, exist_ok=True)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import sys
 from typing import Any
 
+from jaxpallet.errors import ConfigError
 from jaxpallet.jobs.common import load_setup, output_directory, say
 from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import limits_from_config
@@ -23,8 +24,6 @@ def run(cfg: Any) -> dict[str, Any]:
         "time_energy", plain(cfg.trajectory), plain(cfg.search), cfg.get("seed", 0), limits_from_config(cfg.get("limits")), energy
     )
     if plan.polynomial:
-        from jaxpallet.errors import ConfigError
-
         raise ConfigError("experiment=time_energy optimises a Fourier law: trajectory.law must be fourier")
     out = output_directory(cfg)
     out.mkdir(parents=True, exist_ok=True)

@@ -25,6 +25,7 @@ import dataclasses
 import math
 from typing import Any
 
+import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.errors import ConfigError, UnreachablePoseError
@@ -202,8 +203,6 @@ def transfers(robot: Robot, spec: PalletSpec) -> tuple[list[Transfer], list[str]
       UnreachablePoseError: the pick pose, or (without ``skip_unreachable``) a place or
         approach pose, is out of reach; the message names the layer, case and pose.
     """
-    import jax.numpy as jnp
-
     pick = np.asarray(spec.pick, dtype=float)
     h, T = spec.cycle.approach, spec.cycle.transfer
     for pose, what in ((pick, "pallet.pick:"), (approach(pick, h), "pallet.pick + approach:")):

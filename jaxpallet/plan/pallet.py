@@ -34,7 +34,7 @@ from jaxpallet.io.records import RunStore
 from jaxpallet.model.cycle import line_energy
 from jaxpallet.model.drive import ACCOUNTINGS
 from jaxpallet.model.kinematics import forward_kinematics
-from jaxpallet.model.pallet import LEGS, PalletSpec, Placement, Transfer, approach, transfers
+from jaxpallet.model.pallet import PalletSpec, Placement, Transfer, approach, transfers
 from jaxpallet.model.robot import Robot
 from jaxpallet.plan.batch import plan_batch
 from jaxpallet.plan.execute import drive_record, execute_polynomial
@@ -43,8 +43,6 @@ from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 
 RETIME_FACTORS = (0.8, 0.9, 1.0, 1.15, 1.3)
 """Candidate durations of a re-timed transfer, as multiples of ``cycle.transfer``."""
-SEGMENTS = ("lift at pick", "loaded transfer", "lower at place", "lift at place", "return transfer", "lower at pick")
-"""A cycle's segments in order; the loaded half carries the case."""
 
 
 def _energies(record: dict[str, Any]) -> dict[str, float]:
@@ -255,15 +253,10 @@ def plan_pallet(
         moved = chosen[m.key]
         rows.append(move_row(moved, records[m.key], _baseline(plan, robot, moved, "poly345"), _baseline(plan, robot, moved, "poly4567")))
     cases = {}
-    pick_segments = None
     for m in moves:
         p = m.placement
-        if (p.layer, p.case) in cases:
-            continue
-        seg = vertical_segments(robot, spec, p, efficiency)
-        if pick_segments is None:
-            pick_segments = seg
-        cases[(p.layer, p.case)] = seg
+        if (p.layer, p.case) not in cases:
+            cases[(p.layer, p.case)] = vertical_segments(robot, spec, p, efficiency)
     return {
         "rows": rows,
         "segments": {f"L{layer:02d}-C{case:02d}": seg for (layer, case), seg in cases.items()},
@@ -308,9 +301,7 @@ def totals(rows: list[dict], cases: dict[tuple[int, int], dict]) -> dict[str, An
 
 
 __all__ = [
-    "LEGS",
     "RETIME_FACTORS",
-    "SEGMENTS",
     "move_row",
     "plan_pallet",
     "plan_transfers",
