@@ -12,6 +12,7 @@ together live in the class's ``check(prefix)`` method, which :func:`from_config`
 
 from __future__ import annotations
 
+import abc
 import dataclasses
 import math
 from collections.abc import Mapping, Sequence
@@ -58,11 +59,11 @@ def choices_text(choices: Sequence[Any]) -> str:
 # ----------------------------------------------------------------------------- rules
 
 
-class Rule:
+class Rule(abc.ABC):
     """Checks and converts one value; raises :class:`Invalid` with the reason."""
 
-    def __call__(self, value: Any) -> Any:
-        raise NotImplementedError  # pragma: no cover
+    @abc.abstractmethod
+    def __call__(self, value: Any) -> Any: ...
 
 
 def _is_whole(value: Any) -> bool:

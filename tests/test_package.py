@@ -51,29 +51,16 @@ def test_wheel_ships_the_config_tree_and_runs_from_any_folder(installed):
     elsewhere = tmp / "elsewhere"
     elsewhere.mkdir()
     env = {k: v for k, v in os.environ.items() if k != "JAXPALLET_CONFIGS"}
-    probe = subprocess.run(
-        [
-            venv / "bin" / "python",
-            "-c",
-            "import jaxpallet, json; r = jaxpallet.load_robot(); print(json.dumps([jaxpallet.__file__, r.name]))",
-        ],
-        capture_output=True,
-        text=True,
-        cwd=elsewhere,
-        env=env,
-        timeout=300,
+    in_venv = lambda *args: subprocess.run(args, capture_output=True, text=True, cwd=elsewhere, env=env, timeout=300)
+    probe = in_venv(
+        venv / "bin" / "python",
+        "-c",
+        "import jaxpallet, json; r = jaxpallet.load_robot(); print(json.dumps([jaxpallet.__file__, r.name]))",
     )
     assert probe.returncode == 0, probe.stderr[-3000:]
     where, name = json.loads(probe.stdout.strip().splitlines()[-1])
     assert name == "md1200yj" and str(venv) in where and str(ROOT) not in where  # the installed copy, not this checkout
-    run = subprocess.run(
-        [venv / "bin" / "jaxpallet", "trajectory=poly345", "figures=false", f"output_dir={elsewhere / 'out'}"],
-        capture_output=True,
-        text=True,
-        cwd=elsewhere,
-        env=env,
-        timeout=300,
-    )
+    run = in_venv(venv / "bin" / "jaxpallet", "trajectory=poly345", "figures=false", f"output_dir={elsewhere / 'out'}")
     assert run.returncode == 0, run.stderr[-3000:]
     results = json.loads((elsewhere / "out" / "results.json").read_text())
     assert results["trajectories"][0]["energy"]["sum"]["total"] == pytest.approx(1095.42, abs=0.01)

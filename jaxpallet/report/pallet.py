@@ -65,22 +65,22 @@ def figures(out: Path, rows: Sequence[Mapping[str, Any]], spec: Any) -> list[Pat
         c = by_case.setdefault((r["layer"], r["case"]), {"x": place[0], "y": place[1], "phi": place[3], "opt": 0.0, "345": 0.0})
         c["opt"] += r["energy_opt_J"]
         c["345"] += r["energy_345_J"]
-    layers = sorted({k[0] for k in by_case})
-    shown = layers[:2]
-    fig, axes = plt.subplots(1, len(shown), figsize=(4.6 * len(shown), 5.0), squeeze=False)
-    savings = [100.0 * (1 - c["opt"] / c["345"]) for c in by_case.values()]
-    vmin, vmax = min(savings), max(savings)
-    length, width = float(spec.case[0]), float(spec.case[1])
+    for c in by_case.values():
+        c["saving"] = 100.0 * (1 - c["opt"] / c["345"])
     from matplotlib import cm, colors
     from matplotlib.patches import Polygon
 
-    norm = colors.Normalize(vmin=vmin, vmax=vmax)
+    layers = sorted({k[0] for k in by_case})
+    shown = layers[:2]
+    fig, axes = plt.subplots(1, len(shown), figsize=(4.6 * len(shown), 5.0), squeeze=False)
+    norm = colors.Normalize(vmin=min(c["saving"] for c in by_case.values()), vmax=max(c["saving"] for c in by_case.values()))
+    length, width = float(spec.case[0]), float(spec.case[1])
     pick = np.asarray(spec.pick, dtype=float)
     for ax, layer in zip(axes[0], shown, strict=True):
         for (ly, _), c in by_case.items():
             if ly != layer:
                 continue
-            saving = 100.0 * (1 - c["opt"] / c["345"])
+            saving = c["saving"]
             u = np.array([np.cos(c["phi"]), np.sin(c["phi"])])
             v = np.array([-u[1], u[0]])
             centre = np.array([c["x"], c["y"]])
