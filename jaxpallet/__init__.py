@@ -28,7 +28,7 @@ from jaxpallet._version import __version__  # noqa: E402
 from jaxpallet.errors import ConfigError, DataFileError, JaxpalletError, UnreachablePoseError  # noqa: E402
 from jaxpallet.model.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402
 from jaxpallet.model.drive import ACCOUNTINGS, EnergySpec  # noqa: E402
-from jaxpallet.model.energy import ENERGY_FIELDS, Energy, Power, energy, power  # noqa: E402
+from jaxpallet.model.energy import Power, energy, power  # noqa: E402
 from jaxpallet.model.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
 from jaxpallet.model.limits import LimitsSpec  # noqa: E402
 from jaxpallet.model.load import load_robot, robot_from_config  # noqa: E402
@@ -36,13 +36,45 @@ from jaxpallet.model.pallet import CycleSpec, PalletSpec, placements, transfers 
 from jaxpallet.model.robot import JOINT_NAMES, Robot  # noqa: E402
 from jaxpallet.model.task import Task, joint_boundary, load_task, task_from_config  # noqa: E402
 from jaxpallet.motion.grid import TimeGrid  # noqa: E402
-from jaxpallet.motion.polynomial import poly345, poly345_coefficients, poly4567, poly4567_coefficients  # noqa: E402  # noqa: E402
+from jaxpallet.motion.polynomial import poly345, poly345_coefficients, poly4567, poly4567_coefficients  # noqa: E402
 from jaxpallet.motion.sampled import Motion  # noqa: E402
-from jaxpallet.plan.api import FourierCoefficients, Result, load_result, optimize  # noqa: E402
-from jaxpallet.plan.pallet import plan_pallet  # noqa: E402
+from jaxpallet.plan.api import FourierCoefficients, MotionSeries, Result, limits_spec, load_result, load_search, optimize, search_spec  # noqa: E402
+from jaxpallet.plan.assess import feasibility  # noqa: E402
+from jaxpallet.plan.best_known import read_table as best_known  # noqa: E402
+from jaxpallet.plan.pallet import PalletPlan, plan_pallet  # noqa: E402
+from jaxpallet.plan.sweep import SweepSpec  # noqa: E402
 from jaxpallet.plan.time_energy import TimeEnergySpec, time_energy  # noqa: E402
-from jaxpallet.search.evolution import SearchSpec  # noqa: E402
-from jaxpallet.search.refine import RefineSpec  # noqa: E402
+from jaxpallet.records import (  # noqa: E402
+    ENERGY_FIELDS,
+    DriveEnergy,
+    Energy,
+    Fallback,
+    Feasibility,
+    Gap,
+    JerkSummary,
+    LimitCheck,
+    Reduction,
+    RunRecord,
+    SearchInfo,
+    StopReason,
+    SweepRecord,
+    Timing,
+    WorstLimit,
+)
+from jaxpallet.search.evolution import SearchSpec, run_search  # noqa: E402
+from jaxpallet.search.layout import PopulationLayout, make_layout  # noqa: E402
+from jaxpallet.search.method import Searched, run_method  # noqa: E402
+from jaxpallet.search.problem import (  # noqa: E402
+    Problem,
+    Smoothing,
+    fitness,
+    make_problem,
+    polynomial_start,
+    population_fitness,
+    total_energy,
+    trajectory_energy,
+)
+from jaxpallet.search.refine import RefineSpec, run_refine  # noqa: E402
 
 __all__ = [
     "ACCOUNTINGS",
@@ -51,32 +83,59 @@ __all__ = [
     "ConfigError",
     "CycleSpec",
     "DataFileError",
+    "DriveEnergy",
     "Energy",
     "EnergySpec",
+    "Fallback",
+    "Feasibility",
     "FourierCoefficients",
+    "Gap",
     "JaxpalletError",
+    "JerkSummary",
+    "LimitCheck",
     "LimitsSpec",
     "Motion",
+    "MotionSeries",
+    "PalletPlan",
     "PalletSpec",
+    "PopulationLayout",
     "Power",
+    "Problem",
+    "Reduction",
     "RefineSpec",
     "Result",
     "Robot",
+    "RunRecord",
+    "SearchInfo",
     "SearchSpec",
+    "Searched",
+    "Smoothing",
+    "StopReason",
+    "SweepRecord",
+    "SweepSpec",
     "Task",
     "TimeEnergySpec",
     "TimeGrid",
+    "Timing",
     "UnreachablePoseError",
+    "WorstLimit",
     "__version__",
+    "best_known",
     "compilation_cache_dir",
     "energy",
+    "feasibility",
+    "fitness",
     "forward_kinematics",
     "inverse_dynamics",
     "inverse_kinematics",
     "joint_boundary",
+    "limits_spec",
     "load_result",
     "load_robot",
+    "load_search",
     "load_task",
+    "make_layout",
+    "make_problem",
     "mass_matrix",
     "optimize",
     "placements",
@@ -85,11 +144,19 @@ __all__ = [
     "poly345_coefficients",
     "poly4567",
     "poly4567_coefficients",
+    "polynomial_start",
+    "population_fitness",
     "potential_energy",
     "power",
     "robot_from_config",
+    "run_method",
+    "run_refine",
+    "run_search",
+    "search_spec",
     "set_compilation_cache",
     "task_from_config",
     "time_energy",
+    "total_energy",
+    "trajectory_energy",
     "transfers",
 ]

@@ -15,7 +15,6 @@ import yaml
 import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
 from jaxpallet.model.drive import drive_energy
-from jaxpallet.model.energy import power
 from jaxpallet.model.load import robot_config
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -31,13 +30,22 @@ def result(robot, task):
     return jp.optimize(robot, task, M=6, search=QUICK, name="M0=6 quick")
 
 
-def test_optimize_is_what_the_command_line_runs(robot, task, tmp_path):
-    """The optimize job calls jaxpallet.optimize: the same energy to the last bit."""
-    api = jp.optimize(robot, task, M=8, search="gradient")
-    cli = run(compose_config(["trajectory.M=8", "search=gradient", f"output_dir={tmp_path}", "figures=false"]))
-    record = next(r for r in cli["trajectories"] if r["name"] == "M0=8 gradient")
-    assert record["energy"]["sum"]["total"] == api.total
-    assert api.total == pytest.approx(854.942, abs=1e-3) and api.feasible
+def test_optimize_is_what_the_command_line_runs(robot, task, tmp_path, capsys):
+    """The optimize job calls jaxpallet.optimize: the same energy to the last bit, and a
+    rerun into the folder resumes through optimize (the record read back, not searched)."""
+    api = jp.optimize(robot, task, M=6, search=QUICK)
+    overrides = [
+        "trajectory.M=6", "search=gradient", "search.name=quick", "search.refine.sign_widths=[5.0,0.25]",
+        "search.refine.abs_widths=[5.0,0.25]", "search.refine.iterations=120", "search.refine.memory=30",
+        f"output_dir={tmp_path}", "figures=false",
+    ]  # fmt: skip
+    cli = run(compose_config(overrides))
+    record = next(r for r in cli if r.name == "M0=6 quick")
+    assert record.total == api.total and api.feasible and api.record.search_info.stop is jp.StopReason.REFINED
+    again = run(compose_config(overrides))
+    assert "M0=6 quick: resumed from" in capsys.readouterr().out
+    assert next(r for r in again if r.name == "M0=6 quick").time == record.time  # the record as first written
+    assert jp.optimize(robot, task, M=6, search=QUICK, folder=tmp_path).resumed
 
 
 def test_result_motion_and_coefficients(result, task):
@@ -51,16 +59,18 @@ def test_result_motion_and_coefficients(result, task):
     n = np.arange(1, c.a.shape[1] + 1)
     by_hand = c.a0[:, None] + c.a @ np.cos(np.outer(n, c.omega0 * t)) + c.b @ np.sin(np.outer(n, c.omega0 * t))
     np.testing.assert_allclose(by_hand.T, np.asarray(m.q[:, :3]), atol=1e-10)
-    assert c.a.shape == (3, 6) and set(result.limits) >= {"feasible", "limits", "jerk_vs_345"}
+    assert c.a.shape == (3, 6) and isinstance(result.limits, jp.Feasibility) and len(result.limits.jerk_vs_345) == 3
     assert result.energy.total.shape == (3,) and result.total == pytest.approx(float(np.sum(result.energy.total)))
     poly = jp.optimize(result.robot, task, law="poly4567")
-    assert poly.coefficients.shape == (4, 8) and poly.limits["jerk_vs_345"] == pytest.approx([0.875] * 3)
+    assert poly.coefficients.shape == (4, 8) and poly.limits.jerk_vs_345 == pytest.approx([0.875] * 3)
 
 
 def test_save_and_load_round_trip(result, tmp_path):
     folder = result.save(tmp_path / "saved")
     back = jp.load_result(folder)
     assert back.total == result.total and back.name == result.name and back.plan.M == 6
+    assert back.plan.search == result.plan.search and back.plan.limits == result.plan.limits
+    assert back.record.energy.sum == result.record.energy.sum and back.record.limits == result.record.limits
     t = np.linspace(0.0, 3.5, 7)
     np.testing.assert_allclose(np.asarray(back.motion(t).q), np.asarray(result.motion(t).q), atol=1e-13)
     with pytest.raises(jp.DataFileError, match=r"no run named 'nope' \(runs: M0=6 quick\)"):
@@ -87,7 +97,7 @@ def test_load_result_of_an_earlier_version(result, tmp_path):
     back = jp.load_result(folder)
     assert back.total == result.total
     assert back.feasible == result.feasible  # checked again on first use
-    assert back.drive["shared_bus"] == pytest.approx(result.drive["shared_bus"], rel=1e-12)
+    assert float(back.drive.shared_bus) == pytest.approx(float(result.drive.shared_bus), rel=1e-12)
 
 
 def _read_csv(path):
@@ -125,7 +135,7 @@ def test_csv_export(result, tmp_path):
     # Integrating the power columns back gives the run's energies (trapezoid over 1 ms rows).
     energy = [np.trapezoid(col[f"P{j}"], col["t_s"]) for j in (1, 2, 3)]
     np.testing.assert_allclose(energy, result.energy.total, rtol=5e-3)
-    assert np.trapezoid(np.maximum(col["P_bus"], 0.0), col["t_s"]) == pytest.approx(result.drive["shared_bus"], rel=5e-3)
+    assert np.trapezoid(np.maximum(col["P_bus"], 0.0), col["t_s"]) == pytest.approx(float(result.drive.shared_bus), rel=5e-3)
     four = result.export(tmp_path / "m4.csv", dt=0.004)
     assert len(_read_csv(four)[2]) == 876
 
@@ -182,11 +192,11 @@ def test_export_job_and_its_bad_input(result, tmp_path):
 
 def test_bus_energy_never_exceeds_the_papers(result, robot, task):
     d = result.drive
-    assert d["regenerative"] <= d["shared_bus"] <= d["paper"] + 1e-9
-    assert d["paper"] == pytest.approx(result.total, rel=1e-12)
+    assert d.regenerative <= d.shared_bus <= d.paper + 1e-9
+    assert float(d.paper) == pytest.approx(result.total, rel=1e-12)
     base = jp.optimize(robot, task, law="poly345").drive
     # The elbow lowers the arm on this move: its braking feeds the waist on a shared bus.
-    assert base["shared_bus"] < base["paper"] - 100.0 and base["brake"] == pytest.approx(0.0, abs=1e-9)
+    assert base.shared_bus < base.paper - 100.0 and float(base.brake) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_accountings_agree_when_every_joint_motors(robot):
@@ -196,7 +206,7 @@ def test_accountings_agree_when_every_joint_motors(robot):
     q0, qf = jp.joint_boundary(robot, task)
     grid = jp.TimeGrid.midpoint(3.0, 1000)
     m = jp.poly345(q0, qf, 3.0, grid.t)
-    p = power(robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3])
+    p = jp.power(robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3])
     assert float(jnp.min(p.shaft)) >= 0.0
     d = drive_energy(grid, p, 0.9)
     assert float(d.shared_bus) == pytest.approx(float(d.paper), rel=1e-12)
@@ -206,8 +216,8 @@ def test_accountings_agree_when_every_joint_motors(robot):
 def test_the_bus_can_be_the_objective(robot, task):
     paper = jp.optimize(robot, task, M=6, search=QUICK)
     bus = jp.optimize(robot, task, M=6, search=QUICK, energy={"objective": "shared_bus"})
-    assert bus.drive["shared_bus"] < paper.drive["shared_bus"] - 1.0  # it minimised what it was asked to
-    assert bus.record["drive"]["shared_bus"] <= bus.total
+    assert bus.drive.shared_bus < paper.drive.shared_bus - 1.0  # it minimised what it was asked to
+    assert bus.drive.shared_bus <= bus.total
 
 
 def test_quickstart_example(tmp_path):

@@ -9,7 +9,7 @@ import pytest
 import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
 from jaxpallet.io.configs import CONFIG_DIR
-from jaxpallet.plan import runs as optimize
+from jaxpallet.plan.runs import plan_runs
 
 EXPERIMENTS = sorted(p.stem for p in (CONFIG_DIR / "experiment").glob("*.yaml"))
 SEARCHES = sorted(p.stem for p in (CONFIG_DIR / "search").glob("*.yaml"))
@@ -20,7 +20,7 @@ TRAJECTORIES = sorted(p.stem for p in (CONFIG_DIR / "trajectory").glob("*.yaml")
 def test_every_experiment_composes_and_plans(experiment):
     cfg = compose_config([f"experiment={experiment}"])
     if cfg.job == "optimize":
-        plans = optimize.plan_runs(cfg)
+        plans = plan_runs(cfg)
         assert plans and all(p.samples >= 8 for p in plans)
 
 
@@ -28,18 +28,18 @@ def test_every_experiment_composes_and_plans(experiment):
 def test_every_preset_composes(group):
     for name in SEARCHES if group == "search" else TRAJECTORIES:
         cfg = compose_config([f"{group}={name}"])
-        assert optimize.plan_runs(cfg)
+        assert plan_runs(cfg)
 
 
 def test_command_line_overrides():
     cfg = compose_config(["trajectory.M=20", "search=ga_paper", "task=paper"])
-    baseline, plan = optimize.plan_runs(cfg)
+    baseline, plan = plan_runs(cfg)
     assert baseline.law == "poly345" and plan.M == 20 and plan.search.name == "ga_paper"
     assert plan.search.population_size == 50 and plan.samples == 1000
 
 
 def test_paper_experiment_plans_its_runs():
-    plans = optimize.plan_runs(compose_config(["experiment=paper"]))
+    plans = plan_runs(compose_config(["experiment=paper"]))
     assert [(p.law, p.M, p.search and p.search.name) for p in plans] == [
         ("poly345", None, None),
         ("poly4567", None, None),
@@ -68,7 +68,7 @@ def test_paper_experiment_plans_its_runs():
 )
 def test_bad_run_settings(override, message):
     with pytest.raises(jp.ConfigError, match=message):
-        optimize.plan_runs(compose_config([override]))
+        plan_runs(compose_config([override]))
 
 
 @pytest.fixture(scope="module")
@@ -94,11 +94,12 @@ def test_smoke_run_writes_valid_results(smoke):
     assert runs["3-4-5"]["energy"]["sum"]["total"] == pytest.approx(1095.42, abs=0.01)
     assert fourier["law"] == "fourier" and fourier["M"] == 5 and fourier["search"]["name"] == "ga_paper"
     assert fourier["seed"] == 0 and fourier["evaluations"] == 8 * 4 and fourier["generations"] == 3
+    assert fourier["stop_reason"] == "max_generations" and fourier["strategy"] == "SimpleGA" and fourier["started_from"] == "poly345"
     red = fourier["reduction_vs_baseline"]
     base = runs["3-4-5"]["energy"]["sum"]
     assert red["total_pct"] == pytest.approx(100 * (1 - fourier["energy"]["sum"]["total"] / base["total"]))
     assert red["dissipation_pct"] == pytest.approx(100 * (1 - fourier["energy"]["sum"]["dissipation"] / base["dissipation"]))
-    assert (out / "table16.md").read_text().startswith("| motion law |")
+    assert (out / "table16.md").read_text().startswith("| motion law |") and "dissipation vs baseline %" in (out / "table16.md").read_text()
     assert (out / "table16.csv").read_text().splitlines()[0].startswith("motion law,total J")
     figures = sorted(p.name for p in (out / "figures").glob("*.png"))
     assert len(figures) == 9 and all((out / "figures" / f).stat().st_size > 10_000 for f in figures)
@@ -108,9 +109,16 @@ def test_rerun_resumes(smoke, capsys):
     out, first = smoke
     again = run(compose_config(["experiment=smoke", f"output_dir={out}"]))
     assert capsys.readouterr().out.count("resumed from") == 2
-    a = {r["name"]: r["energy"] for r in first["trajectories"]}
-    b = {r["name"]: r["energy"] for r in again["trajectories"]}
-    assert a == b
+    assert [(r.name, r.energy.sum, r.time) for r in first] == [(r.name, r.energy.sum, r.time) for r in again]
+
+
+def test_terminal_table_fits_120_columns(smoke, capsys):
+    out, _ = smoke
+    run(compose_config(["experiment=smoke", f"output_dir={out}"]))
+    table = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert len(table) >= 4 and max(len(line) for line in table) <= 120
+    rows = {line.split(" | ")[0][2:]: line.split(" | ") for line in table}
+    assert rows["M0=5 smoke"][2].startswith("-")  # a saving is a negative change, as in every table
 
 
 def test_changed_settings_are_not_resumed(smoke, capsys):

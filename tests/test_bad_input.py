@@ -7,7 +7,7 @@ import pytest
 
 import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
-from jaxpallet.fit import identify as ID
+from jaxpallet.fit import identify
 from jaxpallet.io.measured import read_columns
 
 BINARY = bytes(range(256)) * 4
@@ -23,7 +23,7 @@ def test_binary_csv_is_a_one_line_error(tmp_path):
     with pytest.raises(jp.DataFileError, match=rf"^{path}: not a text \(UTF-8\) CSV file: byte 128 is b'\\x80'$"):
         read_columns(path, ("time_s",))
     with pytest.raises(jp.DataFileError, match="not a text"):
-        ID.read_measurement(path)
+        identify.read_measurement(path)
 
 
 @pytest.mark.parametrize("experiment", ["identify", "validate"])
@@ -59,12 +59,23 @@ def test_same_start_and_end_pose_warns_and_reports_no_worse_than_holding(tmp_pat
     results = run(compose_config(["task.end=[1.2,1.8,0.8,0.0]", *FAST_GRADIENT, f"output_dir={tmp_path}"]))
     err = capsys.readouterr().err
     assert "warning: task.start = task.end = (1.2, 1.8, 0.8, 0): the move has no displacement" in err
-    runs = {r["name"]: r["energy"]["sum"]["total"] for r in results["trajectories"]}
+    runs = {r.name: r.total for r in results}
     holding = runs["3-4-5"]  # holding the arm up for 3.5 s costs copper loss only
     assert 1.0 < holding < 3.0
     # The Fourier start holds still to rounding; its still joints get no static friction,
     # so the search's answer is no worse than holding (it was 4.96 J when they did).
     assert runs["M0=5 gradient"] <= holding * (1 + 1e-9)
+
+
+def test_an_order_beyond_the_memory_is_one_line_before_any_allocation(tmp_path):
+    proc = _cli("trajectory.M=1000000", f"output_dir={tmp_path}", f"hydra.run.dir={tmp_path}")
+    assert proc.returncode == 2
+    [line] = proc.stderr.strip().splitlines()
+    assert line.startswith("error: trajectory.M = 1000000 needs about ") and "GiB of memory at its peak" in line
+    largest = int(line.rsplit("M <= ", 1)[1])
+    assert 1000 < largest < 1000000
+    with pytest.raises(jp.ConfigError, match=r"^trajectory\.M = 1000000 needs about"):
+        jp.optimize(jp.load_robot(), jp.load_task("paper"), M=1_000_000)
 
 
 @pytest.mark.parametrize(

@@ -13,28 +13,23 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet.search import layout as L
-from jaxpallet.search import problem as ev
 
 SCRIPT = r"""
 import dataclasses, json
 import jax, jax.numpy as jnp, numpy as np
 import jaxpallet as jp
-from jaxpallet.search import problem as ev, evolution as S, layout as L
-from jaxpallet.io.configs import load_preset
-from jaxpallet.spec import from_config
 
 assert jax.device_count() == 2, jax.devices()
 robot, task = jp.load_robot(), jp.load_task("paper")
-one = ev.make_problem(robot, task, 8)
-two = ev.make_problem(robot, task, 8, layout=L.make_layout("all"))
+one = jp.make_problem(robot, task, 8)
+two = jp.make_problem(robot, task, 8, layout=jp.make_layout("all"))
 pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.05, size=(50, one.dim)))
-f1, _ = ev.population_fitness(one, pop)
-f2, _ = ev.population_fitness(two, pop)
-spec = dataclasses.replace(from_config(S.SearchSpec, load_preset("search", "ga_paper"), "search"), max_generations=20, progress_every=0)
-z0 = ev.polynomial_start(robot, task, one)
-r1, _ = S.run_search(spec, one, z0, 0)
-r2, _ = S.run_search(spec, two, z0, 0)
+f1, _ = jp.population_fitness(one, pop)
+f2, _ = jp.population_fitness(two, pop)
+spec = dataclasses.replace(jp.load_search("ga_paper"), max_generations=20, progress_every=0)
+z0 = jp.polynomial_start(robot, task, one)
+r1, _ = jp.run_search(spec, one, z0, 0)
+r2, _ = jp.run_search(spec, two, z0, 0)
 print(json.dumps({
     "devices_used": len(f2.sharding.device_set),
     "fitness_max_rel_diff": float(jnp.max(jnp.abs(f2 / f1 - 1))),
@@ -55,16 +50,16 @@ def test_population_sharded_over_two_host_devices_gives_the_same_results():
 
 
 def test_chunked_evaluation_equals_all_at_once(robot, task):
-    whole = ev.make_problem(robot, task, 8, layout=L.make_layout(1, chunk_size=None))
-    chunked = ev.make_problem(robot, task, 8, layout=L.make_layout(1, chunk_size=7))
+    whole = jp.make_problem(robot, task, 8, layout=jp.make_layout(1, chunk_size=None))
+    chunked = jp.make_problem(robot, task, 8, layout=jp.make_layout(1, chunk_size=7))
     pop = jnp.asarray(np.random.default_rng(1).normal(scale=0.05, size=(30, whole.dim)))
     np.testing.assert_allclose(
-        np.asarray(ev.population_fitness(chunked, pop)[0]), np.asarray(ev.population_fitness(whole, pop)[0]), rtol=1e-13
+        np.asarray(jp.population_fitness(chunked, pop)[0]), np.asarray(jp.population_fitness(whole, pop)[0]), rtol=1e-13
     )
 
 
 def test_bad_layouts():
     with pytest.raises(jp.ConfigError, match=r"evaluator\.devices = 4 must be 1, 'all' or a count up to the 1 device\(s\) here"):
-        L.make_layout(4)
+        jp.make_layout(4)
     with pytest.raises(jp.ConfigError, match=r"evaluator\.chunk_size = 0 must be a whole number >= 1, auto or null"):
-        L.make_layout(1, chunk_size=0)
+        jp.make_layout(1, chunk_size=0)

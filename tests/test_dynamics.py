@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet.model import friction as fr
+from jaxpallet.model import friction
 
 
 def _random_q(rng, n):
@@ -76,7 +76,7 @@ def test_friction_follows_the_printed_equations(robot):
     n11, n12, n = 3.91, 35.61, 171.0
     for speed in (-0.7, -0.01, 0.002, 0.3, 1.2):
         qd = np.array([speed, speed, speed])
-        got = np.asarray(fr.motor_side_friction(robot, jnp.asarray(qd)))
+        got = np.asarray(friction.motor_side_friction(robot, jnp.asarray(qd)))
         waist = f(0, n11 * n12 * speed) + (-f(0, n12 * speed) + f(0, speed) / n12) / n11
         shoulder = f(1, n * speed) + f(1, speed) / n
         elbow = f(2, n * speed) + f(2, speed) / n
@@ -84,8 +84,8 @@ def test_friction_follows_the_printed_equations(robot):
     # Joint side: F_S = τ_f n with the joint ratios of Table 7 (eq 36).
     qd = jnp.array([0.4, -0.2, 0.1])
     np.testing.assert_allclose(
-        np.asarray(fr.joint_friction(robot, qd)),
-        np.asarray(fr.motor_side_friction(robot, qd)) * [139.1, 171.0, 171.0],
+        np.asarray(friction.joint_friction(robot, qd)),
+        np.asarray(friction.motor_side_friction(robot, qd)) * [139.1, 171.0, 171.0],
         rtol=1e-14,
     )
 

@@ -10,8 +10,7 @@ import pytest
 
 import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
-from jaxpallet.fit import identify as ID
-from jaxpallet.fit import validate as V
+from jaxpallet.fit import identify, validate
 from jaxpallet.io.measured import read_columns, write_columns
 
 DATA = Path(__file__).resolve().parent.parent / "experiments" / "data"
@@ -40,16 +39,16 @@ def _noiseless(robot, task, joint, tmp_path):
 
 @pytest.mark.parametrize("joint", jp.JOINT_NAMES)
 def test_noiseless_identification_recovers_tables_2_to_4(robot, task, joint, tmp_path):
-    m = ID.read_measurement(_noiseless(robot, task, joint, tmp_path))
+    m = identify.read_measurement(_noiseless(robot, task, joint, tmp_path))
     assert m.method == ("direct" if joint == "waist" else "reciprocating")
-    result = ID.identify(robot, joint, m)
+    result = identify.identify(robot, joint, m)
     np.testing.assert_allclose(result.params, TABLES[joint], rtol=1e-4)
     assert result.rms_residual < 1e-8
 
 
 @pytest.mark.parametrize("joint", jp.JOINT_NAMES)
 def test_shipped_noisy_data_within_three_standard_errors(robot, joint):
-    result = ID.identify(robot, joint, ID.read_measurement(DATA / f"synthetic_friction_{joint}.csv"))
+    result = identify.identify(robot, joint, identify.read_measurement(DATA / f"synthetic_friction_{joint}.csv"))
     truth = np.array(TABLES[joint])
     assert np.all(result.std_errors > 0)
     assert np.all(np.abs(result.params - truth) <= 3.0 * result.std_errors), (result.params, result.std_errors)
@@ -62,7 +61,7 @@ def test_reciprocating_method_separates_gravity_and_friction_exactly(robot, task
     speeds = make_data.sampling_plan(75.0)
     friction = make_data.friction_torque(robot, j, speeds)
     gravity = make_data.pose_torque(robot, task, j)  # gravity plus spring at S0, motor side
-    f, g = ID.separate_reciprocating(gravity + friction, gravity - friction)
+    f, g = identify.separate_reciprocating(gravity + friction, gravity - friction)
     np.testing.assert_allclose(f, friction, rtol=0, atol=1e-15)
     np.testing.assert_allclose(g, gravity, rtol=0, atol=1e-15)
     assert abs(gravity) > 0.5  # a real pose torque was there to separate (N·m, motor side)
@@ -90,8 +89,8 @@ def test_identify_job_writes_an_override_the_model_loads(tmp_path):
 
 
 def test_validation_on_model_data_is_within_half_a_percent(robot, task):
-    data = read_columns(DATA / "synthetic_validation_345.csv", ("time_s", *V.TORQUE, *V.POWER), increasing="time_s")
-    result = V.validate(robot, task, V.trajectory_function(robot, task, "poly345"), data, order=10)
+    data = read_columns(DATA / "synthetic_validation_345.csv", ("time_s", *validate.TORQUE, *validate.POWER), increasing="time_s")
+    result = validate.validate(robot, task, validate.trajectory_function(robot, task, "poly345"), data, order=10)
     for row in result["joints"]:
         assert abs(row["error_pct"]) < 0.5, row
     assert abs(result["total"]["error_pct"]) < 0.5
@@ -123,12 +122,12 @@ def test_malformed_friction_csv(tmp_path, case):
     path = tmp_path / "bad.csv"
     path.write_text(text)
     with pytest.raises(jp.DataFileError, match=rf"^{path}: {message}"):
-        ID.read_measurement(path)
+        identify.read_measurement(path)
 
 
 def test_unsorted_time_is_named(tmp_path):
     path = tmp_path / "unsorted.csv"
-    cols = ["time_s", *V.TORQUE, *V.POWER]
+    cols = ["time_s", *validate.TORQUE, *validate.POWER]
     rows = [[0.0] + [1.0] * 6, [0.1] + [1.0] * 6, [0.05] + [1.0] * 6]
     path.write_text(",".join(cols) + "\n" + "\n".join(",".join(map(str, r)) for r in rows) + "\n")
     with pytest.raises(jp.DataFileError, match=rf"^{path}: line 4, column 'time_s': 0\.05 does not increase on the row before \(0\.1\)"):
@@ -154,10 +153,10 @@ def test_validate_a_fourier_run_from_an_optimize_folder(robot, task, tmp_path):
     """validate.trajectory = {results, run}: the motion of a searched Fourier run."""
     run(compose_config(["experiment=smoke", f"output_dir={tmp_path}", "figures=false"]))
     spec = {"results": str(tmp_path), "run": "M0=5 smoke"}
-    motion = V.trajectory_function(robot, task, spec)
+    motion = validate.trajectory_function(robot, task, spec)
     t = np.linspace(0.0, float(task.duration), 351)
-    tau, power = V.model_signals(robot, motion(t), 0.0)
-    cols = {"time_s": t} | {c: tau[:, j] for j, c in enumerate(V.TORQUE)} | {c: power[:, j] for j, c in enumerate(V.POWER)}
+    tau, power = validate.model_signals(robot, motion(t), 0.0)
+    cols = {"time_s": t} | {c: tau[:, j] for j, c in enumerate(validate.TORQUE)} | {c: power[:, j] for j, c in enumerate(validate.POWER)}
     data_path = tmp_path / "fourier_run.csv"
     write_columns(data_path, cols)
     override = f"validate.trajectory={{results:'{tmp_path}',run:'M0=5 smoke'}}"  # Hydra's dict syntax
@@ -167,4 +166,4 @@ def test_validate_a_fourier_run_from_an_optimize_folder(robot, task, tmp_path):
     mech = {r["name"]: r["energy"]["sum"]["mechanical"] for r in results["trajectories"]}
     assert doc["total"]["simulation_J"] == pytest.approx(mech["M0=5 smoke"], rel=1e-3)  # 1000 vs 200 samples
     with pytest.raises(jp.DataFileError, match=r"no run named 'nope'"):
-        V.trajectory_function(robot, task, {"results": str(tmp_path), "run": "nope"})
+        validate.trajectory_function(robot, task, {"results": str(tmp_path), "run": "nope"})

@@ -11,25 +11,22 @@ import pytest
 
 import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
-from jaxpallet.model import limits as L
-from jaxpallet.motion import fourier as F
-from jaxpallet.motion import synthesis as S
+from jaxpallet.model import limits
+from jaxpallet.motion import fourier, synthesis
 from jaxpallet.motion.polynomial import PEAK_JERK_345, PEAK_JERK_4567, poly4567, poly4567_coefficients
-from jaxpallet.plan import execute as X
+from jaxpallet.plan.execute import execute_fourier, within_limits
 from jaxpallet.plan.runs import RunPlan
-from jaxpallet.search import problem as P
-from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.refine import RefineSpec, run_refine
 
 T = 3.5
-JERK_ONLY = L.LimitsSpec(speed=False, torque=False, rms=False)
+JERK_ONLY = jp.LimitsSpec(speed=False, torque=False, rms=False)
+NONE = jp.limits_spec("none")
 
 
 def _dense_345(robot, task, spec, scale=1.0):
     q0, qf = jp.joint_boundary(robot, task)
     qf = q0 + scale * (qf - q0)
-    t = jnp.asarray(L.dense_times(T, 1000, spec))
-    return L.check(robot, spec, q0, qf, T, t, jp.poly345(q0, qf, T, t))
+    t = jnp.asarray(limits.dense_times(T, 1000, spec))
+    return limits.check(robot, spec, q0, qf, T, t, jp.poly345(q0, qf, T, t))
 
 
 def test_dense_check_finds_a_planted_violation(robot, task, boundary):
@@ -40,40 +37,40 @@ def test_dense_check_finds_a_planted_violation(robot, task, boundary):
     peak = PEAK_JERK_345 * np.abs(np.asarray(qf - q0))[:3] / T**3
     planted = robot.with_params({"limits.jerk": peak / 1.01})
     rec = _dense_345(planted, task, JERK_ONLY)
-    assert not rec["feasible"] and rec["worst"]["limit"] == "jerk"
-    np.testing.assert_allclose(rec["limits"]["jerk"]["ratio"], 1.01, rtol=1e-9)
+    assert not rec.feasible and rec.worst.limit == "jerk"
+    np.testing.assert_allclose(rec.limits["jerk"].ratio, 1.01, rtol=1e-9)
     grid = jp.TimeGrid.midpoint(T, 1000)
     coarse = np.max(np.abs(np.asarray(jp.poly345(q0, qf, T, grid.t).jerk[:, :3])), axis=0) * 1.01 / peak
     assert np.all(coarse < 1.0075)  # what the report grid alone would have seen
-    assert _dense_345(planted, task, JERK_ONLY, scale=0.98)["feasible"]
+    assert _dense_345(planted, task, JERK_ONLY, scale=0.98).feasible
     # The same for a torque: the reducer's allowable torque 1% under the motion's peak.
-    peak_tau = np.asarray(_dense_345(robot, task, JERK_ONLY)["limits"]["reducer_torque"]["peak"])
+    peak_tau = np.asarray(_dense_345(robot, task, JERK_ONLY).limits["reducer_torque"].peak)
     rec = _dense_345(robot.with_params({"limits.reducer_peak_torque": peak_tau / 1.01}), task, JERK_ONLY)
-    assert not rec["feasible"] and max(rec["limits"]["reducer_torque"]["ratio"]) == pytest.approx(1.01, rel=1e-9)
+    assert not rec.feasible and rec.reducer_ratio == pytest.approx(1.01, rel=1e-9)
 
 
 def test_every_result_reports_its_limits(robot, task):
-    rec = _dense_345(robot, task, L.DEFAULT)
-    assert rec["feasible"] and rec["grid"] == 8001
-    assert set(rec["limits"]) == set(L.LIMITS)
-    assert rec["jerk_vs_345"] == pytest.approx([1.0, 1.0, 1.0], rel=1e-9)
+    rec = _dense_345(robot, task, jp.LimitsSpec())
+    assert rec.feasible and rec.grid == 8001
+    assert tuple(rec.limits) == ("speed", "motor_torque", "rms_torque", "reducer_torque", "jerk")
+    assert rec.jerk_vs_345 == pytest.approx([1.0, 1.0, 1.0], rel=1e-9)
     # The 3-4-5 law of the paper's task: far inside every rating (MODEL.md §9).
-    assert rec["limits"]["reducer_torque"]["peak"][1] == pytest.approx(858.0, rel=2e-3)  # N·m, shoulder
-    assert rec["limits"]["speed"]["bound"] == pytest.approx([209.44] * 3)
-    assert rec["limits"]["jerk"]["bound"] == [None, None, None]  # no jerk bound: null, ratio 0
+    assert rec.limits["reducer_torque"].peak[1] == pytest.approx(858.0, rel=2e-3)  # N·m, shoulder
+    assert rec.limits["speed"].bound == pytest.approx([209.44] * 3)
+    assert rec.limits["jerk"].bound == (None, None, None)  # no jerk bound: null, ratio 0
 
 
-QUICK = RefineSpec(sign_widths=(1.0, 0.1), abs_widths=(1.0, 0.1), iterations=300, memory=40, al_rounds=3)
+QUICK = jp.RefineSpec(sign_widths=(1.0, 0.1), abs_widths=(1.0, 0.1), iterations=300, memory=40, al_rounds=3)
 
 
 @pytest.fixture(scope="module")
 def unconstrained(robot, task):
     """A short unconstrained refinement at M = 8: its energy, the peaks of its answer and
     those of its start (the 3-4-5 path)."""
-    problem = P.make_problem(robot, task, 8, limits=L.NONE)
-    z0 = P.polynomial_start(robot, task, problem)
-    result, _ = run_refine(QUICK, problem, z0)
-    peaks = lambda z: {k: np.asarray(v["peak"]) for k, v in X.fourier_check(problem, z, L.NONE, 1000)["limits"].items()}
+    problem = jp.make_problem(robot, task, 8, limits=NONE)
+    z0 = jp.polynomial_start(robot, task, problem)
+    result, _ = jp.run_refine(QUICK, problem, z0)
+    peaks = lambda z: {k: np.asarray(v.peak) for k, v in jp.feasibility(problem, z, NONE).limits.items()}
     return float(result.best_energy), peaks(result.best), peaks(z0)
 
 
@@ -86,7 +83,7 @@ RATING = {
 }
 
 
-@pytest.mark.parametrize("limit", L.LIMITS)
+@pytest.mark.parametrize("limit", ["speed", "motor_torque", "rms_torque", "reducer_torque", "jerk"])
 def test_each_limit_can_bind(robot, task, unconstrained, limit):
     """A bound at 85% of the unconstrained answer's peak (where that is above the start's):
     the constrained answer meets it (dense grid, within the tolerance) and costs more energy."""
@@ -94,35 +91,37 @@ def test_each_limit_can_bind(robot, task, unconstrained, limit):
     bound = np.maximum(0.85 * peaks[limit], 1.02 * start[limit])
     assert np.any(bound < peaks[limit])  # the unconstrained answer breaks it
     tight = robot.with_params({RATING[limit]: bound})
-    spec = dataclasses.replace(
-        L.NONE, speed=limit == "speed", torque=limit in ("motor_torque", "reducer_torque"), rms=limit == "rms_torque"
-    )
-    problem = P.make_problem(tight, task, 8, limits=spec)
+    spec = dataclasses.replace(NONE, speed=limit == "speed", torque=limit in ("motor_torque", "reducer_torque"), rms=limit == "rms_torque")
+    problem = jp.make_problem(tight, task, 8, limits=spec)
     assert limit in problem.limits
-    result, _ = run_refine(QUICK, problem, P.polynomial_start(robot, task, problem))
-    check = X.fourier_check(problem, result.best, spec, 1000)
-    ratio = max(check["limits"][limit]["ratio"])
-    assert ratio <= 1.0 + spec.tolerance, check["worst"]
+    result, _ = jp.run_refine(QUICK, problem, jp.polynomial_start(robot, task, problem))
+    check = jp.feasibility(problem, result.best, spec)
+    ratio = max(check.limits[limit].ratio)
+    assert ratio <= 1.0 + spec.tolerance, check.worst
     assert ratio > 0.9  # close to the bound ...
     assert float(result.best_energy) > e_free + 0.1  # ... and it changed the optimum
 
 
 def test_zero_boundary_jerk(robot, task, boundary):
     q0, qf = (x[:3] for x in boundary)
-    fam = F.make_family(12, T, bucket=16, zero_jerk=True)
-    assert fam.dim_per_joint == F.n_free(16, zero_jerk=True) == 2 * 16 - 7
+    fam = fourier.make_family(12, T, bucket=16, zero_jerk=True)
+    assert fam.dim_per_joint == fourier.n_free(16, zero_jerk=True) == 2 * 16 - 7
     z = jnp.asarray(np.random.default_rng(0).normal(scale=0.3, size=(3, fam.dim_per_joint)))
-    q, qd, qdd, jerk = S.evaluate_at(fam, F.coefficients(fam, z, q0, qf), jnp.array([0.0, T]))
+    q, qd, qdd, jerk = synthesis.evaluate_at(fam, fourier.coefficients(fam, z, q0, qf), jnp.array([0.0, T]))
     np.testing.assert_allclose(np.asarray(q), np.stack([q0, qf]), atol=1e-9, rtol=0)
     for x in (qd, qdd, jerk):
         np.testing.assert_allclose(np.asarray(x), 0.0, atol=1e-9)
     # The search honours it, the wrist follows 4-5-6-7, and the check sees zero jerk at the ends.
-    spec = L.LimitsSpec(boundary_jerk="zero")
-    plan = RunPlan("zj", "fourier", 8, 1000, "auto", 2.0, SearchSpec(name="g", strategy="none", refine=QUICK), 0, spec)
-    output, z = X.execute_fourier(plan, robot, task)
-    assert output.record["boundary_error"] < 1e-9 and output.record["boundary_jerk"] == "zero"
-    problem = P.make_problem(robot, task, 8, limits=spec)
-    ends = S.evaluate_at(problem.family, P.coefficients(problem, jnp.asarray(z)), jnp.array([0.0, T]))
+    spec = jp.LimitsSpec(boundary_jerk="zero")
+    plan = RunPlan("zj", "fourier", 8, 1000, "auto", 2.0, jp.SearchSpec(name="g", strategy="none", refine=QUICK), 0, spec)
+    record, z = execute_fourier(plan, robot, task)
+    assert record.boundary_error < 1e-9 and record.boundary_jerk == "zero"
+    problem = jp.make_problem(robot, task, 8, limits=spec)
+    ends = synthesis.evaluate_at(
+        problem.family,
+        fourier.coefficients(problem.family, jnp.asarray(z).reshape(3, -1), problem.q0[:3], problem.qf[:3]),
+        jnp.array([0.0, T]),
+    )
     np.testing.assert_allclose(np.asarray(ends[3]), 0.0, atol=1e-9)
     assert problem.wrist == "poly4567"
 
@@ -146,15 +145,16 @@ def test_poly4567(boundary):
 
 def test_an_infeasible_answer_is_never_reported_over_a_feasible_start(robot, task):
     """A search whose answer breaks a bound, with a start within it: the start is reported."""
-    spec = L.LimitsSpec(speed=False, torque=False, rms=False, jerk_vs_345=2.0)
-    problem = P.make_problem(robot, task, 8, limits=spec)
-    z0 = P.polynomial_start(robot, task, problem)
+    spec = jp.LimitsSpec(speed=False, torque=False, rms=False, jerk_vs_345=2.0)
+    problem = jp.make_problem(robot, task, 8, limits=spec)
+    z0 = jp.polynomial_start(robot, task, problem)
     wild = np.asarray(z0) + 0.3  # far outside the jerk bound
-    plan = RunPlan("ga", "fourier", 8, 1000, "auto", 2.0, SearchSpec(name="ga", strategy="SimpleGA"), 0, spec)
-    info = {"stop_reason": "max_generations", "evaluations": 0, "time": {"compile_s": 0.0, "run_s": 0.0}}
-    z, checked = X._within_limits(problem, z0, wild, plan, info)
-    np.testing.assert_array_equal(z, np.asarray(z0))
-    assert checked["feasible"] and "the start, within the limits, is reported" in info["stop_reason"]
+    plan = RunPlan("ga", "fourier", 8, 1000, "auto", 2.0, jp.SearchSpec(name="ga", strategy="SimpleGA"), 0, spec)
+    searched = jp.Searched(wild, jp.SearchInfo(stop=jp.StopReason.MAX_GENERATIONS), jp.Timing())
+    reported = within_limits(problem, z0, searched, plan)
+    np.testing.assert_array_equal(reported.z, np.asarray(z0))
+    assert jp.feasibility(problem, reported.z, spec).feasible and reported.info.fallback is jp.Fallback.START
+    assert "the start, within the limits, is reported" in reported.info.stop_text(jp.feasibility(problem, wild, spec))
 
 
 @pytest.mark.parametrize(

@@ -13,26 +13,25 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet.io.configs import load_preset
 from jaxpallet.model.cycle import line_motion
-from jaxpallet.model.pallet import CycleSpec, PalletSpec, approach, placements, transfers
+from jaxpallet.model.pallet import approach
 from jaxpallet.plan.batch import plan_batch
-from jaxpallet.plan.pallet import move_row, plan_pallet, retime, vertical_segments
+from jaxpallet.plan.pallet import Move, retime, vertical_segments
 from jaxpallet.plan.runs import RunPlan
 from jaxpallet.plan.time_energy import speed_bound
-from jaxpallet.search.evolution import SearchSpec
+from jaxpallet.report.pallet import move_row, totals
 from jaxpallet.spec import from_config
 
 
-def pallet(**settings) -> PalletSpec:
-    return from_config(PalletSpec, settings, "pallet")
+def pallet(**settings) -> jp.PalletSpec:
+    return from_config(jp.PalletSpec, settings, "pallet")
 
 
 @pytest.fixture(scope="module")
 def quick_plan() -> RunPlan:
     """The gradient preset cut to two short stages: what batching must not change holds
     for any schedule, and this one keeps the tests quick."""
-    spec = from_config(SearchSpec, load_preset("search", "gradient"), "search")
+    spec = jp.load_search("gradient")
     refine = dataclasses.replace(spec.refine, sign_widths=(5.0, 0.25), abs_widths=(5.0, 0.25), iterations=40)
     spec = dataclasses.replace(spec, refine=refine)
     return RunPlan(name="pallet", law="fourier", M=8, samples=300, synthesis="auto", scale_power=2.0, search=spec, seed=0)
@@ -40,19 +39,19 @@ def quick_plan() -> RunPlan:
 
 def test_default_pattern_is_reachable_and_realistic(robot):
     spec = pallet()
-    moves, skipped = transfers(robot, spec)
+    moves, skipped = jp.transfers(robot, spec)
     assert (spec.layers, spec.rows * spec.columns) == (5, 8) and len(moves) == 80 and not skipped
     assert [m.leg for m in moves[:2]] == ["loaded", "return"] and float(moves[0].task.payload) == 20.0
     assert float(moves[1].task.payload) == 0.0
     # the layer fills the EUR pallet's 1.2 m x 0.8 m: 4 x 0.3 m by 2 x 0.4 m
-    layer = np.asarray([p.pose for p in placements(spec)[:8]])
+    layer = np.asarray([p.pose for p in jp.placements(spec)[:8]])
     assert np.ptp(layer[:, 0]) + 0.3 == pytest.approx(1.2) and np.ptp(layer[:, 1]) + 0.4 == pytest.approx(0.8)
 
 
 def test_expansion_puts_each_case_where_the_config_says():
     cases = [[0.2, -0.1, 0.0], [-0.3, 0.25, 90.0], [0.0, 0.3, 45.0]]
     spec = pallet(origin=[1.7, -0.2, 0.12], yaw=30.0, case=[0.4, 0.3, 0.2], layers=3, cases=cases, alternate_yaw=90.0)
-    got = placements(spec)
+    got = jp.placements(spec)
     assert [(p.layer, p.case) for p in got] == [(k, i) for k in (1, 2, 3) for i in (1, 2, 3)]
     for p in got:
         x, y, yaw = cases[p.case - 1]
@@ -66,7 +65,7 @@ def test_expansion_puts_each_case_where_the_config_says():
 
 def test_grid_rows_and_columns_with_turned_cases():
     spec = pallet(layers=1, rows=2, columns=3, case=[0.5, 0.2, 0.3], case_yaw=90.0, origin=[2.0, 0.0, 0.1], alternate_yaw=0.0)
-    poses = np.asarray([p.pose for p in placements(spec)])
+    poses = np.asarray([p.pose for p in jp.placements(spec)])
     # turned 90 degrees a case is 0.2 m along x and 0.5 m along y
     assert np.allclose(sorted(set(np.round(poses[:, 0], 12))), [1.8, 2.0, 2.2])
     assert np.allclose(sorted(set(np.round(poses[:, 1], 12))), [-0.25, 0.25])
@@ -93,10 +92,10 @@ def test_bad_pattern_values_are_named(settings, named):
 def test_unreachable_place_is_named_or_skipped(robot):
     far = pallet(origin=[2.9, 0.0, 0.15], layers=1, rows=1, columns=2, case_yaw=0.0)
     with pytest.raises(jp.UnreachablePoseError, match=r"pallet layer 1, case 2: place pose \(X, Y, Z, Φ\) = \(3\.1") as err:
-        transfers(robot, far)
+        jp.transfers(robot, far)
     assert "\n" not in str(err.value)
     some = pallet(origin=[2.75, 0.0, 0.15], layers=1, rows=1, columns=2, case=[0.3, 0.3, 0.25], case_yaw=0.0, skip_unreachable=True)
-    moves, skipped = transfers(robot, some)
+    moves, skipped = jp.transfers(robot, some)
     assert len(skipped) == 1 and "layer 1, case 2" in skipped[0] and {m.placement.case for m in moves} == {1}
 
 
@@ -111,9 +110,9 @@ def test_cli_names_a_bad_pallet_value():
 
 def test_vertical_segments_stay_vertical_and_join_at_rest(robot):
     spec = pallet()
-    place = placements(spec)[-1]  # the top layer: the highest reach
+    place = jp.placements(spec)[-1]  # the top layer: the highest reach
     for name, seg in vertical_segments(robot, spec, place, 0.9).items():
-        assert seg["off_vertical_m"] < 1e-3, name
+        assert seg.off_vertical_m < 1e-3, name
     p0, p1 = jnp.asarray(place.pose), jnp.asarray(approach(place.pose, 0.3))
     for law in ("poly345", "poly4567"):
         t = jnp.linspace(0.0, 0.6, 2001)
@@ -131,13 +130,13 @@ def test_vertical_segments_stay_vertical_and_join_at_rest(robot):
 
 
 def test_payload_changes_the_loaded_transfer_and_not_the_return(robot, quick_plan):
-    light, heavy = (transfers(robot, pallet(layers=1, rows=1, columns=1, case_mass=m))[0] for m in (10.0, 60.0))
+    light, heavy = (jp.transfers(robot, pallet(layers=1, rows=1, columns=1, case_mass=m))[0] for m in (10.0, 60.0))
     energies = {}
     for name, moves in (("light", light), ("heavy", heavy)):
         rows = []
         for m in moves:
             base = [jp.optimize(robot, m.task, law=law, limits="none").record for law in ("poly345", "poly4567")]
-            rows.append(move_row(m, base[0], base[0], base[1]))
+            rows.append(move_row(Move(m, base[0], base[0], base[1])))
         energies[name] = {r["leg"]: r["energy_345_J"] for r in rows}
     assert energies["heavy"]["loaded"] > energies["light"]["loaded"] + 20.0
     assert energies["heavy"]["return"] == energies["light"]["return"]
@@ -145,32 +144,32 @@ def test_payload_changes_the_loaded_transfer_and_not_the_return(robot, quick_pla
 
 def test_batched_moves_equal_the_same_moves_planned_alone(robot, quick_plan):
     spec = pallet(layers=2, rows=1, columns=2)
-    moves = [m for m in transfers(robot, spec)[0] if m.leg == "loaded"]
+    moves = [m for m in jp.transfers(robot, spec)[0] if m.leg == "loaded"]
     assert len(moves) == 4
     batched = plan_batch(quick_plan, robot, [m.task for m in moves], batch_size=1)
-    for m, (output, _) in zip(moves, batched, strict=True):
+    for m, (record, _) in zip(moves, batched, strict=True):
         alone = jp.optimize(robot, m.task, M=8, search=quick_plan.search, samples=300)
-        e_batch, e_alone = output.record["energy"]["sum"]["total"], alone.total
-        assert abs(e_batch - e_alone) <= 5e-3 * e_alone, m.key
-        assert output.record["feasible"] and e_batch < output.record["start_energy"]
+        assert record.total == pytest.approx(alone.total, rel=5e-3), m.key
+        assert record.feasible and record.total < record.search_info.start_energy
         # the transfer starts and ends at rest at the approach points, where the vertical segments stop
-        assert output.record["boundary_error"] < 1e-9
+        assert record.boundary_error < 1e-9
 
 
 def test_pallet_plan_resumes_and_reports_every_accounting(robot, quick_plan, tmp_path):
     spec = pallet(layers=1, rows=1, columns=2)
-    first = plan_pallet(quick_plan, robot, spec, tmp_path, chunk=3, batch_size=2)
+    first = jp.plan_pallet(quick_plan, robot, spec, tmp_path, chunk=3, batch_size=2)
     lines = []
-    again = plan_pallet(quick_plan, robot, spec, tmp_path, chunk=3, progress=lines.append)
+    again = jp.plan_pallet(quick_plan, robot, spec, tmp_path, chunk=3, progress=lines.append)
     assert any("4 of 4 transfers read back" in line for line in lines)
-    assert [r["energy_opt_J"] for r in again["rows"]] == [r["energy_opt_J"] for r in first["rows"]]
-    t = first["totals"]
+    assert [m.optimum.total for m in again.moves] == [m.optimum.total for m in first.moves]
+    rows = [move_row(m) for m in first.moves]
+    t = totals(rows, first.segments)
     for a in ("paper", "shared_bus", "regenerative"):
         cycle = t[a]["pallet_J"]
         assert cycle["opt"] < cycle["345"] < cycle["4567"]
         assert t[a]["pallet_kWh"]["opt"] == pytest.approx(cycle["opt"] / 3.6e6)
-    segs = sum(s["energy"]["paper"] for seg in first["segments"].values() for s in seg.values())
-    transfers_opt = sum(r["energy_opt_J"] for r in first["rows"])
+    segs = sum(float(s.energy.paper) for seg in first.segments.values() for s in seg.values())
+    transfers_opt = sum(r["energy_opt_J"] for r in rows)
     assert t["paper"]["pallet_J"]["opt"] == pytest.approx(transfers_opt + segs)
 
 
@@ -209,7 +208,7 @@ def test_speed_bound_is_the_mean_speed_bound(robot, task):
 
 
 def test_cycle_spec_defaults():
-    c = from_config(CycleSpec, {}, "pallet.cycle")
+    c = from_config(jp.CycleSpec, {}, "pallet.cycle")
     assert (c.approach, c.lift, c.transfer, c.lower) == (0.30, 0.6, 3.0, 0.6)
 
 
@@ -239,13 +238,14 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
 @pytest.mark.slow
 def test_retimed_pallet_keeps_the_time_budget_and_saves_energy(robot, quick_plan, tmp_path):
     spec = pallet(layers=1, rows=1, columns=2, retime="energy_per_cycle_time")
-    out = plan_pallet(quick_plan, robot, spec, tmp_path)
-    energy = lambda result: sum(r["energy_opt_J"] for r in result["rows"])
-    assert sum(r["T_s"] for r in out["rows"]) <= 4 * 3.0 + 1e-9 and out["retime"]["budget_s"] == 12.0
-    plain = plan_pallet(quick_plan, robot, pallet(layers=1, rows=1, columns=2), tmp_path)
+    out = jp.plan_pallet(quick_plan, robot, spec, tmp_path)
+    energy = lambda result: sum(m.optimum.total for m in result.moves)
+    duration = lambda result: sum(float(m.transfer.task.duration) for m in result.moves)
+    assert duration(out) <= 4 * 3.0 + 1e-9 and out.retime.budget_s == 12.0
+    plain = jp.plan_pallet(quick_plan, robot, pallet(layers=1, rows=1, columns=2), tmp_path)
     # the plain plan (every move at T) is one of the choices; the relaxation may miss it only by its duality gap
     assert energy(out) <= 1.01 * energy(plain)
-    tight = plan_pallet(quick_plan, robot, dataclasses.replace(spec, transfer_time=10.8), tmp_path)  # candidates read back
-    assert sum(r["T_s"] for r in tight["rows"]) <= 10.8 + 1e-9
+    tight = jp.plan_pallet(quick_plan, robot, dataclasses.replace(spec, transfer_time=10.8), tmp_path)  # candidates read back
+    assert duration(tight) <= 10.8 + 1e-9
     assert energy(tight) > energy(out)  # a second less for the pallet costs energy
-    assert tight["retime"]["multiplier_J_per_s"] > 0
+    assert tight.retime.multiplier_J_per_s > 0

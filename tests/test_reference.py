@@ -5,8 +5,7 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet.reference import numpy_model as RN
-from jaxpallet.search import problem as ev
+from jaxpallet.reference import numpy_model as reference
 
 
 def _states(n, seed):
@@ -17,7 +16,7 @@ def _states(n, seed):
 
 def test_kane_equals_lagrange(robot):
     q, qd, qdd = _states(200, 0)
-    ref = RN.rigid_torques(robot, q, qd, qdd)
+    ref = reference.rigid_torques(robot, q, qd, qdd)
     jx = np.asarray(jp.inverse_dynamics(robot, q, qd, qdd, friction=False, spring=False))
     np.testing.assert_allclose(jx, ref, rtol=1e-9, atol=1e-9 * np.abs(ref).max())
 
@@ -28,24 +27,24 @@ def test_friction_and_spring_agree(robot):
     from jaxpallet.model.spring import spring_torque
 
     jx = np.asarray(jnp.stack([motor_side_friction(robot, jnp.asarray(v)) for v in qd]))
-    np.testing.assert_allclose(jx, RN.motor_friction(robot, qd), rtol=1e-12)
+    np.testing.assert_allclose(jx, reference.motor_friction(robot, qd), rtol=1e-12)
     th2 = np.linspace(0.2, 1.6, 50)
-    np.testing.assert_allclose(np.asarray(spring_torque(robot, jnp.asarray(th2))), RN.spring_torque(robot, th2), rtol=1e-12)
+    np.testing.assert_allclose(np.asarray(spring_torque(robot, jnp.asarray(th2))), reference.spring_torque(robot, th2), rtol=1e-12)
 
 
 def test_345_energy_agrees(robot, motion345):
     grid, m = motion345
     e = jp.energy(robot, grid, m.q, m.qd, m.qdd)
-    ref = RN.energy(robot, np.asarray(grid.weights), *(np.asarray(x)[:, :3] for x in (m.q, m.qd, m.qdd)))
+    ref = reference.energy(robot, np.asarray(grid.weights), *(np.asarray(x)[:, :3] for x in (m.q, m.qd, m.qdd)))
     for field in jp.ENERGY_FIELDS:
         np.testing.assert_allclose(np.asarray(getattr(e, field)), ref[field], rtol=1e-9, err_msg=field)
 
 
 @pytest.mark.parametrize("M", [8, 50])
 def test_fourier_fitness_agrees(robot, task, M):
-    problem = ev.make_problem(robot, task, M)
-    fitness = RN.FourierFitness(robot, problem.family, problem.q0, problem.qf, problem.grid.size)
+    problem = jp.make_problem(robot, task, M)
+    fitness = reference.FourierFitness(robot, problem.family, problem.q0, problem.qf, problem.grid.size)
     rng = np.random.default_rng(M)
     for scale in (0.0, 0.02, 0.1):
         z = rng.normal(scale=scale, size=problem.dim)
-        assert fitness(z) == pytest.approx(float(ev.total_energy(problem, jnp.asarray(z))), rel=1e-9)
+        assert fitness(z) == pytest.approx(float(jp.total_energy(problem, jnp.asarray(z))), rel=1e-9)

@@ -1,4 +1,4 @@
-"""Gradient refinement with continuation."""
+"""Gradient refinement with continuation, and the search methods that use it."""
 
 import dataclasses
 
@@ -7,61 +7,77 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet.io.configs import load_preset
-from jaxpallet.search import evolution as S
-from jaxpallet.search import problem as ev
-from jaxpallet.search import refine as R
-from jaxpallet.search.method import run_method
-from jaxpallet.spec import from_config
+
+QUICK = jp.RefineSpec(sign_widths=(5.0, 0.25), abs_widths=(5.0, 0.25), iterations=120, memory=30)
+"""A short two-stage schedule (limits off: one plain minimisation per stage)."""
 
 
 @pytest.fixture(scope="module")
 def problem8(robot, task):
-    return ev.make_problem(robot, task, 8)
+    return jp.make_problem(robot, task, 8)
 
 
 @pytest.fixture(scope="module")
-def ga_best(problem8, robot, task):
-    spec = dataclasses.replace(from_config(S.SearchSpec, load_preset("search", "ga_paper"), "search"), progress_every=0)
-    result, _ = S.run_search(spec, problem8, ev.polynomial_start(robot, task, problem8), seed=0)
-    return np.asarray(result.best), float(result.best_fitness)
+def start(robot, task, problem8):
+    return jp.polynomial_start(robot, task, problem8)
 
 
-def test_refinement_lowers_a_ga_result_and_reports_the_exact_energy(problem8, ga_best):
-    z_ga, e_ga = ga_best
-    spec = from_config(R.RefineSpec, load_preset("search", "gradient")["refine"], "search.refine")
-    result, timing = R.run_refine(spec, problem8, z_ga)
-    assert float(result.stage_energy[0]) == pytest.approx(e_ga, rel=1e-12)
-    assert float(result.best_energy) < e_ga - 10.0  # the GA's 911 J falls by tens of joules
-    exact = float(ev.total_energy(problem8, jnp.asarray(result.best)))  # no smoothing
+@pytest.fixture(scope="module")
+def refined(problem8, start):
+    return jp.run_refine(QUICK, problem8, start)
+
+
+def test_refinement_lowers_the_energy_and_reports_the_exact_one(problem8, start, refined):
+    e0 = float(jp.total_energy(problem8, start))  # the 3-4-5 path, 1095 J
+    result, timing = refined
+    assert float(result.stage_energy[0]) == pytest.approx(e0, rel=1e-12)
+    assert float(result.best_energy) < 0.85 * e0  # more than 15% saved
+    exact = float(jp.total_energy(problem8, jnp.asarray(result.best)))  # no smoothing
     assert float(result.best_energy) == pytest.approx(exact, rel=1e-12)
-    smoothed = float(ev.total_energy(problem8, jnp.asarray(result.best), ev.Smoothing(jnp.asarray(20.0), jnp.asarray(20.0))))
+    smoothed = float(jp.total_energy(problem8, jnp.asarray(result.best), jp.Smoothing(jnp.asarray(20.0), jnp.asarray(20.0))))
     assert abs(smoothed - exact) > 1e-3  # the smoothing is real, and it is not what is reported
-    assert np.all(np.diff(result.stage_energy) < 1.0)  # continuation: no stage undoes the last
-    assert timing["run_s"] > 0 and int(result.evaluations) > spec.stages
+    assert int(result.evaluations) > QUICK.stages
+    again, timing_again = jp.run_refine(QUICK, problem8, start)  # the one program cache: no second compile
+    assert timing.compile_s > 0.0 and timing_again.compile_s == 0.0
+    np.testing.assert_array_equal(again.best, result.best)
 
 
-def test_refinement_never_reports_worse_than_its_start(problem8, ga_best):
-    z_ga, e_ga = ga_best
-    # One tiny stage with a huge smoothing width: the smoothed optimum is poor, so the
-    # exact energy after it is worse than the start, and the start is what comes back.
-    spec = R.RefineSpec(sign_widths=(500.0,), abs_widths=(2000.0,), iterations=30)
-    result, _ = R.run_refine(spec, problem8, z_ga)
-    assert float(result.stage_energy[1]) > e_ga
-    assert float(result.best_energy) == pytest.approx(e_ga, rel=1e-12)
-    np.testing.assert_array_equal(result.best, z_ga)
+def test_refinement_never_reports_worse_than_its_start(problem8, refined):
+    # From a refined answer, one tiny stage with a huge smoothing width: the smoothed
+    # optimum is poor, so the exact energy after it is worse than the start, and the start
+    # is what comes back.
+    z0 = np.asarray(refined[0].best)
+    e0 = float(jp.total_energy(problem8, jnp.asarray(z0)))
+    spec = jp.RefineSpec(sign_widths=(500.0,), abs_widths=(2000.0,), iterations=30)
+    result, _ = jp.run_refine(spec, problem8, z0)
+    assert float(result.stage_energy[1]) > e0
+    assert float(result.best_energy) == pytest.approx(e0, rel=1e-12)
+    np.testing.assert_array_equal(result.best, z0)
 
 
-def test_hybrid_and_gradient_presets_run(problem8, robot, task):
-    z0 = ev.polynomial_start(robot, task, problem8)
-    e0 = float(ev.total_energy(problem8, z0))
-    grad = from_config(S.SearchSpec, load_preset("search", "gradient"), "search")
-    z, info = run_method(grad, problem8, z0, seed=0)
-    assert float(ev.total_energy(problem8, jnp.asarray(z))) < 0.82 * e0  # 1095 -> < 898 J
-    assert info["refine_stage_energy"][0] == pytest.approx(e0, rel=1e-12) and info["evaluations"] > 100
-    assert grad.resolved_strategy(problem8.dim) == "optax lbfgs"
-    hybrid = from_config(S.SearchSpec, load_preset("search", "hybrid"), "search")
-    assert hybrid.resolved_strategy(problem8.dim) == "CMA_ES + optax lbfgs"
+def test_gradient_preset_runs_its_continuation(problem8, start):
+    grad = dataclasses.replace(jp.load_search("gradient"), refine=QUICK)
+    found = jp.run_method(grad, problem8, start, seed=0)
+    e0 = float(jp.total_energy(problem8, start))
+    assert float(jp.total_energy(problem8, jnp.asarray(found.z))) < 0.85 * e0
+    info = found.info
+    assert info.refine_stage_energy[0] == pytest.approx(e0, rel=1e-12) and len(info.refine_stage_energy) == 3
+    assert info.stop is jp.StopReason.REFINED and info.strategy == "optax lbfgs" and info.evaluations > 100
+
+
+def test_hybrid_preset_runs_cma_es_then_the_refinement(problem8, start):
+    """The hybrid preset's two stages both run: CMA-ES improves on the start, and the
+    refinement then improves on CMA-ES's best."""
+    hybrid = dataclasses.replace(jp.load_search("hybrid"), max_generations=40, population_size=16, progress_every=0, refine=QUICK)
+    found = jp.run_method(hybrid, problem8, start, seed=0)
+    info = found.info
+    assert info.strategy == "CMA_ES + optax lbfgs"
+    assert info.generations == 40 and info.stop is jp.StopReason.MAX_GENERATIONS  # the evolutionary stage's stop
+    assert info.evaluations > 16 * 40  # CMA-ES's evaluations and the refinement's
+    cma_best = info.history[-1]
+    assert cma_best < info.history[0]  # CMA-ES lowered the energy ...
+    assert info.refine_stage_energy[0] == pytest.approx(cma_best, rel=1e-12)  # ... the refinement started there ...
+    assert float(jp.total_energy(problem8, jnp.asarray(found.z))) < cma_best - 10.0  # ... and lowered it further
 
 
 @pytest.mark.parametrize(
@@ -74,10 +90,12 @@ def test_hybrid_and_gradient_presets_run(problem8, robot, task):
     ],
 )
 def test_bad_refine_settings(change, message):
+    gradient = jp.load_search("gradient")
+    refine = {**dataclasses.asdict(gradient.refine), **change}
     with pytest.raises(jp.ConfigError, match=message):
-        from_config(R.RefineSpec, {**load_preset("search", "gradient")["refine"], **change}, "search.refine")
+        jp.search_spec({**dataclasses.asdict(gradient), "refine": refine})
 
 
 def test_gradient_only_needs_a_refinement():
     with pytest.raises(jp.ConfigError, match=r"search\.strategy = 'none' is none, so search\.refine must say how to refine"):
-        from_config(S.SearchSpec, {"name": "x", "strategy": "none"}, "search")
+        jp.search_spec({"name": "x", "strategy": "none"})

@@ -1,5 +1,6 @@
 """The sweep over M: monotone with warm starts, resumable, gathered into Figure 18."""
 
+import dataclasses
 import itertools
 import json
 import os
@@ -54,25 +55,29 @@ def test_warm_started_energy_is_non_increasing(short_sweep):
     assert summary["non_increasing"] and summary["min_at"] == 12
     for prev, rec in itertools.pairwise(recs):
         assert rec["warm_start"] and rec["started_from"] == prev["M"]
-        assert rec["boundary_error"] < 1e-9
+        assert rec["boundary_error"] < 1e-9 and rec["quadrature_change_at_2N"] < 1e-4
         assert rec["limits"]["grid"] == 8 * 1000 + 2 and rec["feasible"] == rec["limits"]["feasible"]
         if rec["chosen"] == "warm_start":  # the embedded optimum of M - 1: exactly its energy
             assert rec["energy"]["sum"]["total"] == pytest.approx(prev["energy"]["sum"]["total"], rel=1e-12)
+    typed = SweepStore(out / RESULTS_FILE).load()  # the same lines, read back as typed records
+    assert [r.total for r in typed.values()] == E.tolist() and typed[12].z.shape == (3, 2 * 12 - 5)
     assert (out / "figure18.png").stat().st_size > 10_000
     assert (out / "sweep_table.csv").read_text().count("\n") == 1 + len(recs)
 
 
-def test_store_drops_a_torn_line_and_checks_the_fingerprint(tmp_path):
+def test_store_drops_a_torn_line_and_checks_the_fingerprint(tmp_path, short_sweep):
+    records = SweepStore(short_sweep[0] / RESULTS_FILE).load()
     store = SweepStore(tmp_path / "s.jsonl", fingerprint="abc")
     for M in (3, 4, 5):
-        store.append({"M": M, "fingerprint": "abc"})
+        store.append(dataclasses.replace(records[M], fingerprint="abc"))
     with open(store.path, "ab") as fh:
         fh.write(b'{"M": 6, "fingerp')  # a kill in the middle of a write
-    assert sorted(store.load()) == [3, 4, 5]
+    assert sorted(store.load()) == [3, 4, 5] and store.load()[4].total == records[4].total
     assert store.path.read_bytes().endswith(b"}\n")  # the torn tail is cut
     with pytest.raises(jp.ConfigError, match="holds a sweep of another configuration"):
         SweepStore(store.path, fingerprint="xyz").load()
-    store.path.write_text('{"M": 3, "fingerprint": "abc"}\nnot json\n{"M": 5, "fingerprint": "abc"}\n')
+    lines = store.path.read_text().splitlines()
+    store.path.write_text(f"{lines[0]}\nnot json\n{lines[2]}\n")
     with pytest.raises(jp.DataFileError, match=r"s\.jsonl: line 2 is not a JSON record"):
         store.load()
 

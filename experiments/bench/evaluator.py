@@ -48,8 +48,9 @@ import jaxpallet as jp
 from jaxpallet.reference import numpy_model as RN
 
 try:  # the layered package (issue 9 on)
-    from jaxpallet.search import problem as ev
     from jaxpallet.search._compile import compiled
+
+    from jaxpallet.search import problem as ev
     from jaxpallet.search.layout import make_layout
 except ImportError:  # the flat package before it
     from jaxpallet.evaluator import make_layout  # type: ignore[no-redef]

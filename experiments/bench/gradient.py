@@ -18,11 +18,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from common import block, machine, median_time
+from jaxpallet.search._compile import compiled
 
 import jaxpallet as jp
 from jaxpallet.model import limits as L
 from jaxpallet.search import problem as ev
-from jaxpallet.search._compile import compiled
 
 
 def lagrangian(problem, smoothing):

@@ -21,9 +21,10 @@ task = jp.load_task("paper")  # S0 -> Sf in 3.5 s, rest to rest, no payload
 
 baseline = jp.optimize(robot, task, law="poly345")
 result = jp.optimize(robot, task, M=8, search="gradient")  # limits=None: the robot's speed and torque limits
-print(f"3-4-5 law:       {baseline.total:8.2f} J (shared DC bus {baseline.drive['shared_bus']:.2f} J)")
-print(f"Fourier, M = 8:  {result.total:8.2f} J (shared DC bus {result.drive['shared_bus']:.2f} J), feasible: {result.feasible}")
-print(f"saving: {100 * (1 - result.total / baseline.total):.1f}%; peak jerk / 3-4-5: {np.round(result.limits['jerk_vs_345'], 1)}")
+print(f"3-4-5 law:       {baseline.total:8.2f} J (shared DC bus {float(baseline.drive.shared_bus):.2f} J)")
+print(f"Fourier, M = 8:  {result.total:8.2f} J (shared DC bus {float(result.drive.shared_bus):.2f} J), feasible: {result.feasible}")
+print(f"saving: {100 * (1 - result.total / baseline.total):.1f}%; peak jerk / 3-4-5: {np.round(result.limits.jerk_vs_345, 1)}")
+print(f"the search: {result.record.search_info.strategy}, {result.record.search_info.evaluations} evaluations")
 
 m = result.motion(np.linspace(0.0, float(task.duration), 5))  # q, qd, qdd, jerk at any times, (5, 4)
 print("joint angles (rad) at t = 0, T/4, T/2, 3T/4, T:\n", np.round(np.asarray(m.q), 4))

@@ -28,13 +28,14 @@ from jaxpallet.errors import ConfigError, DataFileError
 from jaxpallet.io.records import RunStore
 from jaxpallet.model.dynamics import joint_torques
 from jaxpallet.model.energy import energy, motor_torque, power
+from jaxpallet.model.limits import LimitsSpec
 from jaxpallet.model.robot import JOINT_NAMES, Robot
 from jaxpallet.model.task import Task, joint_boundary
-from jaxpallet.motion import fourier as F
-from jaxpallet.motion import synthesis as S
+from jaxpallet.motion.fourier import coefficients, make_family
 from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.polynomial import polynomial
 from jaxpallet.motion.sampled import Motion
+from jaxpallet.motion.synthesis import evaluate_at, with_wrist
 from jaxpallet.spec import plain
 
 TORQUE = tuple(f"torque_{j}_Nm" for j in JOINT_NAMES)
@@ -61,18 +62,16 @@ def trajectory_function(robot: Robot, task: Task, spec: Any) -> Callable[[Any], 
     if found is None:
         raise DataFileError(f"{store.folder}: no run named {name!r} ({record_path.name})")
     record = found[0]
-    if record["law"] != "fourier":
-        law = record["law"]
-        return lambda t: polynomial(law, q0, qf, T, jnp.asarray(t))
+    if record.law != "fourier":
+        return lambda t: polynomial(record.law, q0, qf, T, jnp.asarray(t))
     found = store.load(name)
     if found is None:
         raise DataFileError(f"{z_path}: the decision vector of run {name!r} is missing")
     z = found[1]
-    M, zero_jerk = int(record["M"]), record.get("boundary_jerk", "free") == "zero"
-    family = F.make_family(M, float(T), zero_jerk=zero_jerk)
-    c = F.coefficients(family, jnp.asarray(z).reshape(3, -1)[:, : F.n_free(M, zero_jerk)], q0[:3], qf[:3])
-    wrist = "poly4567" if zero_jerk else "poly345"
-    return lambda t: S.with_wrist(S.evaluate_at(family, c, jnp.asarray(t)), q0, qf, T, jnp.asarray(t), wrist)
+    limits = LimitsSpec(boundary_jerk=record.boundary_jerk)
+    family = make_family(int(record.M), float(T), scale_power=record.scale_power, zero_jerk=limits.zero_jerk)
+    c = coefficients(family, jnp.asarray(z).reshape(3, -1)[:, : family.dim_per_joint], q0[:3], qf[:3])
+    return lambda t: with_wrist(evaluate_at(family, c, jnp.asarray(t)), q0, qf, T, jnp.asarray(t), limits.wrist_law)
 
 
 def model_signals(robot: Robot, m: Motion, payload: float) -> tuple[np.ndarray, np.ndarray]:

@@ -11,7 +11,6 @@
 
 from __future__ import annotations
 
-import base64
 import hashlib
 import json
 import re
@@ -23,6 +22,8 @@ import numpy as np
 
 from jaxpallet.errors import ConfigError, DataFileError
 from jaxpallet.io.files import append_line, atomic_savez, atomic_write
+from jaxpallet.io.record_json import run_from_json, run_to_json, sweep_from_json, sweep_to_json
+from jaxpallet.records import RunRecord, SweepRecord
 
 
 def fingerprint(content: Mapping[str, Any], model: Any) -> str:
@@ -57,7 +58,7 @@ class RunStore:
         slug = run_slug(name)
         return self.folder / f"{slug}.json", self.folder / f"{slug}.npz"
 
-    def load(self, name: str, fp: str | None = None, with_z: bool = True) -> tuple[dict, np.ndarray | None] | None:
+    def load(self, name: str, fp: str | None = None, with_z: bool = True) -> tuple[RunRecord, np.ndarray | None] | None:
         """(record, decision vector) of run ``name``, or None when it is not there, when its
         fingerprint is not ``fp`` (if given) or when its ``.npz`` is missing."""
         record_path, z_path = self.paths(name)
@@ -74,15 +75,15 @@ class RunStore:
             if not z_path.exists():
                 return None
             z = np.load(z_path)["z"]
-        return doc["record"], z
+        return run_from_json(doc["record"]), z
 
-    def save(self, name: str, fp: str, record: Mapping[str, Any], z: np.ndarray | None) -> None:
+    def save(self, name: str, fp: str, record: RunRecord, z: np.ndarray | None) -> None:
         """Write a run's decision vector (if any), then its record (the record last, so a
         record never points to a missing vector)."""
         record_path, z_path = self.paths(name)
         if z is not None:
             atomic_savez(z_path, z=np.asarray(z))
-        atomic_write(record_path, json.dumps({"fingerprint": fp, "record": record}, indent=1))
+        atomic_write(record_path, json.dumps({"fingerprint": fp, "record": run_to_json(record)}, indent=1))
 
     def names(self) -> list[str]:
         """Names of the runs recorded here."""
@@ -94,16 +95,6 @@ class RunStore:
         return out
 
 
-def pack(z: np.ndarray) -> str:
-    """A (3, k) decision vector as base64 of little-endian float64."""
-    return base64.b64encode(np.asarray(z, dtype="<f8").tobytes()).decode()
-
-
-def unpack(text: str, k: int) -> np.ndarray:
-    """(3, k) from :func:`pack`."""
-    return np.frombuffer(base64.b64decode(text), dtype="<f8").reshape(3, k).copy()
-
-
 class SweepStore:
     """The per-order records of a sweep: a JSON-lines file, appended atomically."""
 
@@ -111,7 +102,7 @@ class SweepStore:
         self.path = Path(path)
         self.fingerprint = fingerprint
 
-    def load(self, repair: bool = True) -> dict[int, dict]:
+    def load(self, repair: bool = True) -> dict[int, SweepRecord]:
         """Finished orders → record. A torn last line is dropped (and, with ``repair``,
         cut from the file); a record of another configuration is an error."""
         if not self.path.exists():
@@ -131,12 +122,12 @@ class SweepStore:
                     f"{self.path} holds a sweep of another configuration (fingerprint {rec.get('fingerprint')}, "
                     f"this one {self.fingerprint}): give another output_dir"
                 )
-            records[int(rec["M"])] = rec
+            records[int(rec["M"])] = sweep_from_json(rec)
             good += len(line)
         if repair and good < len(raw):
             atomic_write(self.path, raw[:good])
         return records
 
-    def append(self, record: Mapping[str, Any]) -> None:
+    def append(self, record: SweepRecord) -> None:
         """One line, one ``write`` call, then ``fsync``: a reader sees all of it or none."""
-        append_line(self.path, (json.dumps(record, separators=(",", ":")) + "\n").encode())
+        append_line(self.path, (json.dumps(sweep_to_json(record), separators=(",", ":")) + "\n").encode())

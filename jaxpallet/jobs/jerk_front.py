@@ -10,7 +10,7 @@ from jaxpallet.io.records import RunStore
 from jaxpallet.jobs.common import load_setup, output_directory, say
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.plan.execute import execute
-from jaxpallet.plan.front import FrontSpec, front_plans, front_rows, run_front
+from jaxpallet.plan.front import FrontSpec, front_plans, run_front
 from jaxpallet.plan.runs import RunPlan, check_seed
 from jaxpallet.report import front as report
 from jaxpallet.search.evolution import SearchSpec
@@ -32,20 +32,16 @@ def run(cfg: Any) -> dict[str, Any]:
         plan = RunPlan(
             name=name, law=law, M=None, samples=samples, synthesis="auto", scale_power=2.0, search=None, seed=None, limits=limits
         )
-        rec = execute(plan, robot, task)[0].record
-        baselines[name] = {
-            "total_J": rec["energy"]["sum"]["total"],
-            "jerk_ratio": max(rec["limits"]["jerk_vs_345"]),
-            "feasible": rec["feasible"],
-        }
+        rec = execute(plan, robot, task)[0]
+        baselines[name] = {"total_J": rec.total, "jerk_ratio": max(rec.limits.jerk_vs_345), "feasible": rec.feasible}
     e345 = baselines["3-4-5"]["total_J"]
     say(
         f"jaxpallet jerk front: M = {front.M}, bounds {list(front.bounds)} x the 3-4-5 law's peak jerk; 3-4-5 {e345:.2f} J; output in {out}"
     )
     say(report.HEADER)
     say("|---|---:|---:|---:|---|---:|---|---:|")
-    records = run_front(robot, task, plans, RunStore(out), lambda record: say(report.row_markdown(front_rows([record], e345)[0])))
-    rows = front_rows(records, e345)
+    records = run_front(robot, task, plans, RunStore(out), lambda record: say(report.row_markdown(report.front_rows([record], e345)[0])))
+    rows = report.front_rows(records, e345)
     meta = {"M": front.M, "task": task.name, "limits": dataclasses.asdict(limits), "search": dataclasses.asdict(search)}
     report.write(out, rows, baselines, meta)
     print(f"\nwrote {out / 'front.json'}, {out / 'front.csv'}, {out / 'jerk_front.png'}", file=sys.stderr, flush=True)

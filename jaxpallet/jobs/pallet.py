@@ -12,13 +12,13 @@ from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.model.load import robot_from_config
 from jaxpallet.model.pallet import PalletSpec
-from jaxpallet.plan.pallet import plan_pallet
+from jaxpallet.plan.pallet import PalletPlan, plan_pallet
 from jaxpallet.plan.runs import make_plan
 from jaxpallet.report import pallet as report
 from jaxpallet.spec import Whole, check_value, from_config, plain
 
 
-def run(cfg: Any) -> dict[str, Any]:
+def run(cfg: Any) -> PalletPlan:
     """Plan the pallet of ``cfg.pallet``; write moves.csv, pallet.json and the figures."""
     robot = robot_from_config(cfg.robot)
     spec = from_config(PalletSpec, cfg.get("pallet"), "pallet")
@@ -40,14 +40,13 @@ def run(cfg: Any) -> dict[str, Any]:
         "limits": dataclasses.asdict(plan.limits),
         "robot": robot.name,
     }
-    files = report.write(out, result, meta)
+    rows, t, files = report.write(out, result, meta)
     if cfg.get("figures", True):
-        files += report.figures(out, result["rows"], spec)
-    t = result["totals"]
+        files += report.figures(out, rows, spec)
     say("")
     say(report.summary(t))
     broken = f"{len(t['infeasible'])} transfers break a limit: " + "; ".join(t["infeasible"])
     feasible = "every transfer within the limits" if t["feasible"] else broken
-    say(f"\n{t['cases']} cases, {t['transfers']} transfers: {feasible}; planned in {result['planning_s']:.1f} s")
+    say(f"\n{t['cases']} cases, {t['transfers']} transfers: {feasible}; planned in {result.planning_s:.1f} s")
     print(f"wrote {', '.join(str(p) for p in files)}", file=sys.stderr, flush=True)
     return result

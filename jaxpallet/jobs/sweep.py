@@ -3,6 +3,7 @@ Hydra multiruns) and ``sweep_report`` (gather records into one table and Figure 
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 from typing import Any
@@ -16,6 +17,7 @@ from jaxpallet.model.limits import LimitsSpec, limits_from_config
 from jaxpallet.motion.fourier import ORDER
 from jaxpallet.plan.runs import check_seed
 from jaxpallet.plan.sweep import RESULTS_FILE, SweepSpec, run_chain, sweep_fingerprint, sweep_order
+from jaxpallet.records import SweepRecord
 from jaxpallet.report import sweep as report
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import check_value, from_config, plain
@@ -49,7 +51,7 @@ def run(cfg: Any) -> dict[str, Any]:
     return summary
 
 
-def run_point(cfg: Any) -> dict[str, Any]:
+def run_point(cfg: Any) -> SweepRecord:
     """The ``sweep_point`` job: one order (``trajectory.M``), cold start, one record.
 
     For Hydra multiruns: ``-m experiment=sweep_point 'trajectory.M=range(3,601)'``.
@@ -65,9 +67,11 @@ def run_point(cfg: Any) -> dict[str, Any]:
         return done[M]
     layout = layout_from_config(cfg)
     record = sweep_order(robot, task, search, sweep, M, seed, None, label=f"M = {M}", layout=layout, limits=limits, energy=energy)
-    record.update(fingerprint=store.fingerprint, energy_345=polynomial_baseline(robot, task, sweep.common_samples).total)
+    record = dataclasses.replace(
+        record, fingerprint=store.fingerprint, energy_345=polynomial_baseline(robot, task, sweep.common_samples).total
+    )
     store.append(record)
-    say(f"M = {M}: E = {record['energy']['sum']['total']:.3f} J, {record['time']['wall_s']:.1f} s -> {store.path}")
+    say(f"M = {M}: E = {record.total:.3f} J, {record.run.time.wall_s:.1f} s -> {store.path}")
     return record
 
 
@@ -84,7 +88,7 @@ def run_report(cfg: Any) -> dict[str, Any]:
     paths = [Path(str(p)) for p in paths]
     series = report.gather(paths)
     out = Path(str(rcfg["out"])) if rcfg.get("out") else (paths[0] if paths[0].is_dir() else paths[0].parent)
-    e345 = next(iter(series.values()))[0].get("energy_345")
+    e345 = next(iter(series.values()))[0].energy_345
     report.write_report(out, series, e345)
     say(report.table(series))
     summaries = {}

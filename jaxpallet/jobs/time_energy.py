@@ -10,12 +10,12 @@ from jaxpallet.jobs.common import load_setup, output_directory, say
 from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.plan.runs import make_plan
-from jaxpallet.plan.time_energy import TimeEnergySpec, time_energy
+from jaxpallet.plan.time_energy import TimeEnergy, TimeEnergySpec, time_energy
 from jaxpallet.report import time_energy as report
 from jaxpallet.spec import from_config, plain
 
 
-def run(cfg: Any) -> dict[str, Any]:
+def run(cfg: Any) -> TimeEnergy:
     """Find T_min, optimise every duration up to span x T_min, write time_energy.csv/.json and the figure."""
     setup = load_setup(cfg)
     spec = from_config(TimeEnergySpec, cfg.get("time_energy"), "time_energy")
@@ -32,9 +32,7 @@ def run(cfg: Any) -> dict[str, Any]:
     files = report.write(out, result, {"task": setup.task.name, "M": plan.M, "search": plan.search.name})
     if cfg.get("figures", True):
         files.append(report.figure(out, result))
-    say(
-        f"\nshortest duration within the limits: T_min = {result['T_min_s']:.4f} s (the speed bound alone: {result['speed_bound_s']:.4f} s)"
-    )
-    say(report.table(result["rows"]))
+    say(f"\nshortest duration within the limits: T_min = {result.T_min_s:.4f} s (the speed bound alone: {result.speed_bound_s:.4f} s)")
+    say(report.table(report.rows_of(result)))
     print(f"wrote {', '.join(str(p) for p in files)}", file=sys.stderr, flush=True)
     return result

@@ -22,14 +22,13 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
-from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.model.energy import Power, energy_from_power, smooth_abs
 from jaxpallet.model.joints import Joints
 from jaxpallet.motion.grid import TimeGrid
+from jaxpallet.records import DriveEnergy
 from jaxpallet.spec import Choice, Maybe, Real, field
 
 ACCOUNTINGS = ("paper", "shared_bus", "regenerative")
-DRIVE_FIELDS = ("paper", "shared_bus", "regenerative", "brake", "peak_bus")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,22 +56,6 @@ class EnergySpec:
 
 PAPER = EnergySpec()
 """The paper's accounting, minimised."""
-
-
-@pytree_dataclass
-class DriveEnergy:
-    """The three accountings of one motion, J, the brake-resistor energy, J, and the peak
-    bus power, W (scalars)."""
-
-    paper: jax.Array
-    shared_bus: jax.Array
-    regenerative: jax.Array
-    brake: jax.Array
-    peak_bus: jax.Array
-
-    def record(self, efficiency: float) -> dict[str, float]:
-        """For results.json: every field as a float, with η."""
-        return {**{k: float(getattr(self, k)) for k in DRIVE_FIELDS}, "efficiency": float(efficiency)}
 
 
 def bus_power(p: Power) -> jax.Array:
@@ -115,4 +98,5 @@ def drive_energy(grid: TimeGrid, p: Power, efficiency: jax.Array | float, width:
         regenerative=e_bus - efficiency * e_brake,
         brake=e_brake,
         peak_bus=jnp.max(bus),
+        efficiency=jnp.asarray(efficiency, dtype=bus.dtype),
     )

@@ -20,11 +20,8 @@ the trapezoid rule over those samples.
 
 from __future__ import annotations
 
-from typing import Any
-
 import jax
 import jax.numpy as jnp
-import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.model.dynamics import torque_terms
@@ -32,6 +29,7 @@ from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.joints import Joints, as_joints, stack_joints
 from jaxpallet.model.robot import Robot
 from jaxpallet.motion.grid import TimeGrid
+from jaxpallet.records import Energy
 
 
 @pytree_dataclass
@@ -57,31 +55,6 @@ class Power:
     def total(self) -> jax.Array:
         """Mechanical plus copper (eq 54), W."""
         return self.mechanical + self.copper
-
-
-@pytree_dataclass
-class Energy:
-    """Energy per joint over a motion, each (3,) in J (waist, shoulder, elbow)."""
-
-    mechanical: jax.Array
-    copper: jax.Array
-    friction: jax.Array
-    dissipation: jax.Array
-    total: jax.Array
-    useful: jax.Array
-
-    def as_dict(self) -> dict[str, list[float]]:
-        """Plain lists, for JSON."""
-        return {k: [float(v) for v in getattr(self, k)] for k in ENERGY_FIELDS}
-
-    def record(self) -> dict[str, Any]:
-        """``{"per_joint": {field: [w, s, e]}, "sum": {field: total}}``, J: the energy
-        record of results.json and sweep.jsonl."""
-        per_joint = self.as_dict()
-        return {"per_joint": per_joint, "sum": {k: float(np.sum(v)) for k, v in per_joint.items()}}
-
-
-ENERGY_FIELDS = ("mechanical", "copper", "friction", "dissipation", "total", "useful")
 
 
 def smooth_abs(x: jax.Array, width: jax.Array | float | None = None) -> jax.Array:

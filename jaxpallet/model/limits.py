@@ -32,15 +32,15 @@ from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.model.dynamics import joint_torques
 from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.joints import Joints
-from jaxpallet.model.robot import JOINT_NAMES, Robot
+from jaxpallet.model.robot import Robot
 from jaxpallet.motion.polynomial import PEAK_JERK_345
 from jaxpallet.motion.sampled import Motion
+from jaxpallet.records import LIMITS, Feasibility, LimitCheck
 from jaxpallet.spec import Choice, Flag, Maybe, Real, Reals, Whole, field, from_config, invalid
 
 PEAK_LIMITS = ("speed", "motor_torque", "reducer_torque", "jerk")
-"""Limits on a peak over the motion, checked sample by sample."""
-LIMITS = ("speed", "motor_torque", "rms_torque", "reducer_torque", "jerk")
-"""Every limit, in the order of reports."""
+"""Limits on a peak over the motion, checked sample by sample (``rms_torque`` is the other
+of :data:`~jaxpallet.records.LIMITS`)."""
 UNITS = {"speed": "rad/s", "motor_torque": "N m", "rms_torque": "N m", "reducer_torque": "N m", "jerk": "rad/s^3"}
 """The unit of each limit's peak and bound (speeds and torques of the motor are motor side)."""
 JERK_FLOOR = 1e-6
@@ -89,6 +89,12 @@ class LimitsSpec:
     @property
     def zero_jerk(self) -> bool:
         return self.boundary_jerk == "zero"
+
+    @property
+    def wrist_law(self) -> str:
+        """The wrist's polynomial law: 4-5-6-7 (zero jerk at both ends, like the Fourier
+        joints then) with zero boundary jerk, else 3-4-5."""
+        return "poly4567" if self.zero_jerk else "poly345"
 
     @property
     def grid_slack(self) -> float:
@@ -212,6 +218,39 @@ def motion_peaks(robot: Robot, t: jax.Array, m: Motion, payload: jax.Array | flo
 motion_peaks_jit = jax.jit(motion_peaks)
 
 
+def check_peaks(
+    robot: Robot, spec: LimitsSpec, q0: jax.Array, qf: jax.Array, duration: float, peaks: dict[str, Any], grid: int
+) -> Feasibility:
+    """The :class:`~jaxpallet.records.Feasibility` of a motion from its peaks
+    (:func:`motion_peaks`, taken on a dense grid of ``grid`` samples): per limit the peak,
+    the bound and their ratio per joint, and whether the spec enforces it. The speed is
+    reported on the motor shaft."""
+    b = bounds(robot, spec, q0, qf, duration, enforced=False)
+    in_force = bounds(robot, spec, q0, qf, duration, enforced=True).active()
+    n = np.asarray(robot.drive.gear_ratio)
+    checks = {}
+    for k in LIMITS:
+        peak = np.asarray(peaks[k], dtype=float)
+        bound = np.asarray(getattr(b, k)) * (n if k == "speed" else 1.0)
+        ratio = np.where(np.isfinite(bound), peak / bound, 0.0)
+        checks[k] = LimitCheck(
+            peak=tuple(peak.tolist()),
+            bound=tuple(float(x) if np.isfinite(x) else None for x in bound),
+            ratio=tuple(ratio.tolist()),
+            unit=UNITS[k],
+            enforced=k in in_force,
+        )
+    ref = np.asarray(peak_jerk_345(q0[:3], qf[:3], duration))
+    jerk = np.asarray(peaks["jerk"], dtype=float)
+    return Feasibility(
+        limits=checks,
+        tolerance=float(spec.tolerance),
+        grid=int(grid),
+        jerk_vs_345=tuple(float(p / r) if r > 0 else None for p, r in zip(jerk, ref, strict=True)),
+        spec=dataclasses.asdict(spec),
+    )
+
+
 def check(
     robot: Robot,
     spec: LimitsSpec,
@@ -221,44 +260,11 @@ def check(
     t: jax.Array,
     m: Motion,
     payload: jax.Array | float = 0.0,
-) -> dict[str, Any]:
-    """The feasibility record of a motion sampled densely at times ``t`` (endpoints included).
-
-    Per limit: the peak, the bound and their ratio per joint, and whether the spec enforces
-    it; ``feasible``: every ratio within 1 + ``spec.tolerance``; ``worst``: the largest
-    ratio; ``jerk_vs_345``: peak jerk over the 3-4-5 law's, per joint; ``reducer_ratio``: the
-    largest reducer-torque ratio. Bounds of +inf are ``null``.
-    """
-    peaks = {k: np.asarray(v) for k, v in motion_peaks_jit(robot, jnp.asarray(t), m, payload).items()}
-    b = bounds(robot, spec, q0, qf, duration, enforced=False)
-    in_force = bounds(robot, spec, q0, qf, duration, enforced=True).active()
-    n = np.asarray(robot.drive.gear_ratio)
-    record: dict[str, Any] = {}
-    worst = ("", "", 0.0)
-    for k in LIMITS:
-        bound = np.asarray(getattr(b, k)) * (n if k == "speed" else 1.0)  # speed is reported on the motor shaft
-        ratio = np.where(np.isfinite(bound), peaks[k] / bound, 0.0)
-        record[k] = {
-            "peak": peaks[k].tolist(),
-            "bound": [float(x) if np.isfinite(x) else None for x in bound],
-            "ratio": ratio.tolist(),
-            "unit": UNITS[k],
-            "enforced": k in in_force,
-        }
-        j = int(np.argmax(ratio))
-        if ratio[j] > worst[2]:
-            worst = (k, JOINT_NAMES[j], float(ratio[j]))
-    ref = np.asarray(peak_jerk_345(q0[:3], qf[:3], duration))
-    return {
-        "feasible": bool(worst[2] <= 1.0 + spec.tolerance),
-        "tolerance": spec.tolerance,
-        "grid": int(np.shape(t)[0]),
-        "worst": {"limit": worst[0], "joint": worst[1], "ratio": worst[2]},
-        "jerk_vs_345": [float(p / r) if r > 0 else None for p, r in zip(peaks["jerk"], ref, strict=True)],
-        "reducer_ratio": max(record["reducer_torque"]["ratio"]),
-        "limits": record,
-        "spec": dataclasses.asdict(spec),
-    }
+) -> Feasibility:
+    """The feasibility of a motion sampled densely at times ``t`` (endpoints included):
+    :func:`check_peaks` of its :func:`motion_peaks`."""
+    peaks = motion_peaks_jit(robot, jnp.asarray(t), m, payload)
+    return check_peaks(robot, spec, q0, qf, duration, jax.device_get(peaks), int(np.shape(t)[0]))
 
 
 def dense_times(duration: float, report_samples: int, spec: LimitsSpec) -> np.ndarray:

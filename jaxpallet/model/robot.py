@@ -20,12 +20,10 @@ import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
+from jaxpallet.records import JOINT_NAMES
 from jaxpallet.spec import Array, check_value, field
 
 POSITIVE, NONNEGATIVE, FINITE, SIGN = Array(sign="positive"), Array(sign="nonnegative"), Array(), Array(sign="unit")
-
-JOINT_NAMES = ("waist", "shoulder", "elbow")
-"""The three joints that carry energy, in the order of every (..., 3) array."""
 
 
 @pytree_dataclass

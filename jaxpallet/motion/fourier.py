@@ -35,6 +35,10 @@ Synthesis of q, q̇, q̈ and jerk from the coefficients is :mod:`jaxpallet.motio
 
 from __future__ import annotations
 
+import dataclasses
+import os
+from typing import Any
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -42,14 +46,75 @@ import numpy as np
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
 from jaxpallet.motion.grid import DEFAULT_SAMPLES
-from jaxpallet.spec import Whole, check_value, field
+from jaxpallet.spec import Invalid, Rule, Whole, check_value, field
 
 N_CONSTRAINTS = 6
 """Rest to rest: position, velocity and acceleration at both ends."""
 N_ZERO_JERK = 8
 """... and zero jerk at both ends."""
-ORDER = Whole(min=3)
-"""The rule for a truncation order M: six constraints need 2M + 1 > 6 coefficients."""
+DENSE_BYTES_PER_ORDER = 160_000
+"""Bytes per unit of M that the largest allocations of a run need at their peak: the
+feasibility check's dense grid (``dense_factor`` 8 x max(1000, 8 M) samples, about 2.5 kB
+each through the dynamics), and the synthesis basis (N x 2 (M + 1) float64) of a matrix
+product up to M = 800 (:data:`~jaxpallet.motion.synthesis.FFT_ABOVE_M`). Measured as the
+peak resident memory of short gradient runs at M = 1000 to 4000 (experiments/bench/memory.py)."""
+
+
+def order_memory(M: int) -> float:
+    """Bytes a run of order M needs at its peak, about (see :data:`DENSE_BYTES_PER_ORDER`)."""
+    basis = 8.0 * samples_for_order(M) * 2 * (M + 1) if M <= 800 else 0.0
+    return DENSE_BYTES_PER_ORDER * M + basis
+
+
+def memory_available() -> float:
+    """Bytes of memory available to a new computation (``MemAvailable`` of /proc/meminfo;
+    the physical memory where that cannot be read)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return float("inf")
+
+
+def max_order(available: float | None = None) -> int:
+    """The largest truncation order this machine's available memory allows (by
+    :func:`order_memory`)."""
+    available = memory_available() if available is None else available
+    return max(3, int(available // DENSE_BYTES_PER_ORDER))
+
+
+@dataclasses.dataclass(frozen=True)
+class Order(Rule):
+    """A truncation order M: a whole number >= ``min`` (six constraints need 2M + 1 > 6
+    coefficients) that this machine's memory allows (checked before anything is
+    allocated: M = 10⁶ would need about 150 GiB)."""
+
+    min: int = 3
+
+    def __call__(self, value: Any) -> int:
+        M = Whole(min=self.min)(value)
+        need, have = order_memory(M), memory_available()
+        if need > have:
+            limit = max_order(have)
+            raise Invalid(
+                f"needs about {need / 2**30:.3g} GiB of memory at its peak; the {have / 2**30:.3g} GiB available here allow M <= {limit}"
+            )
+        return M
+
+
+ORDER = Order()
+"""The rule for a truncation order M (:class:`Order`)."""
+
+
+def check_order(M: Any, zero_jerk: bool = False) -> int:
+    """M checked by :data:`ORDER` (>= 4 with zero boundary jerk), as ``trajectory.M``."""
+    return check_value("trajectory.M", M, Order(min=4) if zero_jerk else ORDER)
 
 
 def n_constraints(zero_jerk: bool = False) -> int:
@@ -186,7 +251,7 @@ class FourierFamily:
 def make_family(M: int, duration: float, bucket: int | None = None, scale_power: float = 2.0, zero_jerk: bool = False) -> FourierFamily:
     """Build the family of order ``M`` (≥ 3, ≥ 4 with ``zero_jerk``) for duration T,
     padded to ``bucket`` ≥ M."""
-    M = check_value("trajectory.M", M, Whole(min=4) if zero_jerk else ORDER)
+    M = check_order(M, zero_jerk)
     Mb = M if bucket is None else int(bucket)
     if Mb < M:
         raise ConfigError(f"bucket {Mb} is smaller than trajectory.M = {M}")
@@ -198,7 +263,7 @@ def make_family(M: int, duration: float, bucket: int | None = None, scale_power:
     L, Lb = 2 * M + 1, 2 * Mb + 1
     # Minimum-norm particular solutions for unit θ0 and unit θf: c̃ = Q_C R^-ᵀ b.
     y = np.linalg.solve(R.T, np.eye(nc)[:, :2])  # (C, 2)
-    Q6 = np.eye(L)[:nc]  # rows Q e_j, j < C, by the reflectors (NumPy: setup code)
+    Q6 = np.eye(nc, L)  # rows Q e_j, j < C, by the reflectors (NumPy: setup code)
     for j in reversed(range(nc)):
         Q6 = Q6 - tau[j] * np.outer(Q6 @ V[j], V[j])
     particular = y.T @ Q6

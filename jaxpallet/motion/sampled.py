@@ -7,8 +7,10 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
+from jaxpallet.records import JerkSummary
 
 
 @pytree_dataclass
@@ -26,8 +28,9 @@ class Motion:
         return Motion(q=cat(self.q, other.q), qd=cat(self.qd, other.qd), qdd=cat(self.qdd, other.qdd), jerk=cat(self.jerk, other.jerk))
 
 
-def jerk_summary(jerk: jax.Array, weights: jax.Array) -> dict[str, list[float]]:
-    """Peak |jerk| and RMS jerk of joints 1-3 over a sampled motion, rad/s³.
+def jerk_measures(jerk: jax.Array, weights: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """Peak |jerk| and RMS jerk of joints 1-3 over a sampled motion, (3,) each, rad/s³
+    (traceable: for compiled reports).
 
     Args:
       jerk: (N, ≥ 3) jerk samples; weights: (N,) their quadrature weights (the RMS is
@@ -35,4 +38,14 @@ def jerk_summary(jerk: jax.Array, weights: jax.Array) -> dict[str, list[float]]:
     """
     j = jnp.asarray(jerk)[:, :3]
     rms = jnp.sqrt(jnp.tensordot(weights, j**2, axes=(0, 0)) / jnp.sum(weights))
-    return {"peak": [float(x) for x in jnp.max(jnp.abs(j), axis=0)], "rms": [float(x) for x in rms]}
+    return jnp.max(jnp.abs(j), axis=0), rms
+
+
+def jerk_summary(jerk: jax.Array, weights: jax.Array) -> JerkSummary:
+    """:func:`jerk_measures` as a :class:`~jaxpallet.records.JerkSummary`."""
+    return summary_of(*jerk_measures(jerk, weights))
+
+
+def summary_of(peak: jax.Array, rms: jax.Array) -> JerkSummary:
+    """A :class:`~jaxpallet.records.JerkSummary` from the arrays of :func:`jerk_measures`."""
+    return JerkSummary(peak=tuple(float(x) for x in np.asarray(peak)), rms=tuple(float(x) for x in np.asarray(rms)))

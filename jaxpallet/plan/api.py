@@ -1,17 +1,21 @@
 """The Python API for planning a motion: ``jaxpallet.optimize`` returns a :class:`Result`,
 ``jaxpallet.load_result`` reads one back from any ``optimize`` output folder.
 
-A :class:`Result` is a motion with everything said about it: its law and decision vector,
-its energy (per joint, and at the DC bus), its feasibility against the robot's limits, its
-search history. It evaluates the motion at any times (``result.motion(t)``), gives the
-Fourier coefficients, saves itself as an ``optimize`` output folder and exports the motion
-for a robot controller (``result.export(...)``, :mod:`jaxpallet.plan.export`).
+A :class:`Result` is a motion with everything said about it: its plan, its typed record
+(:class:`~jaxpallet.records.RunRecord`: energies per joint and at the DC bus,
+feasibility, jerk, the search's outcome, times) and its decision vector. It evaluates the
+motion at any times (``result.motion(t)``), gives the Fourier coefficients and the time
+series behind the figures, saves itself as an ``optimize`` output folder and exports the
+motion for a robot controller (``result.export(...)``, :mod:`jaxpallet.plan.export`).
+
+``optimize(..., folder=...)`` resumes: a finished run with the same settings in that
+folder is read back instead of searched again (the command line's ``optimize`` job runs
+every run this way, so the two never differ).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import datetime as _dt
 import json
 from collections.abc import Mapping
 from pathlib import Path
@@ -20,27 +24,34 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet._version import __version__
 from jaxpallet.errors import ConfigError, DataFileError
 from jaxpallet.io.configs import load_preset
 from jaxpallet.io.files import atomic_write
+from jaxpallet.io.record_json import results_document
 from jaxpallet.io.records import RunStore
 from jaxpallet.model.drive import PAPER, EnergySpec
-from jaxpallet.model.energy import ENERGY_FIELDS, Energy
+from jaxpallet.model.energy import power
+from jaxpallet.model.kinematics import forward_kinematics
 from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
 from jaxpallet.model.load import load_robot, robot_config, robot_from_config, robot_from_parameters, robot_parameters
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary, task_from_config
-from jaxpallet.motion import fourier as F
-from jaxpallet.motion import synthesis as S
+from jaxpallet.motion.fourier import FourierFamily, check_order, coefficients, make_family, samples_for_order
+from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.polynomial import poly345_coefficients, poly4567_coefficients, polynomial
 from jaxpallet.motion.sampled import Motion
-from jaxpallet.plan import export as X
-from jaxpallet.plan.execute import RunOutput, execute
+from jaxpallet.motion.synthesis import evaluate_chunked, with_wrist
+from jaxpallet.plan import export
+from jaxpallet.plan.best_known import with_gap
+from jaxpallet.plan.execute import evaluate, execute
 from jaxpallet.plan.runs import LAWS, POLYNOMIAL_LAWS, RunPlan, check_seed, plan_fingerprint
+from jaxpallet.records import DriveEnergy, Energy, Feasibility, RunRecord
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.spec import Choice, Whole, check_value, from_config, plain
+
+DEFAULT_SEARCH = "hybrid"
+"""The search preset :func:`optimize` uses unless told otherwise."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,6 +72,24 @@ class FourierCoefficients:
         return float(np.pi / self.duration)
 
 
+@dataclasses.dataclass(frozen=True)
+class MotionSeries:
+    """A result's motion on its grid, for figures: times (N,) s; q, q̇, q̈, jerk (N, 4);
+    mechanical, dissipation and total power (N, 3) W; the DC bus power (N,) W; the tool
+    path (N, 3) m."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    jerk: np.ndarray
+    mechanical_power: np.ndarray
+    dissipation_power: np.ndarray
+    total_power: np.ndarray
+    bus_power: np.ndarray
+    tool: np.ndarray
+
+
 @dataclasses.dataclass
 class Result:
     """A planned motion of a task (see the module's docstring).
@@ -68,17 +97,17 @@ class Result:
     Attributes:
       robot, task: what it was planned for.
       plan: the run's settings (law, order, search, seed, limits, energy accounting).
-      record: everything results.json says of it (energies, jerk, limits, history, times).
+      record: what the run reports (:class:`~jaxpallet.records.RunRecord`).
       z: the decision vector (Fourier laws), None for a polynomial law.
-      series: time series on the run's grid, for figures (None when read back).
+      resumed: read back from an output folder rather than planned now.
     """
 
     robot: Robot
     task: Task
     plan: RunPlan
-    record: dict[str, Any]
+    record: RunRecord
     z: np.ndarray | None = None
-    series: dict[str, np.ndarray] | None = None
+    resumed: bool = False
 
     @property
     def name(self) -> str:
@@ -95,106 +124,143 @@ class Result:
     @property
     def energy(self) -> Energy:
         """Per-joint energies (waist, shoulder, elbow), J: the paper's model (eq 54-58)."""
-        pj = self.record["energy"]["per_joint"]
-        return Energy(**{k: np.asarray(pj[k]) for k in ENERGY_FIELDS})
+        return self.record.energy
 
     @property
     def total(self) -> float:
         """The total energy W_S (eq 54), J."""
-        return float(self.record["energy"]["sum"]["total"])
+        return self.record.total
 
     @property
-    def drive(self) -> dict[str, float]:
+    def drive(self) -> DriveEnergy:
         """The DC-bus accountings (:mod:`jaxpallet.model.drive`): paper, shared_bus,
-        regenerative, brake (J) and peak_bus (W)."""
-        if "drive" not in self.record:  # written before drive accounting existed
-            self.record["drive"] = X.drive_of(self)
-        return self.record["drive"]
+        regenerative, brake (J), peak_bus (W) and the efficiency they assume."""
+        return self.record.drive
 
     @property
-    def limits(self) -> dict[str, Any]:
-        """The feasibility record (:func:`jaxpallet.model.limits.check`); computed on
-        first use for a result written before limits were checked."""
-        if "limits" not in self.record:
-            self.record["limits"] = X.limits_of(self)
-        return self.record["limits"]
+    def limits(self) -> Feasibility:
+        """The feasibility against the robot's limits, on the dense grid."""
+        return self.record.limits
 
     @property
     def feasible(self) -> bool:
         """Whether the robot can run it (every limit within the tolerance)."""
-        return bool(self.limits["feasible"])
+        return self.record.feasible
 
     @property
-    def history(self) -> list[float | None] | None:
+    def history(self) -> tuple[float | None, ...] | None:
         """The best energy after each generation of the evolutionary stage (None: none)."""
-        return self.record.get("history")
+        info = self.record.search_info
+        return None if info is None else info.history
 
-    def _family(self) -> F.FourierFamily:
-        return F.make_family(
+    def _coefficients(self) -> tuple[FourierFamily, jnp.ndarray]:
+        q0, qf = joint_boundary(self.robot, self.task)
+        family = make_family(
             self.plan.M, float(self.task.duration), scale_power=self.plan.scale_power, zero_jerk=self.plan.limits.zero_jerk
         )
-
-    def _boundary(self) -> tuple[Any, Any]:
-        return joint_boundary(self.robot, self.task)
+        z = jnp.asarray(self.z).reshape(3, -1)[:, : family.dim_per_joint]
+        return family, coefficients(family, z, q0[:3], qf[:3])
 
     def motion(self, t: Any) -> Motion:
         """q, q̇, q̈ and jerk of all four joints at times ``t`` (n,) from the start, s; each
         field (n, 4): rad, rad/s, rad/s², rad/s³."""
         t = jnp.asarray(t, dtype=jnp.float64).reshape(-1)
-        q0, qf = self._boundary()
+        q0, qf = joint_boundary(self.robot, self.task)
         T = self.task.duration
         if self.law in POLYNOMIAL_LAWS:
             return polynomial(self.law, q0, qf, T, t)
-        family = self._family()
-        c = F.coefficients(family, jnp.asarray(self.z).reshape(3, -1)[:, : family.dim_per_joint], q0[:3], qf[:3])
-        wrist = "poly4567" if self.plan.limits.zero_jerk else "poly345"
-        return S.with_wrist(S.evaluate_chunked(family, c, t), q0, qf, T, t, wrist)
+        family, c = self._coefficients()
+        return with_wrist(evaluate_chunked(family, c, t), q0, qf, T, t, self.plan.limits.wrist_law)
 
     @property
     def coefficients(self) -> FourierCoefficients | np.ndarray:
         """For a Fourier law, its :class:`FourierCoefficients` (radians); for a polynomial
         law, the coefficients of t⁰, t¹, … per joint, (4, 6) or (4, 8)."""
-        q0, qf = self._boundary()
         if self.law in POLYNOMIAL_LAWS:
+            q0, qf = joint_boundary(self.robot, self.task)
             fn = poly345_coefficients if self.law == "poly345" else poly4567_coefficients
             return np.asarray(fn(q0, qf, self.task.duration))
-        family = self._family()
-        c = np.asarray(F.coefficients(family, jnp.asarray(self.z).reshape(3, -1), q0[:3], qf[:3]))
+        c = np.asarray(self._coefficients()[1])
         return FourierCoefficients(a0=c[:, 0], a=c[:, 1::2], b=c[:, 2::2], duration=float(self.task.duration))
+
+    @property
+    def series(self) -> MotionSeries:
+        """The motion, its powers and the tool path on the run's grid (for figures)."""
+        grid = TimeGrid.midpoint(self.task.duration, self.plan.samples)
+        m = self.motion(grid.t)
+        p = power(self.robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3], payload=self.task.payload)
+        fields = {"t": grid.t, "q": m.q, "qd": m.qd, "qdd": m.qdd, "jerk": m.jerk, "mechanical_power": p.mechanical}
+        fields.update(dissipation_power=p.dissipation, total_power=p.total, bus_power=np.sum(np.asarray(p.shaft + p.copper), axis=-1))
+        fields["tool"] = forward_kinematics(self.robot, m.q)[:, :3]
+        return MotionSeries(**{k: np.asarray(v) for k, v in fields.items()})
 
     def save(self, folder: str | Path) -> Path:
         """Write this result as an ``optimize`` output folder (``runs/<name>.json`` and
         ``.npz``, and results.json with this run added or replaced); returns the folder."""
         folder = Path(folder)
         RunStore(folder).save(self.name, plan_fingerprint(self.plan, self.robot, self.task), self.record, self.z)
-        path = folder / "results.json"
-        records = []
-        if path.exists():
-            records = [r for r in _read_results(folder).get("trajectories", []) if r.get("name") != self.name]
-        write_results(folder, self.robot, self.task, [*records, self.record])
+        store = RunStore(folder)
+        others = [store.load(n, with_z=False)[0] for n in store.names() if n != self.name]
+        write_results(folder, self.robot, self.task, [*others, self.record])
         return folder
 
     def export(self, path: str | Path | None = None, *, dt: float = 0.001, format: str = "csv", round_duration: bool = False) -> Path:
         """The motion at a fixed servo period for a robot controller (CSV, or a ROS 2
         ``trajectory_msgs/msg/JointTrajectory`` as YAML): see :mod:`jaxpallet.plan.export`."""
-        return X.export(self, path, dt=dt, format=format, round_duration=round_duration)
+        return export.export(self, path, dt=dt, format=format, round_duration=round_duration)
 
 
 # ----------------------------------------------------------------------------- optimize
 
 
-def _search_spec(search: str | Mapping | SearchSpec) -> SearchSpec:
+def load_search(name: str) -> SearchSpec:
+    """The search preset ``configs/search/<name>.yaml`` (e.g. ``ga_paper``, ``gradient``)."""
+    return from_config(SearchSpec, load_preset("search", name), "search")
+
+
+def search_spec(search: str | Mapping | SearchSpec) -> SearchSpec:
+    """A search preset's name, a mapping of search settings (``preset:`` names one to start
+    from) or a :class:`SearchSpec`, as a checked :class:`SearchSpec`."""
     if isinstance(search, str):
-        return from_config(SearchSpec, load_preset("search", search), "search")
+        return load_search(search)
+    if isinstance(search, Mapping) and "preset" in search:
+        search = {**load_preset("search", search["preset"]), **{k: v for k, v in search.items() if k != "preset"}}
     return from_config(SearchSpec, search, "search")
 
 
-def _limits_spec(limits: Any) -> LimitsSpec:
+def limits_spec(limits: LimitsSpec | Mapping | str | None) -> LimitsSpec:
+    """None (the robot's defaults: speed and torque), ``"none"``, a mapping of ``limits:``
+    settings or a :class:`LimitsSpec`, as a checked :class:`LimitsSpec`."""
     if limits is None:
         return DEFAULT
     if isinstance(limits, LimitsSpec):
         return from_config(LimitsSpec, limits, "limits")
     return limits_from_config(limits)
+
+
+def make_run_plan(
+    law: str,
+    M: int | None,
+    search: str | Mapping | SearchSpec,
+    limits: LimitsSpec | Mapping | str | None,
+    seed: int,
+    samples: int | None,
+    name: str | None,
+    energy: EnergySpec | Mapping | None,
+    synthesis: str = "auto",
+    scale_power: float = 2.0,
+) -> RunPlan:
+    """The :class:`RunPlan` of :func:`optimize`'s arguments, every value checked."""
+    check_value("law", law, Choice(LAWS))
+    energy_spec = from_config(EnergySpec, energy, "energy") if energy is not None else PAPER
+    if law in POLYNOMIAL_LAWS:
+        n = 1000 if samples is None else check_value("samples", samples, Whole(min=8))
+        return RunPlan(name or law, law, None, n, synthesis, float(scale_power), None, None, limits_spec(limits), energy_spec)
+    spec = search_spec(search)
+    order = check_order(M)
+    n = samples_for_order(order) if samples is None else check_value("samples", samples, Whole(min=8))
+    plan_name = name or f"M0={order} {spec.name}"
+    return RunPlan(plan_name, law, order, n, synthesis, float(scale_power), spec, check_seed(seed), limits_spec(limits), energy_spec)
 
 
 def optimize(
@@ -203,7 +269,7 @@ def optimize(
     *,
     law: str = "fourier",
     M: int = 8,
-    search: str | Mapping | SearchSpec = "hybrid",
+    search: str | Mapping | SearchSpec = DEFAULT_SEARCH,
     limits: LimitsSpec | Mapping | str | None = None,
     seed: int = 0,
     samples: int | None = None,
@@ -214,6 +280,8 @@ def optimize(
     scale_power: float = 2.0,
     layout: PopulationLayout = DEFAULT_LAYOUT,
     label: str = "",
+    folder: str | Path | None = None,
+    resume: bool = True,
 ) -> Result:
     """Plan a motion of ``task``: a polynomial law, or the minimum-energy Fourier motion of
     order ``M`` found by ``search``, under ``limits``.
@@ -234,6 +302,10 @@ def optimize(
       energy: the accounting a search minimises (``{"objective": "shared_bus"}``; None:
         the paper's).
       synthesis, scale_power, layout: as in the ``trajectory`` and ``evaluator`` configs.
+      label: what progress lines call the run (None: its name).
+      folder: an ``optimize`` output folder: a finished run of the same settings there is
+        read back instead of planned again (unless ``resume`` is false), and a new result
+        is saved there.
 
     Returns:
       a :class:`Result`.
@@ -243,71 +315,36 @@ def optimize(
     """
     if not isinstance(robot, Robot) or not isinstance(task, Task):
         raise ConfigError("optimize(robot, task, ...) needs a jaxpallet Robot and Task (load_robot(), load_task())")
-    check_value("law", law, Choice(LAWS))
-    limits_spec = _limits_spec(limits)
-    energy_spec = from_config(EnergySpec, energy, "energy") if energy is not None else PAPER
-    if law in POLYNOMIAL_LAWS:
-        spec, order, seed_value = None, None, None
-        n = 1000 if samples is None else check_value("samples", samples, Whole(min=8))
-    else:
-        spec = _search_spec(search)
-        if not progress:
-            spec = dataclasses.replace(spec, progress_every=0)
-        order = check_value("M", M, F.ORDER)
-        n = F.samples_for_order(order) if samples is None else check_value("samples", samples, Whole(min=8))
-        seed_value = check_seed(seed)
-    plan = RunPlan(
-        name=name or (law if spec is None else f"M0={order} {spec.name}"),
-        law=law,
-        M=order,
-        samples=n,
-        synthesis=synthesis,
-        scale_power=float(scale_power),
-        search=spec,
-        seed=seed_value,
-        limits=limits_spec,
-        energy=energy_spec,
-    )
+    plan = make_run_plan(law, M, search, limits, seed, samples, name, energy, synthesis, scale_power)
     joint_boundary(robot, task)  # an unreachable pose fails here, before any work
-    output, z = execute(plan, robot, task, label=label or plan.name, layout=layout)
-    return result_of(plan, robot, task, output, z)
-
-
-def result_of(plan: RunPlan, robot: Robot, task: Task, output: RunOutput, z: np.ndarray | None) -> Result:
-    """A :class:`Result` from an executed plan."""
-    output.record["scale_power"] = plan.scale_power
-    return Result(robot=robot, task=task, plan=plan, record=output.record, z=None if z is None else np.asarray(z), series=output.series)
+    if folder is not None and resume:
+        found = RunStore(Path(folder)).load(plan.name, plan_fingerprint(plan, robot, task), with_z=not plan.polynomial)
+        if found is not None:
+            return Result(robot=robot, task=task, plan=plan, record=found[0], z=found[1], resumed=True)
+    record, z = execute(plan, robot, task, label=label or plan.name, layout=layout, progress=progress)
+    result = Result(robot=robot, task=task, plan=plan, record=with_gap(record, robot, task, plan), z=z)
+    if folder is not None:
+        result.save(folder)
+    return result
 
 
 # ----------------------------------------------------------------------------- results.json
 
 
-def results_document(
-    robot: Robot, task: Task, records: list[dict], baseline: str = "3-4-5", accounting: str = "paper", cfg: Any = None
-) -> dict:
-    """The results.json document of an output folder."""
+def task_document(task: Task) -> dict[str, Any]:
+    """A task as results.json holds it."""
     return {
-        "jaxpallet_version": __version__,
-        "created": _dt.datetime.now(_dt.UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
-        "robot": robot.name,
-        "task": {
-            "name": task.name,
-            "start": np.asarray(task.start).tolist(),
-            "end": np.asarray(task.end).tolist(),
-            "duration": float(task.duration),
-            "payload": float(task.payload),
-        },
-        "robot_parameters": robot_parameters(robot),
-        "baseline": baseline,
-        "accounting": accounting,
-        "trajectories": records,
-        "config": plain(cfg),
+        "name": task.name,
+        "start": np.asarray(task.start).tolist(),
+        "end": np.asarray(task.end).tolist(),
+        "duration": float(task.duration),
+        "payload": float(task.payload),
     }
 
 
-def write_results(folder: Path, robot: Robot, task: Task, records: list[dict], **kwargs: Any) -> dict:
-    """Write results.json (see :func:`results_document`); returns the document."""
-    doc = results_document(robot, task, records, **kwargs)
+def write_results(folder: Path, robot: Robot, task: Task, records: list[RunRecord], **kwargs: Any) -> dict:
+    """Write results.json (:func:`jaxpallet.io.record_json.results_document`); returns the document."""
+    doc = results_document(robot.name, task_document(task), robot_parameters(robot), records, **kwargs)
     atomic_write(Path(folder) / "results.json", json.dumps(doc, indent=1, default=float))
     return doc
 
@@ -340,28 +377,15 @@ def _robot_of(doc: Mapping[str, Any]) -> Robot:
     return load_robot(str(doc.get("robot", "md1200yj")))
 
 
-def _plan_of(record: Mapping[str, Any]) -> RunPlan:
+def plan_of(record: RunRecord) -> RunPlan:
     """The plan a run record describes (records of earlier versions lack some settings:
     their defaults then)."""
-    limits = record.get("limits", {}).get("spec") if isinstance(record.get("limits"), Mapping) else None
-    limits_spec = (
-        from_config(LimitsSpec, limits, "limits")
-        if limits
-        else dataclasses.replace(DEFAULT, boundary_jerk=record.get("boundary_jerk", "free"))
-    )
-    search = record.get("search")
-    return RunPlan(
-        name=str(record["name"]),
-        law=str(record["law"]),
-        M=record.get("M"),
-        samples=int(record.get("samples", 1000)),
-        synthesis=str(record.get("synthesis", "auto")),
-        scale_power=float(record.get("scale_power", 2.0)),
-        search=from_config(SearchSpec, search, "search") if search else None,
-        seed=record.get("seed"),
-        limits=limits_spec,
-        energy=PAPER if "drive" not in record else dataclasses.replace(PAPER, efficiency=record["drive"].get("efficiency", 0.9)),
-    )
+    limits = None if record.limits is None else record.limits.spec
+    limits_spec_ = from_config(LimitsSpec, limits, "limits") if limits else dataclasses.replace(DEFAULT, boundary_jerk=record.boundary_jerk)
+    energy = PAPER if record.drive is None else dataclasses.replace(PAPER, efficiency=float(record.drive.efficiency))
+    search = from_config(SearchSpec, record.search, "search") if record.search else None
+    synth = record.synthesis or "auto"
+    return RunPlan(record.name, record.law, record.M, record.samples, synth, record.scale_power, search, record.seed, limits_spec_, energy)
 
 
 def load_result(folder: str | Path, run: str | None = None) -> Result:
@@ -385,10 +409,13 @@ def load_result(folder: str | Path, run: str | None = None) -> Result:
         raise DataFileError(f"{folder}: no run named {run!r} (runs: {', '.join(names)})")
     record = store.load(run, with_z=False)[0]
     z = None
-    if record["law"] not in POLYNOMIAL_LAWS:
+    if record.law not in POLYNOMIAL_LAWS:
         found = store.load(run)
         if found is None:
             raise DataFileError(f"{store.paths(run)[1]}: the decision vector of run {run!r} is missing")
         z = np.asarray(found[1])
-    task = task_from_config(doc["task"])
-    return Result(robot=_robot_of(doc), task=task, plan=_plan_of(record), record=dict(record), z=z)
+    robot, task, plan = _robot_of(doc), task_from_config(doc["task"]), plan_of(record)
+    if record.drive is None or record.limits is None:  # written before drive accounting or limits existed
+        fresh = evaluate(plan, robot, task, z)
+        record = dataclasses.replace(record, drive=record.drive or fresh.drive, limits=record.limits or fresh.limits)
+    return Result(robot=robot, task=task, plan=plan, record=record, z=z, resumed=True)

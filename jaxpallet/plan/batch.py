@@ -10,15 +10,16 @@ result is the same motion as the task optimised alone.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
 
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
-from jaxpallet.plan.execute import RunOutput, execute_fourier, start_point
+from jaxpallet.plan.execute import execute_fourier, problem_of, start_point
 from jaxpallet.plan.runs import RunPlan
-from jaxpallet.search import problem as P
+from jaxpallet.records import RunRecord
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.method import run_method_batched, stack
 
@@ -31,7 +32,7 @@ def plan_batch(
     batch_size: int = 1,
     layout: PopulationLayout = DEFAULT_LAYOUT,
     starts: list[np.ndarray | None] | None = None,
-) -> list[tuple[RunOutput, np.ndarray]]:
+) -> list[tuple[RunRecord, np.ndarray]]:
     """Optimise every task of ``tasks`` with the Fourier ``plan``, batched.
 
     Args:
@@ -42,26 +43,23 @@ def plan_batch(
         the polynomial start.
 
     Returns:
-      per task, its output (record and series) and decision vector, as
-      :func:`~jaxpallet.plan.execute.execute` returns them; each record's ``time`` holds
-      its share of the batch's compile and run time.
+      per task, its record and decision vector, as :func:`~jaxpallet.plan.execute.execute`
+      returns them; each record's time holds its share of the batch's compile and run time
+      and of its wall time (``batch_wall_s``).
     """
     if plan.polynomial:
         raise ValueError("plan_batch plans Fourier runs; a polynomial law has nothing to search")
     t0 = time.perf_counter()
-    settings = {"samples": plan.samples, "synthesis": plan.synthesis, "scale_power": plan.scale_power, "limits": plan.limits}
-    problems = [P.make_problem(robot, task, plan.M, layout=layout, energy=plan.energy, **settings) for task in tasks]
+    problems = [problem_of(plan, robot, task, layout) for task in tasks]
     starts = starts or [None] * len(tasks)
-    z0 = [
-        np.asarray(start_point(robot, task, problem, plan.search)) if s is None else np.asarray(s)
-        for task, problem, s in zip(tasks, problems, starts, strict=True)
+    named = [
+        start_point(robot, task, p, plan.search) if s is None else (s, "warm start")
+        for task, p, s in zip(tasks, problems, starts, strict=True)
     ]
-    answers, infos = run_method_batched(plan.search, stack(problems), stack(z0), plan.seed, batch_size=batch_size)
+    z0 = [np.asarray(z) for z, _ in named]
+    searched = run_method_batched(plan.search, stack(problems), stack(z0), plan.seed, batch_size=batch_size)
     out = []
-    for task, start, z, info in zip(tasks, z0, answers, infos, strict=True):
-        info = {**info, "time": dict(info["time"]), "batch": len(tasks)}
-        out.append(execute_fourier(plan, robot, task, start=start, searched=(z, info), layout=layout))
+    for task, start, (_, name), found in zip(tasks, z0, named, searched, strict=True):
+        out.append(execute_fourier(plan, robot, task, start=start, started_from=name, searched=found, layout=layout))
     share = (time.perf_counter() - t0) / len(tasks)
-    for output, _ in out:
-        output.record["time"]["batch_wall_s"] = share
-    return out
+    return [(dataclasses.replace(r, time=dataclasses.replace(r.time, batch_wall_s=share)), z) for r, z in out]

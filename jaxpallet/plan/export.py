@@ -19,7 +19,6 @@ from pathlib import Path
 from typing import Any
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 import yaml
 
@@ -28,13 +27,11 @@ from jaxpallet.errors import ConfigError
 from jaxpallet.io.files import atomic_write
 from jaxpallet.io.measured import write_columns
 from jaxpallet.io.records import run_slug
-from jaxpallet.model import limits as L
-from jaxpallet.model.drive import bus_power, drive_energy
+from jaxpallet.model.drive import bus_power
 from jaxpallet.model.dynamics import joint_torques
 from jaxpallet.model.energy import motor_torque, power
 from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.robot import JOINT_NAMES
-from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.sampled import Motion
 from jaxpallet.spec import Choice, Real, check_value
 
@@ -98,17 +95,15 @@ def servo_columns(result: Any, dt: float, round_duration: bool = False) -> tuple
 
 
 def _preamble(result: Any, meta: dict[str, Any], source: str) -> list[str]:
-    task, rec = result.task, result.record
-    e = rec["energy"]["sum"]
-    drive = result.drive
+    task, drive = result.task, result.drive
     pose = lambda p: "(" + ", ".join(f"{v:g}" for v in np.asarray(p)) + ")"
     lines = [
         f"jaxpallet {__version__} controller export: run {result.name!r}" + (f" of {source}" if source else ""),
         f"robot: {result.robot.name}; task: {task.name}, S0 = {pose(task.start)}, Sf = {pose(task.end)} (X, Y, Z m, yaw rad), "
         f"T = {float(task.duration):g} s, payload {float(task.payload):g} kg",
         f"law: {result.law}" + (f", M = {result.M}" if result.M else "") + f"; feasible: {'yes' if result.feasible else 'no'}",
-        f"energy (J): total {e['total']:.3f} (paper's accounting), shared bus {drive['shared_bus']:.3f}, "
-        f"regenerative {drive['regenerative']:.3f} (efficiency {drive['efficiency']:g})",
+        f"energy (J): total {result.total:.3f} (paper's accounting), shared bus {float(drive.shared_bus):.3f}, "
+        f"regenerative {float(drive.regenerative):.3f} (efficiency {float(drive.efficiency):g})",
         f"servo period {meta['dt']:g} s: {meta['rows']} rows, t = 0 to {meta['duration']:.9g} s",
     ]
     if meta["retimed_from"] is not None:
@@ -165,21 +160,3 @@ def ros2_trajectory(cols: dict[str, np.ndarray], dt: float, gear_ratio: np.ndarr
             }
         )
     return {"header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}, "joint_names": [*JOINT_NAMES, WRIST], "points": points}
-
-
-def drive_of(result: Any) -> dict[str, float]:
-    """The DC-bus accountings of a result (from its motion on its grid)."""
-    grid = TimeGrid.midpoint(result.task.duration, result.plan.samples)
-    m = result.motion(grid.t)
-    p = power(result.robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3], payload=result.task.payload)
-    eta = result.plan.energy.efficiency
-    return drive_energy(grid, p, eta).record(eta)
-
-
-def limits_of(result: Any) -> dict[str, Any]:
-    """The feasibility record of a result, against its plan's limits, on the dense grid."""
-    spec = result.plan.limits
-    T = float(result.task.duration)
-    t = jnp.asarray(L.dense_times(T, result.plan.samples, spec))
-    q0, qf = result.motion(jnp.asarray([0.0, T])).q
-    return L.check(result.robot, spec, q0, qf, T, t, result.motion(t), result.task.payload)

@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable, Sequence
-from typing import Any
 
 import numpy as np
 
@@ -14,9 +13,10 @@ from jaxpallet.io.records import RunStore
 from jaxpallet.model.limits import LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
-from jaxpallet.motion import fourier as F
+from jaxpallet.motion.fourier import ORDER, samples_for_order
 from jaxpallet.plan.execute import execute
 from jaxpallet.plan.runs import RunPlan, plan_fingerprint
+from jaxpallet.records import RunRecord
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import Items, Maybe, Nested, Real, Whole, field
 
@@ -29,7 +29,7 @@ class FrontSpec:
 
     SETTING = "jerk front setting"
 
-    M: int = field(20, rule=F.ORDER)
+    M: int = field(20, rule=ORDER)
     bounds: tuple[float | None, ...] = field((1.0, 1.5, 2.0, 3.0, 5.0, 10.0, None), rule=Items(Maybe(Real(above=0.0))))
     bounded: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)))
     samples: int | None = field(None, rule=Maybe(Whole(min=8)))
@@ -42,7 +42,7 @@ def point_name(bound: float | None) -> str:
 
 def front_plans(front: FrontSpec, search: SearchSpec, limits: LimitsSpec, seed: int) -> list[RunPlan]:
     """One plan per bound: the base limits with ``jerk_vs_345`` set to the bound."""
-    samples = front.samples or F.samples_for_order(front.M)
+    samples = front.samples or samples_for_order(front.M)
     plans = []
     for b in front.bounds:
         point_search = search if b is None or front.bounded is None else front.bounded
@@ -67,8 +67,8 @@ def run_front(
     task: Task,
     plans: Sequence[RunPlan],
     store: RunStore,
-    say: Callable[[dict[str, Any]], None],
-) -> list[dict[str, Any]]:
+    say: Callable[[RunRecord], None],
+) -> list[RunRecord]:
     """Optimise every point in turn (each warm-started from the last), resuming points the
     store already holds; returns the records in order."""
     records, z_prev, fp_prev = [], None, ""
@@ -78,33 +78,9 @@ def run_front(
         if cached is not None:
             record, z = cached
         else:
-            output, z = execute(plan, robot, task, label=plan.name, start=z_prev)
-            record = output.record
+            record, z = execute(plan, robot, task, label=plan.name, start=z_prev)
             store.save(plan.name, fp, record, z)
         records.append(record)
         say(record)
         z_prev, fp_prev = np.asarray(z), fp[:16]
     return records
-
-
-def front_rows(records: Sequence[dict[str, Any]], e345: float) -> list[dict[str, Any]]:
-    """The front as rows: bound, energy, saving vs 3-4-5, peak jerk ratio per joint,
-    peak reducer-torque ratio, feasible."""
-    rows = []
-    for r in records:
-        lim = r["limits"]
-        e = r["energy"]["sum"]["total"]
-        rows.append(
-            {
-                "point": r["name"],
-                "bound_vs_345": lim["spec"]["jerk_vs_345"],
-                "total_J": e,
-                "saving_vs_345_pct": 100.0 * (1.0 - e / e345),
-                "jerk_vs_345": lim["jerk_vs_345"],
-                "reducer_ratio": lim["reducer_ratio"],
-                "feasible": lim["feasible"],
-                "worst": lim["worst"],
-                "wall_s": r["time"]["wall_s"],
-            }
-        )
-    return rows

@@ -18,7 +18,7 @@ from jaxpallet.io.configs import load_preset
 from jaxpallet.io.records import fingerprint
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
-from jaxpallet.motion import fourier as F
+from jaxpallet.motion.fourier import ORDER, samples_for_order
 from jaxpallet.motion.synthesis import SYNTHESES
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import Choice, Maybe, Real, Whole, check_value, field, from_config, plain
@@ -49,7 +49,7 @@ class TrajectorySpec:
     SETTING = "trajectory setting"
 
     law: str = field(rule=Choice(LAWS))
-    M: int | None = field(None, rule=Maybe(F.ORDER))
+    M: int | None = field(None, rule=Maybe(ORDER))
     samples: int | None = field(None, rule=Maybe(Whole(min=8)))
     synthesis: str = field("auto", rule=Choice(SYNTHESES))
     scale_power: float = field(2.0, rule=Real())
@@ -115,7 +115,7 @@ def make_plan(
         raise ConfigError(f"run {name!r}: a Fourier trajectory needs a search")
     polynomial = traj.law in POLYNOMIAL_LAWS
     M = None if polynomial else traj.M
-    samples = traj.samples if traj.samples is not None else (F.samples_for_order(M) if M else 1000)
+    samples = traj.samples if traj.samples is not None else (samples_for_order(M) if M else 1000)
     return RunPlan(
         name=name,
         law=traj.law,

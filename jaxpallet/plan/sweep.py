@@ -27,27 +27,29 @@ table and Figure 18 (:mod:`jaxpallet.report.sweep`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from collections.abc import Callable, Sequence
-from typing import Any
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.errors import ConfigError
-from jaxpallet.io.records import SweepStore, fingerprint, pack, unpack
+from jaxpallet.io.records import SweepStore, fingerprint
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
-from jaxpallet.motion import fourier as F
-from jaxpallet.motion.sampled import jerk_summary
-from jaxpallet.plan.execute import fourier_check, start_point
-from jaxpallet.search import problem as P
+from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, samples_for_order
+from jaxpallet.plan.assess import assess
+from jaxpallet.plan.execute import start_point
+from jaxpallet.plan.runs import RunPlan
+from jaxpallet.records import SweepRecord
 from jaxpallet.search.evolution import STRATEGIES, SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
-from jaxpallet.search.method import run_method
+from jaxpallet.search.method import Searched, run_method
+from jaxpallet.search.problem import Problem, fitness, make_problem, total_energy
 from jaxpallet.search.refine import RefineSpec
 from jaxpallet.spec import Choice, Flag, Maybe, Nested, Whole, Wholes, field, invalid
 
@@ -110,11 +112,11 @@ class SweepSpec:
         return list(range(self.start, self.stop + 1, self.step))
 
     def bucket(self, M: int) -> int:
-        return F.bucket_order(M, self.buckets)
+        return bucket_order(M, self.buckets)
 
     def samples_for(self, M: int) -> int:
         """Optimisation grid of M: the sample count of its bucket."""
-        return F.samples_for_order(F.bucket_order(M, self.buckets), base=self.min_samples, per_harmonic=self.samples_per_harmonic)
+        return samples_for_order(bucket_order(M, self.buckets), base=self.min_samples, per_harmonic=self.samples_per_harmonic)
 
     @property
     def common_samples(self) -> int:
@@ -154,6 +156,49 @@ def method_for(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool) -> Sear
     return dataclasses.replace(search, strategy="none", refine=refine)
 
 
+def _warm_start(problem: Problem, task: Task, previous: tuple[int, np.ndarray] | None, limits: LimitsSpec) -> jax.Array | None:
+    """The previous order's optimum embedded exactly into this order's bucket (one
+    compiled embedding per bucket: the smaller family is padded to the same bucket)."""
+    if previous is None:
+        return None
+    M_prev, z_prev = previous
+    fam, K = problem.family, problem.family.dim_per_joint
+    small = make_family(M_prev, float(task.duration), bucket=fam.bucket, scale_power=fam.scale_power, zero_jerk=limits.zero_jerk)
+    z_prev = np.pad(np.asarray(z_prev), ((0, 0), (0, K - np.shape(z_prev)[1])))
+    return embed(small, fam, jnp.asarray(z_prev), problem.q0[:3], problem.qf[:3]).reshape(-1)
+
+
+def _searches(robot: Robot, task: Task, problem: Problem, search: SearchSpec, sweep: SweepSpec, M: int, warm: jax.Array | None):
+    """The (start, search) pairs of an order: from the warm start (else the polynomial
+    path), and up to ``evolution_max_order`` with ``cold_restart`` also from the polynomial
+    path, by the same search and by ``cold_strategy``."""
+    method = method_for(search, sweep, M, warm is not None)
+    cold = start_point(robot, task, problem, search)[0] if warm is None or sweep.cold_restart else None
+    plans = [(warm if warm is not None else cold, method)]
+    cap = sweep.evolution_max_order
+    if sweep.cold_restart and (cap is None or M <= cap):
+        if warm is not None:
+            plans.append((cold, method))
+        if sweep.cold_strategy is not None:
+            plans.append((cold, dataclasses.replace(method, strategy=sweep.cold_strategy)))
+    return plans
+
+
+def _best_search(problem: Problem, plans, sweep: SweepSpec, seed: int, label: str) -> tuple[Searched, SearchSpec, int]:
+    """Every search of an order, each evolutionary one with ``evolution_restarts`` seeds:
+    the best by fitness (the first among equals), the search that found it, and how many
+    ran; the evaluations and times of all of them are counted."""
+    runs = []
+    for z_start, how in plans:
+        for r in range(sweep.evolution_restarts if how.evolutionary else 1):
+            found = run_method(how, problem, z_start, seed + 1000 * r, label=label)
+            runs.append((float(fitness(problem, jnp.asarray(found.z))), len(runs), found, how))
+    _, _, best, won = min(runs, key=lambda run: run[:2])
+    timing = functools.reduce(lambda a, b: a + b, (run[2].time for run in runs))
+    info = dataclasses.replace(best.info, evaluations=sum(run[2].info.evaluations for run in runs))
+    return Searched(best.z, info, timing), won, len(runs)
+
+
 def sweep_order(
     robot: Robot,
     task: Task,
@@ -166,88 +211,39 @@ def sweep_order(
     layout: PopulationLayout = DEFAULT_LAYOUT,
     limits: LimitsSpec = DEFAULT,
     energy: EnergySpec = PAPER,
-) -> dict[str, Any]:
+) -> SweepRecord:
     """Optimise order M (from the previous order's optimum if given) under ``limits`` and
-    return its record (with its feasibility on the dense grid)."""
+    return its record (assessed on the common report grid, with its feasibility on the
+    dense grid)."""
     t_start = time.perf_counter()
     bucket = sweep.bucket(M)
     settings = {"bucket": bucket, "limits": limits, "energy": energy}
-    problem = P.make_problem(robot, task, M, samples=sweep.samples_for(M), layout=layout, **settings)
-    report = P.make_problem(robot, task, M, samples=sweep.common_samples, synthesis=problem.synthesis, **settings)
-    q0, qf = problem.q0[:3], problem.qf[:3]
-    K = problem.family.dim_per_joint
-    warm = None
-    if previous is not None:
-        M_prev, z_prev = previous
-        # the previous order padded to this bucket: one compiled embedding per bucket
-        fam = problem.family
-        small = F.make_family(M_prev, float(task.duration), bucket=bucket, scale_power=fam.scale_power, zero_jerk=limits.zero_jerk)
-        z_prev = np.pad(np.asarray(z_prev), ((0, 0), (0, K - np.shape(z_prev)[1])))
-        warm = F.embed(small, problem.family, jnp.asarray(z_prev), q0, qf).reshape(-1)
-        start = warm
-    else:
-        start = start_point(robot, task, problem, search)
-    method = method_for(search, sweep, M, warm is not None)
-    plans = [(start, method)]  # (start, search) pairs, each run with its seeds
-    cap = sweep.evolution_max_order
-    if sweep.cold_restart and (cap is None or M <= cap):  # also from the polynomial path
-        cold = start_point(robot, task, problem, search)
-        if warm is not None:
-            plans.append((cold, method))
-        if sweep.cold_strategy is not None:
-            plans.append((cold, dataclasses.replace(method, strategy=sweep.cold_strategy)))
-    runs = []  # independent seeds (and starts); the best is kept, every one is counted
-    for z_start, how in plans:
-        for r in range(sweep.evolution_restarts if how.evolutionary else 1):
-            z_r, info_r = run_method(how, problem, z_start, seed + 1000 * r, label=label)
-            runs.append((float(P.fitness(problem, jnp.asarray(z_r))), len(runs), z_r, info_r, how))
-    _, _, z, info, won = min(runs, key=lambda run: run[:2])
-    evaluations = sum(run[3]["evaluations"] for run in runs)
-    times = {k: sum(run[3]["time"][k] for run in runs) for k in ("compile_s", "run_s")}
-    candidates = {"search": jnp.asarray(z)}
-    if warm is not None:
-        candidates["warm_start"] = warm
-    t0 = time.perf_counter()
-    energies = {k: P.trajectory_energy(report, c) for k, c in candidates.items()}
-    totals = {k: float(jnp.sum(e.total)) for k, e in energies.items()}
-    fitnesses = {k: float(P.fitness(report, c)) for k, c in candidates.items()}  # within the limits first
+    problem = make_problem(robot, task, M, samples=sweep.samples_for(M), layout=layout, **settings)
+    report = make_problem(robot, task, M, samples=sweep.common_samples, synthesis=problem.synthesis, **settings)
+    warm = _warm_start(problem, task, previous, limits)
+    found, won, restarts = _best_search(problem, _searches(robot, task, problem, search, sweep, M, warm), sweep, seed, label)
+    candidates = {"search": jnp.asarray(found.z)} | ({} if warm is None else {"warm_start": warm})
+    fitnesses = {k: float(fitness(report, c)) for k, c in candidates.items()}  # within the limits first
     chosen = min(fitnesses, key=fitnesses.get)
-    z_best = candidates[chosen]
-    jerk = jerk_summary(P.motion(report, z_best).jerk, report.grid.weights)
-    checked = fourier_check(report, z_best, limits, report.grid.size)
-    report_s = time.perf_counter() - t0
-    wall = time.perf_counter() - t_start
-    return {
-        "M": M,
-        "bucket": bucket,
-        "samples": problem.grid.size,
-        "report_samples": report.grid.size,
-        "search": search.name,
-        "strategy": won.resolved_strategy(problem.dim),  # the search whose result is kept
-        "seed": seed,
-        "warm_start": warm is not None,
-        "sweep_warm_starts": sweep.warm_start,
-        "started_from": previous[0] if previous is not None else "poly345",
-        "chosen": chosen,
-        "energy": jax.tree_util.tree_map(np.asarray, energies[chosen]).record(),
-        "drive": P.trajectory_drive(report, z_best).record(float(report.efficiency)),
-        "search_energy": totals["search"],
-        "jerk": jerk,
-        "boundary_error": P.boundary_error(report, z_best),
-        "boundary_jerk": limits.boundary_jerk,
-        "limits": checked,
-        "feasible": checked["feasible"],
-        "evaluations": evaluations,
-        "generations": info["generations"],
-        "restarts": len(runs),
-        "time": {
-            "compile_s": times["compile_s"],
-            "run_s": times["run_s"],
-            "report_s": report_s,
-            "wall_s": wall,
-        },
-        "z": pack(np.asarray(z_best).reshape(3, K)[:, : F.n_free(M, limits.zero_jerk)]),
-    }
+    t_report = time.perf_counter()
+    plan = RunPlan(f"M = {M}", "fourier", M, problem.grid.size, problem.synthesis, 2.0, None, seed, limits, energy)
+    run = assess(plan, robot, task, candidates[chosen], problem=report, info=found.info, time=found.time)
+    run = dataclasses.replace(run, search={"name": search.name}, samples=problem.grid.size, decision_dim=None, synthesis=None)
+    report_s = time.perf_counter() - t_report
+    run = dataclasses.replace(run, time=dataclasses.replace(run.time, report_s=report_s, wall_s=time.perf_counter() - t_start))
+    return SweepRecord(
+        run=run,
+        bucket=bucket,
+        report_samples=report.grid.size,
+        restarts=restarts,
+        warm_start=warm is not None,
+        sweep_warm_starts=sweep.warm_start,
+        started_from=previous[0] if previous is not None else "poly345",
+        chosen=chosen,
+        search_energy=float(total_energy(report, candidates["search"])),
+        z=np.asarray(candidates[chosen]).reshape(3, -1)[:, : n_free(M, limits.zero_jerk)],
+        strategy=won.resolved_strategy(problem.dim),
+    )
 
 
 # ----------------------------------------------------------------------------- the chain
@@ -301,7 +297,7 @@ def run_chain(
     say: Callable[[str], None] = print,
     limits: LimitsSpec = DEFAULT,
     energy: EnergySpec = PAPER,
-) -> list[dict[str, Any]]:
+) -> list[SweepRecord]:
     """Optimise every order of the sweep not yet in ``store`` (each warm-started from the
     highest finished order below it, when ``sweep.warm_start``), appending each record as
     it finishes; returns the records of all orders of the range, in order."""
@@ -320,16 +316,16 @@ def run_chain(
             lower = [k for k in done if k < M]
             if lower:
                 k = max(lower)
-                previous = (k, unpack(done[k]["z"], F.n_free(k, limits.zero_jerk)))
+                previous = (k, done[k].z)
         record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout, limits=limits, energy=energy)
-        record.update(fingerprint=store.fingerprint, energy_345=energy_345)
+        record = dataclasses.replace(record, fingerprint=store.fingerprint, energy_345=energy_345)
         store.append(record)
         done[M] = record
-        elapsed, left = eta.update(M, record["time"]["wall_s"])
-        e = record["energy"]["sum"]["total"]
+        elapsed, left = eta.update(M, record.run.time.wall_s)
+        e = record.total
         say(
             f"[{i:3d}/{len(todo)}] M = {M:3d}  E = {e:8.3f} J ({100 * (e / energy_345 - 1):+.1f}% vs 3-4-5)  "
-            f"{'feasible' if record['feasible'] else 'INFEASIBLE'}  {record['time']['wall_s']:5.2f} s ({record['chosen']})  "
+            f"{'feasible' if record.run.feasible else 'INFEASIBLE'}  {record.run.time.wall_s:5.2f} s ({record.chosen})  "
             f"elapsed {clock(elapsed)}  ETA {clock(left)}"
         )
     return [done[M] for M in orders]

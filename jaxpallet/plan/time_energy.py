@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from typing import Any
 
 import jax.numpy as jnp
 import numpy as np
@@ -27,6 +26,7 @@ from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary
 from jaxpallet.plan.execute import execute
 from jaxpallet.plan.runs import RunPlan
+from jaxpallet.records import RunRecord
 from jaxpallet.spec import Real, Whole, field
 
 
@@ -47,6 +47,37 @@ class TimeEnergySpec:
     tolerance: float = field(0.01, rule=Real(above=0.0, max=0.5))
 
 
+@dataclasses.dataclass(frozen=True)
+class Trial:
+    """One duration the bisection tried: T (s), whether the constrained search's answer is
+    within the limits there, and its energy (J)."""
+
+    T: float
+    feasible: bool
+    energy_J: float
+
+
+@dataclasses.dataclass(frozen=True)
+class DurationPoint:
+    """One duration of the trade-off: the optimum's record, and the 3-4-5 and 4-5-6-7 laws'."""
+
+    T: float
+    optimum: RunRecord
+    poly345: RunRecord
+    poly4567: RunRecord
+
+
+@dataclasses.dataclass(frozen=True)
+class TimeEnergy:
+    """The trade-off: the shortest duration within the limits, the bound no motion can beat
+    (s), the bisection's trials and one point per duration from T_min to span x T_min."""
+
+    T_min_s: float
+    speed_bound_s: float
+    trials: list[Trial]
+    points: list[DurationPoint]
+
+
 def speed_bound(robot: Robot, task: Task) -> float:
     """The shortest duration the motors' maximum speed allows at all, s."""
     q0, qf = joint_boundary(robot, task)
@@ -61,16 +92,15 @@ def _at(task: Task, T: float) -> Task:
 
 def shortest_duration(
     plan: RunPlan, robot: Robot, task: Task, spec: TimeEnergySpec, progress: Callable[[str], None] = lambda line: None
-) -> tuple[float, np.ndarray, list[dict[str, Any]]]:
-    """T_min (s), the decision vector found there, and the trials [{T, feasible, energy}]."""
-    trials: list[dict[str, Any]] = []
+) -> tuple[float, np.ndarray, list[Trial]]:
+    """T_min (s), the decision vector found there, and the bisection's trials."""
+    trials: list[Trial] = []
 
     def attempt(T: float, start):
-        output, z = execute(plan, robot, _at(task, T), start=start, label=f"T={T:.4g}")
-        rec = output.record
-        trials.append({"T": T, "feasible": bool(rec["feasible"]), "energy_J": float(rec["energy"]["sum"]["total"])})
-        progress(f"[time_energy] T = {T:.4f} s: {'within the limits' if rec['feasible'] else 'breaks ' + rec['limits']['worst']['limit']}")
-        return bool(rec["feasible"]), z
+        record, z = execute(plan, robot, _at(task, T), start=start, label=f"T={T:.4g}")
+        trials.append(Trial(T=T, feasible=record.feasible, energy_J=record.total))
+        progress(f"[time_energy] T = {T:.4f} s: {'within the limits' if record.feasible else 'breaks ' + record.limits.worst.limit}")
+        return record.feasible, z
 
     hi = float(task.duration)
     ok, z_hi = attempt(hi, None)
@@ -94,27 +124,23 @@ def shortest_duration(
 
 def time_energy(
     plan: RunPlan, robot: Robot, task: Task, spec: TimeEnergySpec, progress: Callable[[str], None] = lambda line: None
-) -> dict[str, Any]:
-    """The trade-off (see the module docstring): rows per duration and the bisection."""
+) -> TimeEnergy:
+    """The trade-off (see the module docstring)."""
     T_min, z, trials = shortest_duration(plan, robot, task, spec, progress)
-    rows = []
+    points = []
     for T in np.linspace(T_min, spec.span * T_min, spec.steps):
         moved = _at(task, float(T))
-        output, z = execute(plan, robot, moved, start=z, label=f"T={T:.4g}")
-        rec = output.record
-        row = {"T_s": float(T), "energy_opt_J": float(rec["energy"]["sum"]["total"]), "feasible_opt": bool(rec["feasible"])}
-        for law, key in (("poly345", "345"), ("poly4567", "4567")):
-            base = dataclasses.replace(plan, name=law, law=law, M=None, search=None, seed=None)
-            b = execute(base, robot, moved)[0].record
-            row[f"energy_{key}_J"] = float(b["energy"]["sum"]["total"])
-            row[f"feasible_{key}"] = bool(b["feasible"])
-        row["bus_opt_J"] = float(rec["drive"]["shared_bus"])
-        rows.append(row)
+        record, z = execute(plan, robot, moved, start=z, label=f"T={T:.4g}")
+        laws = [
+            execute(dataclasses.replace(plan, name=law, law=law, M=None, search=None, seed=None), robot, moved)[0]
+            for law in ("poly345", "poly4567")
+        ]
+        points.append(DurationPoint(float(T), record, *laws))
         progress(
-            f"[time_energy] T = {T:.4f} s: optimum {row['energy_opt_J']:.2f} J, 3-4-5 {row['energy_345_J']:.2f} J"
-            f"{'' if row['feasible_345'] else ' (outside the limits)'}, 4-5-6-7 {row['energy_4567_J']:.2f} J"
+            f"[time_energy] T = {T:.4f} s: optimum {record.total:.2f} J, 3-4-5 {laws[0].total:.2f} J"
+            f"{'' if laws[0].feasible else ' (outside the limits)'}, 4-5-6-7 {laws[1].total:.2f} J"
         )
-    return {"T_min_s": T_min, "speed_bound_s": speed_bound(robot, task), "bisection": trials, "rows": rows}
+    return TimeEnergy(T_min_s=T_min, speed_bound_s=speed_bound(robot, task), trials=trials, points=points)
 
 
-__all__ = ["TimeEnergySpec", "shortest_duration", "speed_bound", "time_energy"]
+__all__ = ["DurationPoint", "TimeEnergy", "TimeEnergySpec", "Trial", "shortest_duration", "speed_bound", "time_energy"]

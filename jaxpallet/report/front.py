@@ -11,9 +11,33 @@ from pathlib import Path
 from typing import Any
 
 from jaxpallet.io.files import atomic_write
+from jaxpallet.records import RunRecord
 from jaxpallet.report.plotting import pyplot, save_figure
 
-HEADER = "| point | bound (x 3-4-5 jerk) | total J | vs 3-4-5 % | peak jerk / 3-4-5 (w, s, e) | reducer / allowable | feasible | wall s |"
+
+def front_rows(records: Sequence[RunRecord], e345: float) -> list[dict[str, Any]]:
+    """The front as rows: bound, energy, saving vs 3-4-5 (positive: less energy), peak jerk
+    ratio per joint, peak reducer-torque ratio, feasible."""
+    rows = []
+    for r in records:
+        worst = r.limits.worst
+        rows.append(
+            {
+                "point": r.name,
+                "bound_vs_345": r.limits.spec["jerk_vs_345"],
+                "total_J": r.total,
+                "saving_vs_345_pct": 100.0 * (1.0 - r.total / e345),
+                "jerk_vs_345": list(r.limits.jerk_vs_345),
+                "reducer_ratio": r.limits.reducer_ratio,
+                "feasible": r.feasible,
+                "worst": {"limit": worst.limit, "joint": worst.joint, "ratio": worst.ratio},
+                "wall_s": r.time.wall_s,
+            }
+        )
+    return rows
+
+
+HEADER = "| point | bound (x 3-4-5 jerk) | total J | vs 3-4-5 | peak jerk / 3-4-5 (w, s, e) | reducer / allowable | feasible | wall s |"
 
 
 def row_markdown(row: Mapping[str, Any]) -> str:
@@ -22,7 +46,7 @@ def row_markdown(row: Mapping[str, Any]) -> str:
     jerk = ", ".join("-" if v is None else f"{v:.4g}" for v in row["jerk_vs_345"])
     feasible = "yes" if row["feasible"] else f"no ({row['worst']['limit']} {row['worst']['ratio']:.3f}x)"
     return (
-        f"| {row['point']} | {bound} | {row['total_J']:.2f} | {-row['saving_vs_345_pct']:+.1f} | {jerk} | "
+        f"| {row['point']} | {bound} | {row['total_J']:.2f} | {-row['saving_vs_345_pct']:+.1f}% | {jerk} | "
         f"{row['reducer_ratio']:.3f} | {feasible} | {row['wall_s']:.1f} |"
     )
 

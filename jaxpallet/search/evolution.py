@@ -25,7 +25,6 @@ import dataclasses
 import sys
 import time
 from collections.abc import Callable
-from functools import lru_cache
 from typing import Any
 
 import jax
@@ -35,13 +34,15 @@ import optax
 from evosax.algorithms import CMA_ES, Sep_CMA_ES, SimpleGA
 
 from jaxpallet._pytree import pytree_dataclass
-from jaxpallet.search._compile import compiled, run_timed
+from jaxpallet.records import StopReason, Timing
 from jaxpallet.search.problem import Problem, fitness, population_fitness, safe_fitness
+from jaxpallet.search.programs import compiled, run_program
 from jaxpallet.search.refine import RefineSpec
 from jaxpallet.spec import Choice, Maybe, Nested, Real, Text, Whole, field, invalid
 
 STRATEGIES = ("SimpleGA", "CMA_ES", "Sep_CMA_ES", "auto_cma", "none")
-STOP_REASONS = ("max_generations", "stall", "fitness_limit")
+STOPS = (StopReason.MAX_GENERATIONS, StopReason.STALL, StopReason.FITNESS_LIMIT)
+"""How a compiled search stopped: its ``stop`` code indexes this (0, 1, 2)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -96,11 +97,16 @@ class SearchSpec:
     def evolutionary(self) -> bool:
         return self.strategy != "none"
 
+    def strategy_for(self, dim: int) -> str:
+        """The evolutionary strategy that runs for a decision dimension (``auto_cma``
+        resolved to ``CMA_ES`` or ``Sep_CMA_ES``; ``none``: no evolutionary stage)."""
+        if self.strategy == "auto_cma":
+            return "CMA_ES" if dim <= self.max_full_cma_dim else "Sep_CMA_ES"
+        return self.strategy
+
     def resolved_strategy(self, dim: int) -> str:
-        """The strategy that runs for a decision dimension, with ``+optax`` for refinement."""
-        name = self.strategy
-        if name == "auto_cma":
-            name = "CMA_ES" if dim <= self.max_full_cma_dim else "Sep_CMA_ES"
+        """What runs for a decision dimension, e.g. ``CMA_ES + optax lbfgs``."""
+        name = self.strategy_for(dim)
         if self.refine is None:
             return name
         return f"optax {self.refine.optimizer}" if name == "none" else f"{name} + optax {self.refine.optimizer}"
@@ -115,7 +121,7 @@ class SearchResult:
     generations: generations run; evaluations: energy evaluations used;
     history: (max_generations + 1,) best energy after each generation (NaN after the stop);
     invalid: individuals whose energy was NaN or inf (given inf fitness);
-    stop: index into :data:`STOP_REASONS`.
+    stop: the code of how it stopped (:data:`STOPS`; :attr:`stop_reason` says it).
     """
 
     best: jax.Array
@@ -125,6 +131,10 @@ class SearchResult:
     history: jax.Array
     invalid: jax.Array
     stop: jax.Array
+
+    @property
+    def stop_reason(self) -> StopReason:
+        return STOPS[int(self.stop)]
 
 
 # ----------------------------------------------------------------------------- progress
@@ -158,25 +168,47 @@ PROGRESS = _Progress()
 # ----------------------------------------------------------------------------- strategies
 
 
-def _make_strategy(spec: SearchSpec, dim: int):
-    solution = jnp.zeros(dim)
-    kind = spec.strategy
-    if kind == "auto_cma":
-        kind = "CMA_ES" if dim <= spec.max_full_cma_dim else "Sep_CMA_ES"
-    if kind == "SimpleGA":
-        schedule = optax.linear_schedule(
-            init_value=spec.mutation_std,
-            end_value=spec.mutation_std * (1.0 - spec.mutation_shrink),
-            transition_steps=spec.max_generations,
-        )
-        strategy = SimpleGA(spec.population_size, solution, std_schedule=schedule)
-        strategy.elite_ratio = spec.elite_ratio
-        params = strategy.default_params.replace(crossover_rate=spec.crossover_rate)
-        return strategy, params, True
-    cls = {"CMA_ES": CMA_ES, "Sep_CMA_ES": Sep_CMA_ES}[kind]
-    strategy = cls(spec.population_size, solution)
-    params = strategy.default_params.replace(std_init=jnp.asarray(spec.init_std))
-    return strategy, params, False
+@dataclasses.dataclass(frozen=True)
+class Strategy:
+    """An evosax strategy and its parameters, built once from a :class:`SearchSpec`;
+    ``population_based``: it is initialised from an evaluated population (SimpleGA), not
+    from a mean (CMA-ES)."""
+
+    algorithm: Any
+    params: Any
+    population_based: bool
+
+
+def _simple_ga(spec: SearchSpec, dim: int) -> Strategy:
+    schedule = optax.linear_schedule(
+        init_value=spec.mutation_std,
+        end_value=spec.mutation_std * (1.0 - spec.mutation_shrink),
+        transition_steps=spec.max_generations,
+    )
+    algorithm = SimpleGA(spec.population_size, jnp.zeros(dim), std_schedule=schedule)
+    algorithm.elite_ratio = spec.elite_ratio
+    return Strategy(algorithm, algorithm.default_params.replace(crossover_rate=spec.crossover_rate), True)
+
+
+def _cma(cls: type) -> Callable[[SearchSpec, int], Strategy]:
+    def build(spec: SearchSpec, dim: int) -> Strategy:
+        algorithm = cls(spec.population_size, jnp.zeros(dim))
+        return Strategy(algorithm, algorithm.default_params.replace(std_init=jnp.asarray(spec.init_std)), False)
+
+    return build
+
+
+BUILDERS: dict[str, Callable[[SearchSpec, int], Strategy]] = {
+    "SimpleGA": _simple_ga,
+    "CMA_ES": _cma(CMA_ES),
+    "Sep_CMA_ES": _cma(Sep_CMA_ES),
+}
+"""The evolutionary strategy of each name (:meth:`SearchSpec.strategy_for`)."""
+
+
+def make_strategy(spec: SearchSpec, dim: int) -> Strategy:
+    """The :class:`Strategy` a spec runs at a decision dimension."""
+    return BUILDERS[spec.strategy_for(dim)](spec, dim)
 
 
 @pytree_dataclass
@@ -206,59 +238,50 @@ def _best(carry: Generation, z0: jax.Array, f0: jax.Array) -> tuple[jax.Array, j
     return jnp.where(better, carry.state.best_solution, z0), jnp.where(better, carry.state.best_fitness, f0)
 
 
-@dataclasses.dataclass(frozen=True)
-class _Loop:
-    """The pieces of a compiled search: ``start(problem, key, z0) -> (carry, f0)``,
-    ``advance(problem, carry, z0, f0, until) -> carry`` (generations up to ``until`` or a
-    stop), ``finish(carry, z0, f0) -> SearchResult``, each jitted."""
-
-    start: Callable
-    advance: Callable
-    finish: Callable
-
-
-@lru_cache(maxsize=64)
-def _loop(spec: SearchSpec, dim: int) -> _Loop:
-    strategy, params, population_based = _make_strategy(spec, dim)
+def start_program(spec: SearchSpec, dim: int) -> Callable:
+    """``(problem, key, z0) -> (carry, f0)``: the first population, evaluated, and the
+    start's own fitness (a candidate for a distribution-based strategy; a population-based
+    one evaluates the start as member 0 and archives it itself)."""
+    strategy = make_strategy(spec, dim)
     P, G = spec.population_size, spec.max_generations
 
     def start(problem: Problem, key: jax.Array, z0: jax.Array) -> tuple[Generation, jax.Array]:
         key, k_pop, k_init = jax.random.split(key, 3)
-        # The start's own energy is a candidate for a distribution-based strategy; a
-        # population-based one evaluates the start as member 0 and archives it itself.
-        f0 = jnp.asarray(jnp.inf) if population_based else safe_fitness(fitness(problem, z0))[0]
-        if population_based:
-            noise = spec.init_std * jax.random.normal(k_pop, (P, dim))
-            pop0 = (z0[None, :] + noise).at[0].set(z0)  # the centre itself is a member
+        if strategy.population_based:
+            f0 = jnp.asarray(jnp.inf)
+            pop0 = (z0[None, :] + spec.init_std * jax.random.normal(k_pop, (P, dim))).at[0].set(z0)  # the centre is a member
             fit0, valid0 = population_fitness(problem, pop0)
-            state = strategy.init(k_init, pop0, fit0, params)  # seeds the archive from pop0
+            state = strategy.algorithm.init(k_init, pop0, fit0, strategy.params)  # seeds the archive from pop0
             used0, invalid0 = P, jnp.sum(~valid0)
         else:
-            state = strategy.init(k_init, z0, params)
+            f0 = safe_fitness(fitness(problem, z0))[0]
+            state = strategy.algorithm.init(k_init, z0, strategy.params)
             used0, invalid0 = 1, jnp.asarray(0)
-        carry = Generation(
-            state=state,
-            key=key,
-            generation=jnp.asarray(0),
-            last_improvement=jnp.asarray(0),
-            history=jnp.full((G + 1,), jnp.nan),
-            evaluations=jnp.asarray(used0),
-            invalid=invalid0,
-        )
-        return carry.replace(history=carry.history.at[0].set(_best(carry, z0, f0)[1])), f0
+        history = jnp.full((G + 1,), jnp.nan)
+        carry = Generation(state, key, jnp.asarray(0), jnp.asarray(0), history, jnp.asarray(used0), invalid0)
+        return carry.replace(history=history.at[0].set(_best(carry, z0, f0)[1])), f0
+
+    return start
+
+
+def advance_program(spec: SearchSpec, dim: int) -> Callable:
+    """``(problem, carry, z0, f0, until) -> carry``: generations up to ``until`` or a stop
+    (the generation limit, a stall, the fitness limit), one ``while_loop``."""
+    strategy = make_strategy(spec, dim)
+    algorithm, params = strategy.algorithm, strategy.params
 
     def advance(problem: Problem, carry: Generation, z0: jax.Array, f0: jax.Array, until: jax.Array) -> Generation:
         def cond(c: Generation):
             best = _best(c, z0, f0)[1]
-            going = (c.generation < G) & (best > spec.fitness_limit) & (c.generation - c.last_improvement < spec.stall_generations)
-            return going & (c.generation < until)
+            going = (c.generation < spec.max_generations) & (best > spec.fitness_limit)
+            return going & (c.generation - c.last_improvement < spec.stall_generations) & (c.generation < until)
 
         def body(c: Generation) -> Generation:
             key, k_ask, k_tell = jax.random.split(c.key, 3)
             best_before = _best(c, z0, f0)[1]
-            pop, state = strategy.ask(k_ask, c.state, params)
+            pop, state = algorithm.ask(k_ask, c.state, params)
             fit, valid = population_fitness(problem, pop)
-            state, _ = strategy.tell(k_tell, pop, fit, state, params)
+            state, _ = algorithm.tell(k_tell, pop, fit, state, params)
             gen = c.generation + 1
             improved = jnp.min(fit) < best_before - spec.function_tolerance * jnp.abs(best_before)
             c = c.replace(
@@ -266,68 +289,59 @@ def _loop(spec: SearchSpec, dim: int) -> _Loop:
                 key=key,
                 generation=gen,
                 last_improvement=jnp.where(improved, gen, c.last_improvement),
-                evaluations=c.evaluations + P,
+                evaluations=c.evaluations + spec.population_size,
                 invalid=c.invalid + jnp.sum(~valid),
             )
             return c.replace(history=c.history.at[gen].set(_best(c, z0, f0)[1]))
 
         return jax.lax.while_loop(cond, body, carry)
 
+    return advance
+
+
+def finish_program(spec: SearchSpec, dim: int) -> Callable:
+    """``(carry, z0, f0) -> SearchResult``: the best found and how the search stopped."""
+
     def finish(c: Generation, z0: jax.Array, f0: jax.Array) -> SearchResult:
         best_z, best = _best(c, z0, f0)
         stall = c.generation - c.last_improvement >= spec.stall_generations
-        stop = jnp.where(best <= spec.fitness_limit, 2, jnp.where(stall, 1, 0))
-        return SearchResult(
-            best=best_z,
-            best_fitness=best,
-            generations=c.generation,
-            evaluations=c.evaluations,
-            history=c.history,
-            invalid=c.invalid,
-            stop=stop,
-        )
+        stop = jnp.where(best <= spec.fitness_limit, STOPS.index(StopReason.FITNESS_LIMIT), jnp.where(stall, 1, 0))
+        return SearchResult(best_z, best, c.generation, c.evaluations, c.history, c.invalid, stop)
 
-    return _Loop(start=jax.jit(start), advance=jax.jit(advance), finish=jax.jit(finish))
+    return finish
 
 
-@lru_cache(maxsize=64)
-def compiled_search(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array, jax.Array], SearchResult]:
-    """The jitted whole-run function ``(problem, key, z0) -> SearchResult`` for a spec:
-    one ``while_loop`` over the generations. Cached per (spec, dim); jit caches per
-    problem shapes on top."""
-    loop = _loop(spec, dim)
+def search_program(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array, jax.Array], SearchResult]:
+    """The whole search ``(problem, key, z0) -> SearchResult``: start, every generation
+    (one ``while_loop``), finish."""
+    start, advance, finish = start_program(spec, dim), advance_program(spec, dim), finish_program(spec, dim)
 
     def run(problem: Problem, key: jax.Array, z0: jax.Array) -> SearchResult:
-        carry, f0 = loop.start(problem, key, z0)
-        return loop.finish(loop.advance(problem, carry, z0, f0, jnp.asarray(spec.max_generations)), z0, f0)
+        carry, f0 = start(problem, key, z0)
+        return finish(advance(problem, carry, z0, f0, jnp.asarray(spec.max_generations)), z0, f0)
 
-    return jax.jit(run)
+    return run
 
 
-def run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "") -> tuple[SearchResult, dict[str, float]]:
-    """Run a search from ``z0``; returns the result (host arrays) and timings.
+def run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "") -> tuple[SearchResult, Timing]:
+    """Run a search from ``z0``; returns the result (host arrays) and its timing.
 
-    The compiled executable is kept per (spec, shapes of the problem): ``compile_s`` is 0
-    when it already existed, ``run_s`` is the compiled run alone. With
+    The compiled programs are kept per (spec, shapes of the problem): ``compile_s`` is 0
+    when they already existed, ``run_s`` is the compiled run alone. With
     ``spec.progress_every``, the loop runs in compiled segments of that many generations
     and the progress is printed between them (no callback from inside the program, so
     the program can be kept in the persistent compilation cache).
     """
-    key = jax.random.key(seed)
+    key, settings = jax.random.key(seed), (spec, problem.dim)
     if not spec.progress_every:
-        executable, compile_s = compiled(
-            (spec, problem.dim), compiled_search(spec, problem.dim), problem, key, z0, allow_rank_promotion=True
-        )
-        result, run_s = run_timed(executable, problem, key, z0)
-        return result, {"compile_s": compile_s, "run_s": run_s}
-    loop = _loop(spec, problem.dim)
-    start, c0 = compiled(("start", spec, problem.dim), loop.start, problem, key, z0, allow_rank_promotion=True)
+        return run_program(search_program, settings, problem, key, z0, rank_promotion=True)
+    start, c0 = compiled(start_program, settings, problem, key, z0, rank_promotion=True)
     PROGRESS.start(label or spec.name, spec.max_generations)
     t0 = time.perf_counter()
     carry, f0 = start(problem, key, z0)
     paused = time.perf_counter()
-    advance, c1 = compiled(("advance", spec, problem.dim), loop.advance, problem, carry, z0, f0, jnp.asarray(0), allow_rank_promotion=True)
-    finish, c2 = compiled(("finish", spec, problem.dim), loop.finish, carry, z0, f0, allow_rank_promotion=True)
+    advance, c1 = compiled(advance_program, settings, problem, carry, z0, f0, jnp.asarray(0), rank_promotion=True)
+    finish, c2 = compiled(finish_program, settings, carry, z0, f0, rank_promotion=True)
     t0 += time.perf_counter() - paused  # compiling is not running
     generation = 0
     while generation < spec.max_generations:
@@ -338,4 +352,4 @@ def run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, lab
         generation = reached
         PROGRESS(generation, float(carry.history[generation]))
     result = jax.tree_util.tree_map(np.asarray, jax.block_until_ready(finish(carry, z0, f0)))
-    return result, {"compile_s": c0 + c1 + c2, "run_s": time.perf_counter() - t0}
+    return result, Timing(compile_s=c0 + c1 + c2, run_s=time.perf_counter() - t0)

@@ -37,19 +37,23 @@ from jax.sharding import NamedSharding, PartitionSpec
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
-from jaxpallet.model import limits as L
 from jaxpallet.model.drive import PAPER, DriveEnergy, EnergySpec, drive_energy, objective_power
 from jaxpallet.model.dynamics import torque_terms
 from jaxpallet.model.energy import Energy, Power, energy_from_power, power_terms
 from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.joints import stack_joints
+from jaxpallet.model.limits import NONE as NO_LIMITS
+from jaxpallet.model.limits import Bounds, LimitsSpec, sample_ratios
+from jaxpallet.model.limits import bounds as limit_bounds
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary
-from jaxpallet.motion import fourier as F
-from jaxpallet.motion import synthesis as S
+from jaxpallet.motion.fourier import FourierFamily, embed, make_family, samples_for_order
+from jaxpallet.motion.fourier import coefficients as family_coefficients
 from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.polynomial import polynomial
 from jaxpallet.motion.sampled import Motion
+from jaxpallet.motion.synthesis import SynthesisBasis, resolve_synthesis, synthesis_basis, synthesize, synthesize_series, with_wrist
+from jaxpallet.motion.synthesis import boundary_error as family_boundary_error
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.spec import field
 
@@ -70,13 +74,13 @@ class Problem:
     """One rest-to-rest task for the Fourier law of one order M (inside a bucket)."""
 
     robot: Robot
-    family: F.FourierFamily
-    basis: S.SynthesisBasis
+    family: FourierFamily
+    basis: SynthesisBasis
     grid: TimeGrid
     q0: jax.Array  # (4,) joint angles at S0
     qf: jax.Array  # (4,) joint angles at Sf
     payload: jax.Array
-    bounds: L.Bounds  # what the search must respect: the enforced bounds x (1 - margin); inf elsewhere
+    bounds: Bounds  # what the search must respect: the enforced bounds x (1 - margin); inf elsewhere
     slack: jax.Array  # a violation up to this counts as within the limits on the grid
     efficiency: jax.Array  # η of a regenerative supply (the regenerative accounting)
     synthesis: str = field(static=True, default="matmul")
@@ -110,7 +114,7 @@ def make_problem(
     synthesis: str = "auto",
     scale_power: float = 2.0,
     layout: PopulationLayout = DEFAULT_LAYOUT,
-    limits: L.LimitsSpec = L.NONE,
+    limits: LimitsSpec = NO_LIMITS,
     energy: EnergySpec = PAPER,
 ) -> Problem:
     """Build the :class:`Problem` for order M of a task.
@@ -126,15 +130,15 @@ def make_problem(
         the paper's) and the regenerative supply's efficiency.
     """
     q0, qf = joint_boundary(robot, task)
-    family = F.make_family(M, float(task.duration), bucket=bucket, scale_power=scale_power, zero_jerk=limits.zero_jerk)
-    method = S.resolve_synthesis(synthesis, family.bucket)
-    n = int(samples) if samples else F.samples_for_order(family.bucket)
+    family = make_family(M, float(task.duration), bucket=bucket, scale_power=scale_power, zero_jerk=limits.zero_jerk)
+    method = resolve_synthesis(synthesis, family.bucket)
+    n = int(samples) if samples else samples_for_order(family.bucket)
     grid = TimeGrid.midpoint(task.duration, n)
-    enforced = L.bounds(robot, limits, q0, qf, float(task.duration), enforced=True)
+    enforced = limit_bounds(robot, limits, q0, qf, float(task.duration), enforced=True)
     return Problem(
         robot=robot,
         family=family,
-        basis=S.synthesis_basis(family, grid, method),
+        basis=synthesis_basis(family, grid, method),
         grid=grid,
         q0=q0,
         qf=qf,
@@ -145,7 +149,7 @@ def make_problem(
         synthesis=method,
         layout=layout,
         constrained=bool(enforced.active()),
-        wrist="poly4567" if limits.zero_jerk else "poly345",
+        wrist=limits.wrist_law,
         objective=energy.minimised,
     )
 
@@ -156,15 +160,15 @@ def _joint_z(problem: Problem, z: jax.Array) -> jax.Array:
 
 def coefficients(problem: Problem, z: jax.Array) -> jax.Array:
     """Physical Fourier coefficients (3, 2 M_b + 1) of joints 1-3 for a decision vector."""
-    return F.coefficients(problem.family, _joint_z(problem, z), problem.q0[:3], problem.qf[:3])
+    return family_coefficients(problem.family, _joint_z(problem, z), problem.q0[:3], problem.qf[:3])
 
 
 @jax.jit
 def motion(problem: Problem, z: jax.Array) -> Motion:
     """q, q̇, q̈, jerk of all four joints on the problem's grid, each (N, 4)."""
     c = coefficients(problem, z)
-    joints = S.synthesize(problem.family, problem.basis, c, problem.grid.size, problem.synthesis)
-    return S.with_wrist(joints, problem.q0, problem.qf, problem.family.duration, problem.grid.t, problem.wrist)
+    joints = synthesize(problem.family, problem.basis, c, problem.grid.size, problem.synthesis)
+    return with_wrist(joints, problem.q0, problem.qf, problem.family.duration, problem.grid.t, problem.wrist)
 
 
 def _widths(smoothing: Smoothing | None) -> tuple[jax.Array | None, jax.Array | None]:
@@ -182,7 +186,7 @@ def _samples(problem: Problem, z: jax.Array, smoothing: Smoothing | None, deriva
     integrals that follow into a few loops.
     """
     c = coefficients(problem, z)
-    q, qd, qdd, *rest = S.synthesize_series(problem.family, problem.basis, c, problem.grid.size, problem.synthesis, derivatives)
+    q, qd, qdd, *rest = synthesize_series(problem.family, problem.basis, c, problem.grid.size, problem.synthesis, derivatives)
     sw, aw = _widths(smoothing)
     moving = moving_joints(jnp.stack(qd), axis=-1)
 
@@ -250,7 +254,7 @@ def _limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None):
     tau, p, qd, jerk = _samples(problem, z, smoothing, derivatives=4)
     robot, bounds, grid = problem.robot, problem.bounds, problem.grid
     value = _integral(problem, p, smoothing, problem.objective)
-    ratios = L.sample_ratios(robot, bounds, qd, tau["total"], jerk)
+    ratios = sample_ratios(robot, bounds, qd, tau["total"], jerk)
     n = robot.drive.gear_ratio
     mean_square = (grid.integrate(jnp.square(t * (1.0 / n[j]))) / problem.family.duration for j, t in enumerate(tau["total"]))
     rms = tuple(jnp.sqrt(m) / bounds.rms_torque[j] for j, m in enumerate(mean_square))
@@ -343,8 +347,8 @@ def fit_path(problem: Problem, target: Motion, weights: tuple[float, float, floa
     w = jnp.asarray(weights)[:, None]
 
     def channels(zj, j):  # (3, N): q, q̇, q̈ of joint j
-        c = F.coefficients(fam, zj[None], problem.q0[j : j + 1], problem.qf[j : j + 1])
-        q, qd, qdd, _ = S.synthesize(fam, problem.basis, c, problem.grid.size, problem.synthesis)
+        c = family_coefficients(fam, zj[None], problem.q0[j : j + 1], problem.qf[j : j + 1])
+        q, qd, qdd, _ = synthesize(fam, problem.basis, c, problem.grid.size, problem.synthesis)
         return w * jnp.stack([q[:, 0], qd[:, 0], qdd[:, 0]])
 
     out = []
@@ -367,13 +371,13 @@ def polynomial_start(robot: Robot, task: Task, problem: Problem, law: str = "pol
     M = min(problem.order, fit_order)
     small = problem
     if M != problem.order:
-        small = make_problem(robot, task, M, limits=L.LimitsSpec(boundary_jerk="zero" if problem.family.zero_jerk else "free"))
+        small = make_problem(robot, task, M, limits=LimitsSpec(boundary_jerk="zero" if problem.family.zero_jerk else "free"))
     z = fit_path(small, polynomial(law, small.q0, small.qf, small.family.duration, small.grid.t))
     if small is problem:
         return z
-    return F.embed(small.family, problem.family, _joint_z(small, z), problem.q0[:3], problem.qf[:3]).reshape(-1)
+    return embed(small.family, problem.family, _joint_z(small, z), problem.q0[:3], problem.qf[:3]).reshape(-1)
 
 
 def boundary_error(problem: Problem, z: jax.Array) -> float:
     """The largest violation of the six rest-to-rest constraints of a decision vector."""
-    return float(S.boundary_error(problem.family, jnp.asarray(z).reshape(3, -1), problem.q0[:3], problem.qf[:3]))
+    return float(family_boundary_error(problem.family, jnp.asarray(z).reshape(3, -1), problem.q0[:3], problem.qf[:3]))

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
-from functools import lru_cache
 from typing import Any
 
 import jax
@@ -35,8 +34,9 @@ import jax.numpy as jnp
 import optax
 
 from jaxpallet._pytree import pytree_dataclass
-from jaxpallet.search._compile import compiled, run_timed
+from jaxpallet.records import Timing
 from jaxpallet.search.problem import Problem, Smoothing, constraint_values, objective, safe_fitness, violation
+from jaxpallet.search.programs import run_program
 from jaxpallet.spec import Choice, Real, Reals, Whole, field, invalid
 
 
@@ -100,10 +100,27 @@ class RefineResult:
     evaluations: jax.Array
 
 
-def _optimizer(spec: RefineSpec) -> optax.GradientTransformationExtraArgs:
-    if spec.optimizer == "lbfgs":
-        return optax.lbfgs(memory_size=spec.memory)
-    return optax.adam(spec.learning_rate)
+@dataclasses.dataclass(frozen=True)
+class Minimiser:
+    """An optimizer as the refinement uses it, built once from a :class:`RefineSpec`:
+    an optax transformation (taking the extra arguments ``value``, ``grad``, ``value_fn``
+    that a line search needs) and how to get an iterate's value and gradient (L-BFGS's
+    line search has already computed them: they come from its state)."""
+
+    transform: optax.GradientTransformationExtraArgs
+    value_and_grad: Callable[[Callable[[jax.Array], jax.Array]], Callable[..., tuple[jax.Array, jax.Array]]]
+
+
+def _plain_value_and_grad(f: Callable[[jax.Array], jax.Array]) -> Callable[..., tuple[jax.Array, jax.Array]]:
+    grad_f = jax.value_and_grad(f)
+    return lambda z, state: grad_f(z)
+
+
+MINIMISERS: dict[str, Callable[[RefineSpec], Minimiser]] = {
+    "lbfgs": lambda spec: Minimiser(optax.lbfgs(memory_size=spec.memory), optax.value_and_grad_from_state),
+    "adam": lambda spec: Minimiser(optax.with_extra_args_support(optax.adam(spec.learning_rate)), _plain_value_and_grad),
+}
+"""``RefineSpec.optimizer`` → how to build its :class:`Minimiser`."""
 
 
 @pytree_dataclass
@@ -145,20 +162,16 @@ def _phr(g: jax.Array, lam: jax.Array, rho: jax.Array) -> jax.Array:
     return jnp.sum(jnp.maximum(lam + rho * g, 0.0) ** 2 - lam**2) / (2.0 * rho)
 
 
-def _minimise_stage(spec: RefineSpec, f: Callable[[jax.Array], jax.Array], z: jax.Array, iterations: int) -> tuple[jax.Array, jax.Array]:
+def _minimise_stage(
+    spec: RefineSpec, minimiser: Minimiser, f: Callable[[jax.Array], jax.Array], z: jax.Array, iterations: int
+) -> tuple[jax.Array, jax.Array]:
     """Up to ``iterations`` optimizer steps on f from z; returns (z, evaluations)."""
-    opt = _optimizer(spec)
-    value_and_grad = optax.value_and_grad_from_state(f) if spec.optimizer == "lbfgs" else jax.value_and_grad(f)
+    value_and_grad = minimiser.value_and_grad(f)
 
     def step(s: Step) -> Step:
-        if spec.optimizer == "lbfgs":
-            value, grad = value_and_grad(s.z, state=s.opt_state)
-            updates, opt_state = opt.update(grad, s.opt_state, s.z, value=value, grad=grad, value_fn=f)
-            trials = optax.tree_utils.tree_get(opt_state, "num_linesearch_steps")
-        else:
-            value, grad = value_and_grad(s.z)
-            updates, opt_state = opt.update(grad, s.opt_state, s.z)
-            trials = 1
+        value, grad = value_and_grad(s.z, state=s.opt_state)
+        updates, opt_state = minimiser.transform.update(grad, s.opt_state, s.z, value=value, grad=grad, value_fn=f)
+        trials = optax.tree_utils.tree_get(opt_state, "num_linesearch_steps", 0)  # none without a line search
         z_new = optax.apply_updates(s.z, updates)
         ok = jnp.all(jnp.isfinite(z_new))
         return Step(
@@ -172,78 +185,81 @@ def _minimise_stage(spec: RefineSpec, f: Callable[[jax.Array], jax.Array], z: ja
     def cond(s: Step):
         return (s.iteration < iterations) & (s.grad_norm > spec.tolerance)
 
-    start = Step(z=z, opt_state=opt.init(z), iteration=jnp.asarray(0), grad_norm=jnp.asarray(jnp.inf), evaluations=jnp.asarray(0))
+    start = Step(
+        z=z, opt_state=minimiser.transform.init(z), iteration=jnp.asarray(0), grad_norm=jnp.asarray(jnp.inf), evaluations=jnp.asarray(0)
+    )
     end = jax.lax.while_loop(cond, step, start)
     return end.z, end.evaluations
 
 
-@lru_cache(maxsize=32)
-def compiled_refine(spec: RefineSpec) -> Callable[[Problem, jax.Array], RefineResult]:
-    """The jitted refinement ``(problem, z0) -> RefineResult`` for a schedule.
+def _stage_body(spec: RefineSpec, problem: Problem, scale: jax.Array) -> Callable[[Stage, jax.Array], tuple[Stage, tuple]]:
+    """One continuation stage at smoothing widths ``w`` = (sgn, |·|): a plain minimisation
+    of the smoothed objective, or under limits ``al_rounds`` augmented-Lagrangian rounds;
+    then the exact energy and violation of the iterate decide whether it is the best."""
+    minimiser = MINIMISERS[spec.optimizer](spec)
+    constrained = problem.constrained
+    steps = max(1, spec.iterations // spec.al_rounds) if constrained else spec.iterations
+
+    def minimise(z, smoothing, lam, rho):
+        energy = lambda x: objective(problem, x, smoothing)
+        if not constrained:
+            return _minimise_stage(spec, minimiser, energy, z, steps)
+
+        def lagrangian(x):
+            g, g_rms = constraint_values(problem, x, smoothing)
+            return energy(x) / scale + _phr(g, lam[0], rho) + _phr(g_rms, lam[1], rho)
+
+        return _minimise_stage(spec, minimiser, lagrangian, z, steps)
+
+    def al_round(carry, _):
+        z, lam, rho, smoothing, evaluations, worst = carry
+        z, evals = minimise(z, smoothing, lam, rho)
+        g, g_rms = constraint_values(problem, z, smoothing)
+        lam = (jnp.maximum(lam[0] + rho * g, 0.0), jnp.maximum(lam[1] + rho * g_rms, 0.0))
+        v = jnp.maximum(jnp.max(g), jnp.max(g_rms))
+        rho = jnp.where(v > 0.25 * worst, jnp.minimum(rho * spec.penalty_growth, 1e8), rho)
+        return (z, lam, rho, smoothing, evaluations + evals + 1, jnp.maximum(v, 0.0)), None
+
+    def stage(c: Stage, w):
+        smoothing = Smoothing(sign_width=w[0], abs_width=w[1])
+        if constrained:
+            start = (c.z, c.multipliers, c.penalty, smoothing, jnp.asarray(0), jnp.asarray(jnp.inf))
+            (z, lam, rho, _, evals, _), _ = jax.lax.scan(al_round, start, None, length=spec.al_rounds)
+        else:
+            z, evals = minimise(c.z, smoothing, c.multipliers, c.penalty)
+            lam, rho = c.multipliers, c.penalty
+        e, v = _exact(problem, z)
+        better = _better(e, v, c.best_energy, c.best_violation, problem.slack)
+        pick = lambda new, old: jnp.where(better, new, old)
+        best = Stage(z, pick(z, c.best_z), pick(e, c.best_energy), pick(v, c.best_violation), lam, rho, c.evaluations + evals + 1)
+        return best, (e, v)
+
+    return stage
+
+
+def _exact(problem: Problem, z: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """The exact (unsmoothed) objective of z (inf when not finite) and its worst violation
+    of an enforced bound (0 without limits)."""
+    e = safe_fitness(objective(problem, z))[0]
+    return e, violation(problem, z) if problem.constrained else jnp.zeros(())
+
+
+def refine_program(spec: RefineSpec) -> Callable[[Problem, jax.Array], RefineResult]:
+    """The refinement ``(problem, z0) -> RefineResult`` for a schedule, to compile
+    (:func:`jaxpallet.search.programs.compiled`).
 
     The stages are one ``lax.scan`` over the widths, so one stage body is compiled
     whatever the number of stages.
     """
-    widths = (jnp.asarray(spec.sign_widths), jnp.asarray(spec.abs_widths))
+    widths = jnp.stack([jnp.asarray(spec.sign_widths), jnp.asarray(spec.abs_widths)], axis=-1)
 
     def refine(problem: Problem, z0: jax.Array) -> RefineResult:
-        exact = lambda z: safe_fitness(objective(problem, z))[0]
-        constrained = problem.constrained
-        exact_violation = (lambda z: violation(problem, z)) if constrained else (lambda z: jnp.zeros(()))
-        e0, v0 = exact(z0), exact_violation(z0)
+        e0, v0 = _exact(problem, z0)
         scale = jnp.maximum(e0, 1.0)  # the AL's energy unit (finite and positive)
-
-        def minimise(z, smoothing, lam, rho):
-            energy = lambda x: objective(problem, x, smoothing)
-            if not constrained:
-                return _minimise_stage(spec, energy, z, spec.iterations)
-
-            def lagrangian(x):
-                g, g_rms = constraint_values(problem, x, smoothing)
-                return energy(x) / scale + _phr(g, lam[0], rho) + _phr(g_rms, lam[1], rho)
-
-            return _minimise_stage(spec, lagrangian, z, max(1, spec.iterations // spec.al_rounds))
-
-        def al_round(carry, _):
-            z, lam, rho, smoothing, evaluations, worst = carry
-            z, evals = minimise(z, smoothing, lam, rho)
-            g, g_rms = constraint_values(problem, z, smoothing)
-            lam = (jnp.maximum(lam[0] + rho * g, 0.0), jnp.maximum(lam[1] + rho * g_rms, 0.0))
-            v = jnp.maximum(jnp.max(g), jnp.max(g_rms))
-            rho = jnp.where(v > 0.25 * worst, jnp.minimum(rho * spec.penalty_growth, 1e8), rho)
-            return (z, lam, rho, smoothing, evaluations + evals + 1, jnp.maximum(v, 0.0)), None
-
-        def stage(c: Stage, w):
-            smoothing = Smoothing(sign_width=w[0], abs_width=w[1])
-            if constrained:
-                start = (c.z, c.multipliers, c.penalty, smoothing, jnp.asarray(0), jnp.asarray(jnp.inf))
-                (z, lam, rho, _, evals, _), _ = jax.lax.scan(al_round, start, None, length=spec.al_rounds)
-            else:
-                z, evals = minimise(c.z, smoothing, c.multipliers, c.penalty)
-                lam, rho = c.multipliers, c.penalty
-            e, v = exact(z), exact_violation(z)
-            better = _better(e, v, c.best_energy, c.best_violation, problem.slack)
-            return Stage(
-                z=z,
-                best_z=jnp.where(better, z, c.best_z),
-                best_energy=jnp.where(better, e, c.best_energy),
-                best_violation=jnp.where(better, v, c.best_violation),
-                multipliers=lam,
-                penalty=rho,
-                evaluations=c.evaluations + evals + 1,
-            ), (e, v)
-
-        lam0 = jax.tree_util.tree_map(jnp.zeros_like, constraint_values(problem, z0)) if constrained else (jnp.zeros(()), jnp.zeros(()))
-        start = Stage(
-            z=z0,
-            best_z=z0,
-            best_energy=e0,
-            best_violation=v0,
-            multipliers=lam0,
-            penalty=jnp.asarray(spec.penalty),
-            evaluations=jnp.asarray(1),
-        )
-        end, (energies, violations) = jax.lax.scan(stage, start, widths)
+        zeros = jnp.zeros(())
+        lam0 = jax.tree_util.tree_map(jnp.zeros_like, constraint_values(problem, z0)) if problem.constrained else (zeros, zeros)
+        start = Stage(z0, z0, e0, v0, lam0, jnp.asarray(spec.penalty), jnp.asarray(1))
+        end, (energies, violations) = jax.lax.scan(_stage_body(spec, problem, scale), start, widths)
         return RefineResult(
             best=end.best_z,
             best_energy=end.best_energy,
@@ -253,15 +269,12 @@ def compiled_refine(spec: RefineSpec) -> Callable[[Problem, jax.Array], RefineRe
             evaluations=end.evaluations,
         )
 
-    return jax.jit(refine)
+    return refine
 
 
-def run_refine(spec: RefineSpec, problem: Problem, z0: jax.Array) -> tuple[RefineResult, dict[str, float]]:
-    """Refine ``z0``; returns the result (host arrays) and timings (compile_s, run_s)."""
-    z0 = jnp.asarray(z0)
-    executable, compile_s = compiled(spec, compiled_refine(spec), problem, z0)
-    result, run_s = run_timed(executable, problem, z0)
-    return result, {"compile_s": compile_s, "run_s": run_s}
+def run_refine(spec: RefineSpec, problem: Problem, z0: jax.Array) -> tuple[RefineResult, Timing]:
+    """Refine ``z0``; returns the result (host arrays) and its timing."""
+    return run_program(refine_program, (spec,), problem, jnp.asarray(z0))
 
 
-__all__ = ["RefineResult", "RefineSpec", "compiled_refine", "run_refine"]
+__all__ = ["MINIMISERS", "Minimiser", "RefineResult", "RefineSpec", "refine_program", "run_refine"]

@@ -1,8 +1,17 @@
-"""Ahead-of-time compilation, cached per program and argument shapes.
+"""The searches' compiled programs: one cache, keyed by what the program is.
 
-``jax.jit`` caches too, but hides whether a call compiled. The searches report compile
-time apart from run time (and the sweep the share of each), so they lower and compile
-explicitly and keep the executables here, with :func:`compiler_options`.
+A program is built by a *builder*, a plain function of static settings (a search spec, a
+dimension, a batch width) that returns the function to compile. :func:`compiled` lowers
+and compiles it ahead of time for the arguments' shapes, with :func:`compiler_options`,
+and keeps the executable under (the builder's qualified name, its settings, the
+arguments' tree structure, shapes and dtypes): two programs share an entry only when they
+are the same program for the same shapes, so a key can never return another program's
+executable. Nothing else caches programs in memory (builders are not memoised, ``jax.jit``
+is used only to lower). JAX's persistent cache (:mod:`jaxpallet._cache`) then keeps the
+compiled code on disk between processes, keyed by the program's HLO.
+
+The searches report compile time apart from run time (and the sweep the share of each),
+which compiling explicitly makes exact: ``compile_s`` is 0 on a cache hit.
 """
 
 from __future__ import annotations
@@ -18,8 +27,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet._cache import OFF
+from jaxpallet.records import Timing
 
-_EXECUTABLES: dict[tuple, Any] = {}
+_PROGRAMS: dict[tuple, Any] = {}
 
 XLA_OPTIONS = {"xla_cpu_experimental_ynn_fusion_type": "LIBRARY_FUSION_TYPE_DOT"}
 """XLA options the searches compile with (where this jaxlib knows them): YNNPACK for
@@ -58,21 +68,21 @@ def signature(tree: Any) -> tuple:
     return treedef, tuple((np.shape(x), str(jnp.asarray(x).dtype)) for x in leaves)
 
 
-def compiled(key: Hashable, fn: Callable, *args: Any, allow_rank_promotion: bool = False) -> tuple[Any, float]:
-    """The executable of jitted ``fn`` for ``args``, and the seconds spent compiling it
-    now (0 when it was cached under ``key`` and these shapes)."""
-    cache_key = (key, signature(args))
-    executable = _EXECUTABLES.get(cache_key)
+def compiled(build: Callable[..., Callable], settings: tuple[Hashable, ...], *args: Any, rank_promotion: bool = False) -> tuple[Any, float]:
+    """The executable of ``build(*settings)`` for ``args``, and the seconds spent
+    compiling it now (0 when the cache held it).
+
+    ``rank_promotion``: allow implicit rank promotion while tracing (evosax's own code
+    relies on it; the package's tests make it an error)."""
+    key = (build.__module__, build.__qualname__, settings, signature(args))
+    executable = _PROGRAMS.get(key)
     if executable is not None:
         return executable, 0.0
     t0 = time.perf_counter()
-    options = compiler_options() or None
-    if allow_rank_promotion:  # evosax's own code relies on implicit rank promotion
-        with jax.numpy_rank_promotion("allow"):
-            executable = fn.lower(*args).compile(compiler_options=options)
-    else:
-        executable = fn.lower(*args).compile(compiler_options=options)
-    _EXECUTABLES[cache_key] = executable
+    lowered = jax.jit(build(*settings))
+    with jax.numpy_rank_promotion("allow" if rank_promotion else jax.config.jax_numpy_rank_promotion):
+        executable = lowered.lower(*args).compile(compiler_options=compiler_options() or None)
+    _PROGRAMS[key] = executable
     return executable, time.perf_counter() - t0
 
 
@@ -81,3 +91,12 @@ def run_timed(executable: Any, *args: Any) -> tuple[Any, float]:
     t0 = time.perf_counter()
     out = jax.tree_util.tree_map(np.asarray, jax.block_until_ready(executable(*args)))
     return out, time.perf_counter() - t0
+
+
+def run_program(
+    build: Callable[..., Callable], settings: tuple[Hashable, ...], *args: Any, rank_promotion: bool = False
+) -> tuple[Any, Timing]:
+    """Compile (or fetch) and run a program: its result (host arrays) and its :class:`Timing`."""
+    executable, compile_s = compiled(build, settings, *args, rank_promotion=rank_promotion)
+    out, run_s = run_timed(executable, *args)
+    return out, Timing(compile_s=compile_s, run_s=run_s)
