@@ -1,8 +1,8 @@
 # Root config of the jaxpallet app (`python -m jaxpallet`, `jaxpallet`).
 #
-# Groups: robot/, task/, trajectory/ (poly345, fourier), search/ (ga_paper, cma, ...),
-# sweep/ (default, best, cold), limits/ (default, none), pallet/ (default), experiment/ (files that list only
-# what they change).
+# Groups: robot/, task/, trajectory/ (poly345, fourier), search/ (best, gradient, ga_paper, cma, ...),
+# sweep/ (default, best, cold, fast), limits/ (default, none), pallet/ (default), atlas/ (default: the online
+# planner's region), experiment/ (files that list only what they change).
 # Override on the command line:
 #   python -m jaxpallet trajectory.M=20 search=ga_paper task=paper
 #   python -m jaxpallet experiment=paper
@@ -10,14 +10,15 @@ defaults:
   - robot: md1200yj
   - task: paper
   - trajectory: fourier
-  - search: ga_paper
+  - search: best
   - sweep: default
   - limits: default
   - pallet: default
+  - atlas: default
   - _self_
   - experiment: null
 
-job: optimize        # optimize | export | jerk_front | pallet | time_energy | calibrate | sweep | sweep_point | sweep_report | identify | validate
+job: optimize        # optimize | export | jerk_front | pallet | atlas | time_energy | calibrate | sweep | sweep_point | sweep_report | identify | validate
 seed: 0              # PRNG seed of every search (a run with the same seed is identical)
 # runs: a list of trajectories to compare in one output folder (see experiment/paper.yaml).
 # null: the 3-4-5 baseline and the trajectory/search configured above.

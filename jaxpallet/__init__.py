@@ -40,7 +40,9 @@ from jaxpallet.motion.polynomial import poly345, poly345_coefficients, poly4567,
 from jaxpallet.motion.sampled import Motion  # noqa: E402
 from jaxpallet.plan.api import FourierCoefficients, MotionSeries, Result, limits_spec, load_result, load_search, optimize, search_spec  # noqa: E402
 from jaxpallet.plan.assess import feasibility  # noqa: E402
+from jaxpallet.plan.atlas import Atlas, AtlasSpec, load_atlas  # noqa: E402
 from jaxpallet.plan.best_known import read_table as best_known  # noqa: E402
+from jaxpallet.plan.online import Planner, PlanTiming, build_atlas  # noqa: E402
 from jaxpallet.plan.pallet import PalletPlan, plan_pallet  # noqa: E402
 from jaxpallet.plan.sweep import SweepSpec  # noqa: E402
 from jaxpallet.plan.time_energy import TimeEnergySpec, time_energy  # noqa: E402
@@ -80,6 +82,8 @@ __all__ = [
     "ACCOUNTINGS",
     "ENERGY_FIELDS",
     "JOINT_NAMES",
+    "Atlas",
+    "AtlasSpec",
     "ConfigError",
     "CycleSpec",
     "DataFileError",
@@ -98,6 +102,8 @@ __all__ = [
     "MotionSeries",
     "PalletPlan",
     "PalletSpec",
+    "PlanTiming",
+    "Planner",
     "PopulationLayout",
     "Power",
     "Problem",
@@ -121,6 +127,7 @@ __all__ = [
     "WorstLimit",
     "__version__",
     "best_known",
+    "build_atlas",
     "compilation_cache_dir",
     "energy",
     "feasibility",
@@ -130,6 +137,7 @@ __all__ = [
     "inverse_kinematics",
     "joint_boundary",
     "limits_spec",
+    "load_atlas",
     "load_result",
     "load_robot",
     "load_search",

@@ -44,7 +44,7 @@ def exit_on_error(fn: Callable[[], Any]) -> int:
 
 
 def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
-    from jaxpallet.jobs import calibrate, export, identify, jerk_front, optimize, pallet, sweep, time_energy, validate
+    from jaxpallet.jobs import atlas, calibrate, export, identify, jerk_front, optimize, pallet, sweep, time_energy, validate
 
     return {
         "optimize": optimize.run,
@@ -58,6 +58,7 @@ def _jobs() -> dict[str, Callable[[DictConfig], Any]]:
         "export": export.run,
         "pallet": pallet.run,
         "time_energy": time_energy.run,
+        "atlas": atlas.run,
     }
 
 

@@ -223,7 +223,8 @@ class SearchInfo:
     stopped, the best energy per generation (None while nothing within the limits was
     found), the exact energy at the start and after each refinement stage (and the worst
     violation, under limits), the bounds tightened after the dense check, what was
-    reported when the answer broke a limit, the start's energy and where it started."""
+    reported when the answer broke a limit, the start's energy and where it started, and
+    (a portfolio search) the member whose answer was kept."""
 
     strategy: str = ""
     evaluations: int = 0
@@ -237,6 +238,7 @@ class SearchInfo:
     fallback: Fallback = Fallback.NONE
     start_energy: float | None = None
     started_from: str = ""
+    portfolio_choice: str = ""
 
     def then(self, later: SearchInfo) -> SearchInfo:
         """This stage followed by ``later``: evaluations added, the first stage's stop
@@ -253,6 +255,7 @@ class SearchInfo:
                 later.refine_stage_violation if later.refine_stage_violation is not None else self.refine_stage_violation
             ),
             stop=self.stop if self.stop is not StopReason.EVALUATED else later.stop,
+            portfolio_choice=later.portfolio_choice or self.portfolio_choice,
         )
 
     def stop_text(self, feasibility: Feasibility) -> str:

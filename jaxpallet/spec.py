@@ -219,9 +219,10 @@ class Maybe(Rule):
 
 @dataclasses.dataclass(frozen=True)
 class Nested(Rule):
-    """A mapping read as the spec ``cls`` (its settings prefixed by this one's name)."""
+    """A mapping read as the spec ``cls`` (its settings prefixed by this one's name);
+    ``cls`` None: the spec that holds the field (a spec made of specs of its own kind)."""
 
-    cls: type
+    cls: type | None = None
 
     def __call__(self, value: Any) -> Any:  # the prefix is added by check_value
         raise AssertionError("Nested is read by check_value")  # pragma: no cover
@@ -285,14 +286,19 @@ def bad(path: str, value: Any, why: str, unit: str = "") -> ConfigError:
     return ConfigError(f"{path} = {show(value)}{unit_text} {why}")
 
 
-def check_value(path: str, value: Any, rule: Rule | None, unit: str = "") -> Any:
-    """Check and convert ``value`` by ``rule``; a bad value raises ConfigError naming ``path``."""
+def check_value(path: str, value: Any, rule: Rule | None, unit: str = "", owner: type | None = None) -> Any:
+    """Check and convert ``value`` by ``rule``; a bad value raises ConfigError naming ``path``.
+    ``owner``: the spec whose field this is (what a :class:`Nested` of None reads)."""
     if rule is None:
         return value
-    if isinstance(rule, Maybe) and isinstance(rule.rule, Nested):
-        return None if value is None else from_config(rule.rule.cls, value, path)
+    if isinstance(rule, Maybe) and isinstance(rule.rule, Nested | Items):
+        return None if value is None else check_value(path, value, rule.rule, unit, owner)
     if isinstance(rule, Nested):
-        return from_config(rule.cls, value, path)
+        return from_config(rule.cls or owner, value, path)
+    if isinstance(rule, Items) and isinstance(rule.rule, Nested):
+        if isinstance(value, str | Mapping) or not isinstance(value, Sequence) or not value:
+            raise bad(path, value, "must be a non-empty list of settings")
+        return tuple(from_config(rule.rule.cls or owner, item, f"{path}[{i}]") for i, item in enumerate(value))
     try:
         return rule(value)
     except Invalid as exc:
@@ -313,7 +319,7 @@ def from_config(cls: type, cfg: Any, prefix: str) -> Any:
     """
     if isinstance(cfg, cls):
         cfg = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cls)}
-        cfg = {k: (_as_mapping(v) if dataclasses.is_dataclass(v) else v) for k, v in cfg.items()}
+        cfg = {k: _as_plain(v) for k, v in cfg.items()}
     cfg = plain(cfg)
     if cfg is None:
         cfg = {}
@@ -331,11 +337,11 @@ def from_config(cls: type, cfg: Any, prefix: str) -> Any:
         required = f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
         rule = f.metadata.get("rule")
         if f.name in cfg and not (required and cfg[f.name] is None and not isinstance(rule, Maybe)):
-            values[f.name] = check_value(path, cfg[f.name], rule, f.metadata.get("unit", ""))
+            values[f.name] = check_value(path, cfg[f.name], rule, f.metadata.get("unit", ""), cls)
         elif required:
             raise ConfigError(f"{path} is missing")
         elif f.default is not dataclasses.MISSING and f.default is not None:
-            values[f.name] = check_value(path, f.default, rule, f.metadata.get("unit", ""))  # defaults obey their rules
+            values[f.name] = check_value(path, f.default, rule, f.metadata.get("unit", ""), cls)  # defaults obey their rules
     spec = cls(**values)
     check = getattr(spec, "check", None)
     if callable(check):
@@ -343,8 +349,13 @@ def from_config(cls: type, cfg: Any, prefix: str) -> Any:
     return spec
 
 
-def _as_mapping(spec: Any) -> dict[str, Any]:
-    return {f.name: (_as_mapping(v) if dataclasses.is_dataclass(v := getattr(spec, f.name)) else v) for f in dataclasses.fields(spec)}
+def _as_plain(value: Any) -> Any:
+    """A spec (or a tuple of specs) as the mappings it could be read from."""
+    if dataclasses.is_dataclass(value):
+        return {f.name: _as_plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, tuple) and value and all(dataclasses.is_dataclass(v) for v in value):
+        return [_as_plain(v) for v in value]
+    return value
 
 
 def invalid(prefix: str, spec: Any, key: str, why: str) -> ConfigError:

@@ -45,8 +45,8 @@ def test_paper_experiment_plans_its_runs():
         ("poly4567", None, None),
         ("fourier", 8, "ga_paper"),
         ("fourier", 600, "ga_paper"),
-        ("fourier", 8, "gradient"),
-        ("fourier", 600, "gradient"),
+        ("fourier", 8, "best"),
+        ("fourier", 600, "best"),
         ("fourier", 20, "gradient_jerk"),
     ]
     assert plans[3].samples == 4800  # 8 samples per half-period of harmonic 600

@@ -1,14 +1,21 @@
 # @package _global_
 # A whole pallet: every transfer of the pattern optimised under the robot's default limits
-# (M = 8, gradient), batched; moves.csv, pallet.json, pallet_top.png, pallet_layers.png.
+# (M = 8), each warm-started from the nearest transfer planned before (or an atlas), the
+# best preset as the fallback; moves.csv, pallet.json, pallet_top.png, pallet_layers.png.
 #   python -m jaxpallet experiment=pallet
+#   python -m jaxpallet experiment=pallet planning.atlas=experiments/results/atlas_default.npz
 #   python -m jaxpallet experiment=pallet pallet.retime=energy_per_cycle_time
+#   python -m jaxpallet experiment=pallet planning.warm=false planning.chunk=16   # every move by the full search, batched
 job: pallet
 defaults:
-  - override /search: gradient
+  - override /search: best
 trajectory:
   law: fourier
   M: 8
-batch:
-  chunk: 16     # transfers planned per compiled program (and saved together)
-  vmap: 1       # of them side by side under vmap (1: one after another in the program, fastest on a CPU)
+planning:
+  warm: true      # from the nearest move planned before (or the atlas); false: the full search for every move
+  atlas: null     # an atlas file (experiment=atlas) to start from
+  refine: null    # the warm refinement (null: 4 stages, widths 0.3 -> 0.01, 300 steps)
+  accept: 0.003   # the largest excess over the atlas's prediction before the full search runs
+  chunk: 16       # warm: false: transfers per compiled program
+  vmap: 1         # ... of them side by side under vmap (1: one after another, fastest on a CPU)

@@ -1,88 +1,98 @@
-"""Optimiser quality: each search preset's answer against the best found with more effort.
+"""Search quality: every preset's answer against the best-known energy of the same problem.
 
-    .venv/bin/python experiments/bench/quality.py [--orders 8 20 50] [--limits none]
+    .venv/bin/python experiments/bench/quality.py --task paper --orders 8 20 50 --limits none default
+    .venv/bin/python experiments/bench/quality.py --task heavy --presets best gradient
+    .venv/bin/python experiments/bench/quality.py --start 1.5 0 0.6 0 --end 0 1.5 0.9 0 --duration 2.5 --payload 60
 
-For each order M, every preset (``gradient``, ``hybrid``, ``cma``, ``ga_paper``) runs from
-the 3-4-5 path with the given limits (``none`` by default: the unconstrained problem), and
-so do two searches with far more effort: L-BFGS through a ten-stage continuation
-(widths 20 … 0.02, 3000 steps a stage, memory 200), and the same refinement after a
-CMA-ES stage (population 100, 1000 generations). The table gives each answer's exact
-energy and its gap to the best of all (the "reference"); every energy is the exact model's
-on the same 1000-sample grid (max(1000, 8 M)).
+Each preset runs as ``jaxpallet.optimize`` runs it (from the better polynomial path, the
+dense check and its tightenings after), on the order's default grid (max(1000, 8 M)
+samples), under no limits or the robot's default ones. The table gives the exact energy,
+the gap to experiments/results/best_known.csv (an answer below the table's entry lowers
+the entry: ``--no-update`` keeps it), whether the answer is within the limits, the run time
+(s, compiling excluded: the compilation cache warm) and the compile time. ``ipopt`` (with
+cyipopt installed) is experiments/bench/ipopt_peer.py's solver on the same problem.
+The results are also written as JSON (``--out``).
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
+import json
 import time
+from pathlib import Path
 
-import jax.numpy as jnp
 from common import machine
 
 import jaxpallet as jp
-from jaxpallet.io.configs import load_preset
-from jaxpallet.model.limits import limits_from_config
-from jaxpallet.search import problem as P
-from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.method import run_method
-from jaxpallet.search.refine import RefineSpec
-from jaxpallet.spec import from_config
+from jaxpallet.plan import best_known
 
-PRESETS = ("gradient", "hybrid", "cma", "ga_paper")
-FINE = RefineSpec(
-    sign_widths=(20, 10, 5, 2, 1, 0.5, 0.25, 0.1, 0.05, 0.02),
-    abs_widths=(20, 10, 5, 2, 1, 0.5, 0.25, 0.1, 0.05, 0.02),
-    iterations=3000,
-    memory=200,
-    tolerance=1e-9,
-)
+PRESETS = ("best", "gradient", "hybrid", "cma", "ga_paper")
 
 
-def efforts() -> dict[str, SearchSpec]:
-    presets = {
-        name: dataclasses.replace(from_config(SearchSpec, load_preset("search", name), "search"), progress_every=0) for name in PRESETS
+def task_of(args) -> jp.Task:
+    if args.start is None:
+        return jp.load_task(args.task)
+    settings = {"name": args.task, "start": args.start, "end": args.end, "duration": args.duration, "payload": args.payload}
+    return jp.task_from_config(settings)
+
+
+def run_preset(robot, task, M: int, limits, preset: str) -> dict:
+    """One preset on one problem: energy, feasibility, times, gap."""
+    if preset == "ipopt":
+        from ipopt_peer import solve
+
+        return solve(robot, task, M, limits)
+    t0 = time.perf_counter()
+    r = jp.optimize(robot, task, M=M, search=preset, limits=limits)
+    wall = time.perf_counter() - t0
+    return {
+        "energy_J": r.total,
+        "feasible": r.feasible,
+        "run_s": wall - r.record.time.compile_s,
+        "compile_s": r.record.time.compile_s,
+        "evaluations": r.record.search_info.evaluations,
+        "portfolio_choice": r.record.search_info.portfolio_choice,
+        "z": r.z,
     }
-    presets["more effort: L-BFGS, 10 stages x 3000 steps"] = SearchSpec(name="fine", strategy="none", refine=FINE)
-    presets["more effort: CMA-ES 100 x 1000, then the same"] = dataclasses.replace(presets["hybrid"], refine=FINE)
-    return presets
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--orders", type=int, nargs="*", default=[8, 20, 50])
-    ap.add_argument("--limits", default="none", help="none or default")
-    ap.add_argument("--task", default="paper")
+    ap.add_argument("--task", default="paper", help="a task config name (configs/task/), or the name of --start/--end")
+    ap.add_argument("--start", type=float, nargs=4)
+    ap.add_argument("--end", type=float, nargs=4)
+    ap.add_argument("--duration", type=float, default=3.0)
+    ap.add_argument("--payload", type=float, default=0.0)
+    ap.add_argument("--orders", type=int, nargs="+", default=[8, 20, 50])
+    ap.add_argument("--limits", nargs="+", default=["none", "default"], choices=("none", "default"))
+    ap.add_argument("--presets", nargs="+", default=list(PRESETS))
+    ap.add_argument("--no-update", action="store_true", help="never lower the best-known table")
+    ap.add_argument("--out", default=None, help="JSON results (default: experiments/results/quality_<task>.json)")
     args = ap.parse_args()
-    robot, task = jp.load_robot(), jp.load_task(args.task)
-    limits = limits_from_config("none" if args.limits == "none" else {})
-    print(f"machine: {machine()}; task {task.name}; limits {args.limits}")
-    for M in args.orders:
-        problem = P.make_problem(robot, task, M, limits=limits)
-        z0 = P.polynomial_start(robot, task, problem)
-        rows = []
-        for name, spec in efforts().items():
-            t0 = time.perf_counter()
-            z, info = run_method(spec, problem, z0, seed=0)
-            wall = time.perf_counter() - t0
-            rows.append(
-                (
-                    name,
-                    float(P.total_energy(problem, jnp.asarray(z))),
-                    float(P.violation(problem, jnp.asarray(z))),
-                    wall,
-                    info["evaluations"],
-                )
-            )
-        best = min(e for _, e, v, _, _ in rows if v <= problem.slack)
-        print(f"\nM = {M} ({problem.dim} free values): reference (best found) {best:.3f} J")
-        print("| search | total J | vs reference % | within limits | wall s | evaluations |")
-        print("|---|---:|---:|---|---:|---:|")
-        for name, e, v, wall, n in rows:
-            print(
-                f"| {name} | {e:.3f} | {100 * (e / best - 1):+.3f} | {'yes' if v <= problem.slack else 'no'} | {wall:.1f} | {n} |",
-                flush=True,
-            )
+    robot, task = jp.load_robot(), task_of(args)
+    out = Path(args.out or f"experiments/results/quality_{task.name}.json")
+    rows = json.loads(out.read_text()) if out.exists() else []
+    print(f"machine: {machine()}; task {task.name}; best-known table {best_known.table_path()}")
+    for lim in args.limits:
+        limits = jp.limits_spec(lim if lim == "none" else None)
+        for M in args.orders:
+            samples = max(1000, 8 * M)
+            print(f"\n{task.name}, limits {lim}, M = {M} ({samples} samples)")
+            print("| search | total J | gap to best known | within limits | run s | compile s | kept |")
+            print("|---|---:|---:|---|---:|---:|---|")
+            for preset in args.presets:
+                r = run_preset(robot, task, M, limits, preset)
+                if r["feasible"] and not args.no_update:
+                    best_known.propose(robot, task, M, samples, limits, r["energy_J"], r["z"], f"preset {preset}")
+                entry = best_known.read_table().get(best_known.problem_key(robot, task, M, samples, limits))
+                gap = None if entry is None else 100.0 * (r["energy_J"] / entry.energy_J - 1.0)
+                row = {k: v for k, v in r.items() if k != "z"} | {"task": task.name, "limits": lim, "M": M, "preset": preset}
+                row["gap_pct"] = gap
+                rows = [x for x in rows if (x["task"], x["limits"], x["M"], x["preset"]) != (task.name, lim, M, preset)] + [row]
+                gap_text = "" if gap is None else f"{gap:+.3f}%"
+                print(f"| {preset} | {r['energy_J']:.3f} | {gap_text} | {'yes' if r['feasible'] else 'no'} | {r['run_s']:.1f} | "
+                      f"{r['compile_s']:.1f} | {r.get('portfolio_choice', '')} |", flush=True)  # fmt: skip
+                out.write_text(json.dumps(rows, indent=1, default=float))
 
 
 if __name__ == "__main__":

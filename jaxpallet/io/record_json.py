@@ -127,6 +127,8 @@ def search_info_to_json(info: SearchInfo, f: Feasibility) -> dict[str, Any]:
         "started_from": info.started_from,
         "tightenings": info.tightenings,
     }
+    if info.portfolio_choice:
+        out["portfolio_choice"] = info.portfolio_choice
     for key in ("history", "refine_stage_energy", "refine_stage_violation"):
         if getattr(info, key) is not None:
             out[key] = list(getattr(info, key))
@@ -151,6 +153,7 @@ def search_info_from_json(d: Mapping[str, Any]) -> SearchInfo | None:
         fallback=fallback,
         start_energy=d.get("start_energy"),
         started_from=str(d.get("started_from", "")),
+        portfolio_choice=str(d.get("portfolio_choice", "")),
     )
 
 

@@ -7,24 +7,23 @@ import sys
 from typing import Any
 
 from jaxpallet.errors import ConfigError
-from jaxpallet.jobs.common import layout_from_config, output_directory, say
+from jaxpallet.jobs.common import output_directory, say
 from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.model.load import robot_from_config
 from jaxpallet.model.pallet import PalletSpec
 from jaxpallet.plan.pallet import PalletPlan, plan_pallet
 from jaxpallet.plan.runs import make_plan
+from jaxpallet.plan.transfers import PlanningSpec
 from jaxpallet.report import pallet as report
-from jaxpallet.spec import Whole, check_value, from_config, plain
+from jaxpallet.spec import from_config, plain
 
 
 def run(cfg: Any) -> PalletPlan:
     """Plan the pallet of ``cfg.pallet``; write moves.csv, pallet.json and the figures."""
     robot = robot_from_config(cfg.robot)
     spec = from_config(PalletSpec, cfg.get("pallet"), "pallet")
-    batching = plain(cfg.get("batch") or {})
-    chunk = check_value("batch.chunk", batching.get("chunk", 16), Whole(min=1))
-    batch_size = check_value("batch.vmap", batching.get("vmap", 1), Whole(min=1))
+    planning = from_config(PlanningSpec, cfg.get("planning"), "planning")
     energy = from_config(EnergySpec, cfg.get("energy"), "energy")
     plan = make_plan("pallet", plain(cfg.trajectory), plain(cfg.search), cfg.get("seed", 0), limits_from_config(cfg.get("limits")), energy)
     if plan.polynomial:
@@ -32,11 +31,12 @@ def run(cfg: Any) -> PalletPlan:
     out = output_directory(cfg)
     out.mkdir(parents=True, exist_ok=True)
     say(f"jaxpallet pallet: {spec.name}, search {plan.search.name}, output in {out}")
-    result = plan_pallet(plan, robot, spec, out, chunk=chunk, batch_size=batch_size, layout=layout_from_config(cfg), progress=say)
+    result = plan_pallet(plan, robot, spec, out, planning=planning, progress=say)
     meta = {
         "pallet": {k: plain(v) if not hasattr(v, "tolist") else v.tolist() for k, v in dataclasses.asdict(spec).items()},
         "M": plan.M,
         "search": plan.search.name,
+        "planning": dataclasses.asdict(planning),
         "limits": dataclasses.asdict(plan.limits),
         "robot": robot.name,
     }

@@ -328,3 +328,17 @@ def embed(small: FourierFamily, large: FourierFamily, z: jax.Array, q0: jax.Arra
     Lb = large.scale.shape[0]
     c = c[..., :Lb] if c.shape[-1] >= Lb else jnp.concatenate([c, jnp.zeros((*c.shape[:-1], Lb - c.shape[-1]))], axis=-1)
     return decision_from_coefficients(large, c, q0, qf)
+
+
+@jax.jit
+def reverse(family: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
+    """The decision vector of the same motion run backwards, θ'(t) = θ(T − t): the move
+    from ``qf`` to ``q0`` (a start for the return of a move already solved).
+
+    cos nω0(T − t) = (−1)^n cos nω0t and sin nω0(T − t) = −(−1)^n sin nω0t, so a_n becomes
+    (−1)^n a_n and b_n becomes −(−1)^n b_n; the rest-to-rest constraints hold for the
+    swapped ends, so the result is exact."""
+    c = coefficients(family, z, q0, qf)
+    sign = (-1.0) ** family.harmonic
+    flip = jnp.where(family.is_cos > 0.5, sign, -sign)
+    return decision_from_coefficients(family, c * along_last(flip, c), qf, q0)

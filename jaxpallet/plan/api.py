@@ -50,7 +50,7 @@ from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.spec import Choice, Whole, check_value, from_config, plain
 
-DEFAULT_SEARCH = "hybrid"
+DEFAULT_SEARCH = "best"
 """The search preset :func:`optimize` uses unless told otherwise."""
 
 

@@ -143,6 +143,47 @@ def measure(plan: RunPlan, robot: Robot, task: Task, z: jax.Array | None = None,
     return fourier_measures(problem, jnp.asarray(z), dense=dense), dense + 2
 
 
+def record_of(
+    plan: RunPlan,
+    robot: Robot,
+    task: Task,
+    measures: Measures,
+    grid: int,
+    *,
+    problem: Problem | None = None,
+    info: SearchInfo | None = None,
+    time: Timing | None = None,
+    boundary: tuple[jax.Array, jax.Array] | None = None,
+) -> RunRecord:
+    """The :class:`~jaxpallet.records.RunRecord` of a plan's motion from its
+    :class:`Measures` (host arrays; the dense grid of ``grid`` samples), what its search
+    did (``info``) and the time it took; ``boundary``: the task's joint angles at S0 and Sf
+    (None: by inverse kinematics)."""
+    q0, qf = joint_boundary(robot, task) if boundary is None else boundary
+    feasibility: Feasibility = check_peaks(robot, plan.limits, q0, qf, float(task.duration), measures.peaks, grid)
+    total = float(measures.energy.total.sum())
+    return RunRecord(
+        name=plan.name,
+        law=plan.law,
+        M=plan.M,
+        samples=plan.samples,
+        seed=plan.seed,
+        search=None if plan.search is None else dataclasses.asdict(plan.search),
+        boundary_jerk=plan.limits.boundary_jerk,
+        scale_power=plan.scale_power,
+        energy=measures.energy,
+        drive=measures.drive,
+        jerk=summary_of(measures.jerk_peak, measures.jerk_rms),
+        boundary_error=float(measures.boundary_error),
+        limits=feasibility,
+        time=time or Timing(),
+        decision_dim=None if problem is None else problem.dim,
+        synthesis=None if problem is None else problem.synthesis,
+        quadrature_change_at_2N=abs(float(measures.total_2n) - total) / total,
+        search_info=info,
+    )
+
+
 def assess(
     plan: RunPlan,
     robot: Robot,
@@ -160,30 +201,10 @@ def assess(
     time it took (``started``: the ``time.perf_counter()`` at which the run began, for its
     wall time)."""
     measures, grid = measure(plan, robot, task, z, problem)
-    measures = jax.device_get(measures)
-    q0, qf = joint_boundary(robot, task)
-    feasibility: Feasibility = check_peaks(robot, plan.limits, q0, qf, float(task.duration), measures.peaks, grid)
-    total = float(measures.energy.total.sum())
-    return RunRecord(
-        name=plan.name,
-        law=plan.law,
-        M=plan.M,
-        samples=plan.samples,
-        seed=plan.seed,
-        search=None if plan.search is None else dataclasses.asdict(plan.search),
-        boundary_jerk=plan.limits.boundary_jerk,
-        scale_power=plan.scale_power,
-        energy=measures.energy,
-        drive=measures.drive,
-        jerk=summary_of(measures.jerk_peak, measures.jerk_rms),
-        boundary_error=float(measures.boundary_error),
-        limits=feasibility,
-        time=(time or Timing()) if started is None else dataclasses.replace(time or Timing(), wall_s=perf_counter() - started),
-        decision_dim=None if problem is None else problem.dim,
-        synthesis=None if problem is None else problem.synthesis,
-        quadrature_change_at_2N=abs(float(measures.total_2n) - total) / total,
-        search_info=info,
-    )
+    record = record_of(plan, robot, task, jax.device_get(measures), grid, problem=problem, info=info, time=time)
+    if started is None:
+        return record
+    return dataclasses.replace(record, time=dataclasses.replace(record.time, wall_s=perf_counter() - started))
 
 
-__all__ = ["Measures", "assess", "dense_peaks", "doubled", "feasibility", "fourier_measures", "measure", "polynomial_measures"]
+__all__ = ["Measures", "assess", "dense_peaks", "doubled", "feasibility", "fourier_measures", "measure", "polynomial_measures", "record_of"]

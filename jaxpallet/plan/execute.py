@@ -120,7 +120,7 @@ def execute_fourier(
     problem = problem_of(plan, robot, task, layout)
     z0, started_from = start_point(robot, task, problem, plan.search) if start is None else (jnp.asarray(start), started_from)
     if searched is None:
-        spec = plan.search if progress else dataclasses.replace(plan.search, progress_every=0)
+        spec = plan.search if progress else plan.search.quiet()
         searched = run_method(spec, problem, z0, plan.seed, label=label or plan.name)
     searched = within_limits(problem, z0, searched, plan)
     start_energy = float(total_energy(problem, jnp.asarray(z0)))

@@ -14,6 +14,7 @@ brake more than they drive). Comment lines (``#``) before the header say what it
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 from typing import Any
@@ -75,7 +76,18 @@ def _servo_quantities(robot, m: Motion, payload):
     return motor_torque(robot, tau), p.mechanical + p.copper, bus_power(p)
 
 
-def servo_columns(result: Any, dt: float, round_duration: bool = False) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+@dataclasses.dataclass(frozen=True)
+class ServoTiming:
+    """An export's timing: the motion's duration as exported (s), the duration it was
+    re-timed from (None: not re-timed), the rows and the servo period (s)."""
+
+    duration: float
+    retimed_from: float | None
+    rows: int
+    dt: float
+
+
+def servo_columns(result: Any, dt: float, round_duration: bool = False) -> tuple[dict[str, np.ndarray], ServoTiming]:
     """The export's columns (name → (rows,) array) and what to say about them."""
     T = float(result.task.duration)
     t, T_out = servo_times(T, dt, round_duration)
@@ -90,11 +102,10 @@ def servo_columns(result: Any, dt: float, round_duration: bool = False) -> tuple
     for j in range(3):
         cols[f"P{j + 1}"] = p_joint[:, j]
     cols["P_bus"] = p_bus
-    meta = {"duration": T_out, "retimed_from": T if T_out != T else None, "rows": len(t), "dt": float(dt)}
-    return cols, meta
+    return cols, ServoTiming(duration=T_out, retimed_from=T if T_out != T else None, rows=len(t), dt=float(dt))
 
 
-def _preamble(result: Any, meta: dict[str, Any], source: str) -> list[str]:
+def _preamble(result: Any, meta: ServoTiming, source: str) -> list[str]:
     task, drive = result.task, result.drive
     pose = lambda p: "(" + ", ".join(f"{v:g}" for v in np.asarray(p)) + ")"
     lines = [
@@ -104,11 +115,11 @@ def _preamble(result: Any, meta: dict[str, Any], source: str) -> list[str]:
         f"law: {result.law}" + (f", M = {result.M}" if result.M else "") + f"; feasible: {'yes' if result.feasible else 'no'}",
         f"energy (J): total {result.total:.3f} (paper's accounting), shared bus {float(drive.shared_bus):.3f}, "
         f"regenerative {float(drive.regenerative):.3f} (efficiency {float(drive.efficiency):g})",
-        f"servo period {meta['dt']:g} s: {meta['rows']} rows, t = 0 to {meta['duration']:.9g} s",
+        f"servo period {meta.dt:g} s: {meta.rows} rows, t = 0 to {meta.duration:.9g} s",
     ]
-    if meta["retimed_from"] is not None:
+    if meta.retimed_from is not None:
         lines.append(
-            f"RE-TIMED from T = {meta['retimed_from']:g} s to {meta['duration']:.9g} s (the next whole number of periods): "
+            f"RE-TIMED from T = {meta.retimed_from:g} s to {meta.duration:.9g} s (the next whole number of periods): "
             "time stretched, so speeds, torques and energies differ from the run's"
         )
     lines.append("units: t_s s; q rad; qd rad/s; qdd rad/s^2; jerk rad/s^3; tau_motor N m (motor side); P W")

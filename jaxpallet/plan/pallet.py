@@ -1,10 +1,11 @@
 """Planning a whole pallet: every transfer optimised, every segment's energy, and
 (optionally) durations re-timed for energy.
 
-A pallet's cycles (:mod:`jaxpallet.model.pallet`) are independent, so their transfers are
-planned together: chunks of ``chunk`` transfers, each one compiled program
-(:func:`jaxpallet.plan.batch.plan_batch`), each saved as it finishes (a rerun into the
-same folder plans only what is missing). Beside each optimum stand the 3-4-5 and 4-5-6-7
+A pallet's cycles (:mod:`jaxpallet.model.pallet`) are independent, and neighbouring
+transfers differ by a case width, so each transfer starts from the nearest one planned
+before (or from an atlas), with the full search as the fallback
+(:mod:`jaxpallet.plan.transfers`); each is saved as it is planned (a rerun into the same
+folder plans only what is missing). Beside each optimum stand the 3-4-5 and 4-5-6-7
 laws of the same move, and the four vertical segments of its cycle (straight lines,
 :mod:`jaxpallet.model.cycle`), so the pallet's energy is reported in full, per accounting
 of :mod:`jaxpallet.model.drive` (:func:`jaxpallet.report.pallet.totals` adds them up).
@@ -21,7 +22,6 @@ energies are convex in T (the usual case: a slower move costs less, ever less so
 from __future__ import annotations
 
 import dataclasses
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -36,11 +36,10 @@ from jaxpallet.model.energy import power
 from jaxpallet.model.kinematics import forward_kinematics
 from jaxpallet.model.pallet import PalletSpec, Placement, Transfer, approach, transfers
 from jaxpallet.model.robot import Robot
-from jaxpallet.plan.batch import plan_batch
 from jaxpallet.plan.execute import execute_polynomial
-from jaxpallet.plan.runs import RunPlan, plan_fingerprint
+from jaxpallet.plan.runs import RunPlan
+from jaxpallet.plan.transfers import DEFAULT_PLANNING, PlanningSpec, plan_transfers
 from jaxpallet.records import DriveEnergy, RunRecord
-from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 
 RETIME_FACTORS = (0.8, 0.9, 1.0, 1.15, 1.3)
 """Candidate durations of a re-timed transfer, as multiples of ``cycle.transfer``."""
@@ -130,48 +129,6 @@ def _with_duration(transfer: Transfer, T: float) -> Transfer:
     return dataclasses.replace(transfer, task=transfer.task.replace(duration=jnp.asarray(float(T))))
 
 
-def plan_transfers(
-    plan: RunPlan,
-    robot: Robot,
-    moves: list[Transfer],
-    store: RunStore,
-    *,
-    chunk: int,
-    batch_size: int,
-    layout: PopulationLayout = DEFAULT_LAYOUT,
-    progress: Callable[[str], None] = lambda line: None,
-    tag: str = "",
-) -> tuple[dict[str, RunRecord], float]:
-    """The optimum of every move (key → record), planned in chunks of ``chunk`` moves
-    (each one batched program) and saved as each chunk finishes; moves already in
-    ``store`` with the same fingerprint are read back. Returns the records and the
-    seconds spent planning now."""
-    name = lambda m: m.key + tag
-    fps = {name(m): plan_fingerprint(plan, robot, m.task) for m in moves}
-    records: dict[str, RunRecord] = {}
-    todo = []
-    for m in moves:
-        found = store.load(name(m), fps[name(m)], with_z=False)
-        if found is not None:
-            records[name(m)] = found[0]
-        else:
-            todo.append(m)
-    if records:
-        progress(f"[pallet] {len(records)} of {len(moves)} transfers{tag} read back from {store.folder}")
-    t0 = time.perf_counter()
-    for i in range(0, len(todo), chunk):
-        part = todo[i : i + chunk]
-        planned = plan_batch(dataclasses.replace(plan, name="pallet"), robot, [m.task for m in part], batch_size=batch_size, layout=layout)
-        for m, (record, z) in zip(part, planned, strict=True):
-            record = dataclasses.replace(record, name=name(m))
-            store.save(name(m), fps[name(m)], record, z)
-            records[name(m)] = record
-        done = i + len(part)
-        rate = (time.perf_counter() - t0) / done
-        progress(f"[pallet] {done}/{len(todo)} transfers{tag} planned ({rate:.2f} s each, about {rate * (len(todo) - done):.0f} s left)")
-    return records, time.perf_counter() - t0
-
-
 def retime(candidates: dict[str, list[tuple[float, float, bool]]], budget: float) -> tuple[dict[str, int], float]:
     """Pick per move one candidate (T, E, feasible) minimising Σ E under Σ T <= budget, by
     the Lagrangian relaxation described in the module docstring. Returns (move → index
@@ -244,9 +201,7 @@ def plan_pallet(
     spec: PalletSpec,
     folder: Path,
     *,
-    chunk: int = 16,
-    batch_size: int = 1,
-    layout: PopulationLayout = DEFAULT_LAYOUT,
+    planning: PlanningSpec = DEFAULT_PLANNING,
     progress: Callable[[str], None] = lambda line: None,
 ) -> PalletPlan:
     """Plan a pallet (see the module docstring): every move beside its polynomial laws,
@@ -258,7 +213,7 @@ def plan_pallet(
     progress(f"[pallet] {spec.name}: {len(moves) // 2} cases, {len(moves)} transfers of T = {spec.cycle.transfer:g} s, M = {plan.M}")
 
     def plan_at(timed: list[Transfer], tag: str = "") -> tuple[dict[str, RunRecord], float]:
-        return plan_transfers(plan, robot, timed, store, chunk=chunk, batch_size=batch_size, layout=layout, progress=progress, tag=tag)
+        return plan_transfers(plan, robot, timed, store, planning, progress=progress, tag=tag)
 
     records, planning_s = plan_at(moves)
     chosen, retiming = {m.key: m for m in moves}, None
@@ -277,4 +232,4 @@ def plan_pallet(
     return PalletPlan(moves=planned, segments=segments, skipped=skipped, planning_s=planning_s, retime=retiming)
 
 
-__all__ = ["RETIME_FACTORS", "Move", "PalletPlan", "Retiming", "Segment", "plan_pallet", "plan_transfers", "retime", "vertical_segments"]
+__all__ = ["RETIME_FACTORS", "Move", "PalletPlan", "Retiming", "Segment", "plan_pallet", "retime", "vertical_segments"]

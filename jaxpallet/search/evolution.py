@@ -38,7 +38,7 @@ from jaxpallet.records import StopReason, Timing
 from jaxpallet.search.problem import Problem, fitness, population_fitness, safe_fitness
 from jaxpallet.search.programs import compiled, run_program
 from jaxpallet.search.refine import RefineSpec
-from jaxpallet.spec import Choice, Maybe, Nested, Real, Text, Whole, field, invalid
+from jaxpallet.spec import Choice, Items, Maybe, Nested, Real, Text, Whole, field, invalid
 
 STRATEGIES = ("SimpleGA", "CMA_ES", "Sep_CMA_ES", "auto_cma", "none")
 STOPS = (StopReason.MAX_GENERATIONS, StopReason.STALL, StopReason.FITNESS_LIMIT)
@@ -67,6 +67,16 @@ class SearchSpec:
       progress_every: report progress every this many generations (0: never).
       refine: gradient refinement run after the evolutionary stage (or alone when
         ``strategy`` is ``none``), or None.
+      portfolio: searches run first, each from the start on its own; the best answer (by
+        the exact fitness on the problem's grid) is where this search's own stages start
+        (:mod:`jaxpallet.search.method`). None: no portfolio.
+      min_samples, samples_per_harmonic: run this search on a coarser midpoint grid,
+        max(min_samples, samples_per_harmonic x M_b) cells (never more than the problem's
+        own); None: on the problem's grid.
+      order: run this search at order min(order, M) and embed its answer exactly into M
+        (a coarse-to-fine start); None: at M.
+      min_dim, max_dim: in a portfolio, this member runs only for decision dimensions in
+        [min_dim, max_dim] (None: no bound).
     """
 
     SETTING = "search setting"
@@ -87,11 +97,33 @@ class SearchSpec:
     max_full_cma_dim: int = field(400, rule=Whole(min=1))
     progress_every: int = field(10, rule=Whole(min=0))
     refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)))
+    portfolio: tuple[SearchSpec, ...] | None = field(None, rule=Maybe(Items(Nested())))
+    min_samples: int | None = field(None, rule=Maybe(Whole(min=8)))
+    samples_per_harmonic: int = field(4, rule=Whole(min=1))
+    order: int | None = field(None, rule=Maybe(Whole(min=3)))
+    min_dim: int | None = field(None, rule=Maybe(Whole(min=1)))
+    max_dim: int | None = field(None, rule=Maybe(Whole(min=1)))
 
     def check(self, prefix: str) -> None:
         """Rules between fields (``spec.from_config`` calls this last)."""
-        if self.strategy == "none" and self.refine is None:
-            raise invalid(prefix, self, "strategy", f"is none, so {prefix}.refine must say how to refine")
+        if self.strategy == "none" and self.refine is None and self.portfolio is None:
+            raise invalid(prefix, self, "strategy", f"is none, so {prefix}.refine (or {prefix}.portfolio) must say how to search")
+
+    def quiet(self) -> SearchSpec:
+        """This search with no progress lines (its portfolio's members too)."""
+        members = None if self.portfolio is None else tuple(m.quiet() for m in self.portfolio)
+        return dataclasses.replace(self, progress_every=0, portfolio=members)
+
+    def runs_at(self, dim: int) -> bool:
+        """Whether this search runs at a decision dimension (``min_dim``, ``max_dim``)."""
+        return (self.min_dim is None or dim >= self.min_dim) and (self.max_dim is None or dim <= self.max_dim)
+
+    def grid_for(self, bucket: int, samples: int) -> int:
+        """The midpoint cells this search runs on, for a problem of bucket order ``bucket``
+        on ``samples`` cells."""
+        if self.min_samples is None:
+            return samples
+        return min(samples, max(self.min_samples, self.samples_per_harmonic * bucket))
 
     @property
     def evolutionary(self) -> bool:
@@ -105,11 +137,19 @@ class SearchSpec:
         return self.strategy
 
     def resolved_strategy(self, dim: int) -> str:
-        """What runs for a decision dimension, e.g. ``CMA_ES + optax lbfgs``."""
+        """What runs for a decision dimension, e.g. ``CMA_ES + optax lbfgs``, or for a
+        portfolio ``best of (optax lbfgs | CMA_ES + optax lbfgs) + optax lbfgs``."""
+        if self.order is not None:  # it runs at its own order (rest to rest: 2M - 5 free values per joint)
+            dim = min(dim, 3 * (2 * self.order - 5))
         name = self.strategy_for(dim)
-        if self.refine is None:
-            return name
-        return f"optax {self.refine.optimizer}" if name == "none" else f"{name} + optax {self.refine.optimizer}"
+        stages = [] if name == "none" else [name]
+        if self.refine is not None:
+            stages.append(f"optax {self.refine.optimizer}")
+        if self.portfolio:
+            members = [m.resolved_strategy(dim) for m in self.portfolio if m.runs_at(dim)]
+            stages.insert(0, members[0] if len(members) == 1 else f"best of ({' | '.join(members)})")
+        text = " + ".join(stages)
+        return text if self.order is None else f"[at M = {self.order}: {text}]"
 
 
 @pytree_dataclass

@@ -4,6 +4,7 @@ for one problem or for a batch of problems of the same shapes in one compiled pr
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 
 import jax
@@ -12,7 +13,7 @@ import numpy as np
 
 from jaxpallet.records import SearchInfo, StopReason, Timing
 from jaxpallet.search.evolution import SearchResult, SearchSpec, run_search, search_program
-from jaxpallet.search.problem import INFEASIBLE, Problem
+from jaxpallet.search.problem import INFEASIBLE, Problem, at_order, carried, fitness, resampled
 from jaxpallet.search.programs import run_program
 from jaxpallet.search.refine import RefineResult, refine_program, run_refine
 
@@ -49,20 +50,53 @@ def refine_info(result: RefineResult, constrained: bool) -> SearchInfo:
     )
 
 
+def _lower_order(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str) -> Searched:
+    """``spec`` run at its lower order (``spec.order``), its answer embedded exactly into
+    the problem's order (the start projected down first)."""
+    low = at_order(problem, spec.order)
+    found = run_method(dataclasses.replace(spec, order=None), low, carried(problem, z0, low), seed, label)
+    return Searched(np.asarray(carried(low, found.z, problem)), found.info, found.time)
+
+
+def _portfolio(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str) -> Searched:
+    """Every portfolio member that runs at this dimension, each from ``z0``: the best
+    answer by the exact fitness on the problem's grid (the first among equals), with the
+    evaluations and times of all of them."""
+    runs = []
+    for member in spec.portfolio:
+        if member.runs_at(problem.dim):
+            found = run_method(member, problem, z0, seed, label)
+            runs.append((float(fitness(problem, jnp.asarray(found.z))), len(runs), found, member.name))
+    _, _, best, name = min(runs, key=lambda run: run[:2])
+    evaluations = sum(run[2].info.evaluations for run in runs)
+    timing = functools.reduce(lambda a, b: a + b, (run[2].time for run in runs))
+    return Searched(best.z, dataclasses.replace(best.info, evaluations=evaluations, portfolio_choice=name), timing)
+
+
 def run_method(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "") -> Searched:
-    """The evolutionary stage (if any), then the refinement (if any), from ``z0``.
+    """The search a spec describes, from ``z0``: its portfolio (if any: the best of its
+    members' answers), then its evolutionary stage (if any), then its refinement (if any),
+    on its own grid (``min_samples``) and at its own order (``order``).
 
     Each stage starts from the last and never ends worse (the start is always a
-    candidate), so the answer's exact fitness is at most that of ``z0``.
+    candidate), so the answer's exact fitness on the search's grid is at most that of
+    ``z0``.
     """
-    z, info, timing = jnp.asarray(z0), SearchInfo(strategy=spec.resolved_strategy(problem.dim)), Timing()
+    if spec.order is not None and spec.order < problem.order:
+        return _lower_order(spec, problem, z0, seed, label)
+    strategy = spec.resolved_strategy(problem.dim)
+    z, info, timing = jnp.asarray(z0), SearchInfo(strategy=strategy), Timing()
+    if spec.portfolio and any(m.runs_at(problem.dim) for m in spec.portfolio):
+        found = _portfolio(spec, problem, z, seed, label)
+        z, info, timing = jnp.asarray(found.z), found.info, found.time
+    on = resampled(problem, spec.grid_for(problem.family.bucket, problem.grid.size))
     if spec.evolutionary:
-        result, t = run_search(spec, problem, z, seed, label=label)
+        result, t = run_search(spec, on, z, seed, label=label)
         z, info, timing = jnp.asarray(result.best), info.then(search_info(result)), timing + t
     if spec.refine is not None:
-        result, t = run_refine(spec.refine, problem, z)
-        z, info, timing = jnp.asarray(result.best), info.then(refine_info(result, problem.constrained)), timing + t
-    return Searched(np.asarray(z), dataclasses.replace(info, strategy=spec.resolved_strategy(problem.dim)), timing)
+        result, t = run_refine(spec.refine, on, z)
+        z, info, timing = jnp.asarray(result.best), info.then(refine_info(result, on.constrained)), timing + t
+    return Searched(np.asarray(z), dataclasses.replace(info, strategy=strategy), timing)
 
 
 def stack(trees: list) -> object:

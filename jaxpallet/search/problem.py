@@ -154,6 +154,41 @@ def make_problem(
     )
 
 
+def resampled(problem: Problem, samples: int) -> Problem:
+    """The same problem on a midpoint grid of ``samples`` cells (a search may run on a
+    coarser grid than the one its answer is reported on)."""
+    if samples == problem.grid.size:
+        return problem
+    grid = TimeGrid.midpoint(problem.family.duration, samples)
+    return problem.replace(grid=grid, basis=synthesis_basis(problem.family, grid, problem.synthesis))
+
+
+def retarget(
+    problem: Problem, robot: Robot, task: Task, limits: LimitsSpec, boundary: tuple[jax.Array, jax.Array] | None = None
+) -> Problem:
+    """The same problem (family, grid, settings: the same compiled programs) for another
+    task of the same duration: its joint angles at S0 and Sf (``boundary``; None: by
+    inverse kinematics), payload and bounds."""
+    q0, qf = joint_boundary(robot, task) if boundary is None else boundary
+    enforced = limit_bounds(robot, limits, q0, qf, float(task.duration), enforced=True)
+    return problem.replace(q0=q0, qf=qf, payload=jnp.asarray(task.payload, dtype=float), bounds=enforced.scaled(1.0 - limits.margin))
+
+
+def at_order(problem: Problem, M: int) -> Problem:
+    """The same task at another order M (in a bucket of its own), on the same grid."""
+    old = problem.family
+    family = make_family(M, float(old.duration), scale_power=old.scale_power, zero_jerk=old.zero_jerk)
+    method = resolve_synthesis("auto", M)
+    return problem.replace(family=family, basis=synthesis_basis(family, problem.grid, method), synthesis=method)
+
+
+def carried(source: Problem, z: jax.Array, target: Problem) -> jax.Array:
+    """A decision vector of ``source`` as one of ``target`` (the same task at another
+    order): exactly the same motion when the target's order is the higher, its projection
+    on the target's family otherwise."""
+    return embed(source.family, target.family, _joint_z(source, jnp.asarray(z)), target.q0[:3], target.qf[:3]).reshape(-1)
+
+
 def _joint_z(problem: Problem, z: jax.Array) -> jax.Array:
     return z.reshape(3, problem.family.dim_per_joint)
 
@@ -373,9 +408,7 @@ def polynomial_start(robot: Robot, task: Task, problem: Problem, law: str = "pol
     if M != problem.order:
         small = make_problem(robot, task, M, limits=LimitsSpec(boundary_jerk="zero" if problem.family.zero_jerk else "free"))
     z = fit_path(small, polynomial(law, small.q0, small.qf, small.family.duration, small.grid.t))
-    if small is problem:
-        return z
-    return embed(small.family, problem.family, _joint_z(small, z), problem.q0[:3], problem.qf[:3]).reshape(-1)
+    return z if small is problem else carried(small, z, problem)
 
 
 def boundary_error(problem: Problem, z: jax.Array) -> float:

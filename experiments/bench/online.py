@@ -1,0 +1,122 @@
+"""The online planner's latency and quality: ``Planner.plan`` on random moves of the default
+pallet, against ``jaxpallet.optimize`` with the best preset on the same moves.
+
+    .venv/bin/python experiments/bench/online.py [--moves 200] [--outside 20] [--atlas experiments/results/atlas_default.npz]
+
+The atlas is the default one (configs/atlas/default.yaml), read from ``--atlas`` or built
+there first (experiment=atlas does the same; an interrupted build resumes). The moves, drawn
+with a fixed seed: from the approach point above the pick to the approach point above a
+place pose drawn uniformly inside the default pallet's volume (tool yaw too), payload
+uniform in 0 to 120 kg, T = 3 s; ``--outside`` more moves to places outside the atlas's
+region (beside the pallet) show the fallback. Programs are compiled by a first call before
+the timing. Per call: the wall time and its stages (settings and inverse kinematics,
+warm-start lookup, refinement, assessment and dense check, record; the full search where
+it fell back), whether the answer is within the limits on the dense grid, how it started,
+and its energy against the best preset's on the same move (those references are kept in
+``--reference`` and read back on a rerun).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+from common import machine
+
+import jaxpallet as jp
+from jaxpallet.io.records import RunStore
+
+PICK = np.array([0.0, 1.9, 1.1, 0.0])
+VOLUME = (np.array([1.3, -0.4, 0.7]), np.array([2.5, 0.4, 1.7]))  # approach points above the pallet's volume
+OUTSIDE = (np.array([0.9, 0.6, 0.7]), np.array([1.5, 1.2, 1.4]))  # beside the pallet, still reachable
+STAGES = ("setup_s", "lookup_s", "refine_s", "check_s", "record_s")
+
+
+def moves(n: int, box, seed: int) -> list[tuple[np.ndarray, np.ndarray, float]]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        end = np.append(rng.uniform(*box), rng.uniform(-np.pi, np.pi))
+        out.append((PICK, end, float(rng.uniform(0.0, 120.0))))
+    return out
+
+
+def reference(robot, move, store: RunStore, key: str) -> float:
+    """The best preset's energy on a move (kept in ``store``)."""
+    found = store.load(key, with_z=False)
+    if found is not None:
+        return found[0].total
+    task = jp.task_from_config({"name": key, "start": move[0], "end": move[1], "duration": 3.0, "payload": move[2]})
+    r = jp.optimize(robot, task, M=8, search="best")
+    store.save(key, "best", r.record, r.z)
+    return r.total
+
+
+def percentile(x, q):
+    return float(np.percentile(np.asarray(x), q)) if len(x) else float("nan")
+
+
+def run(planner, robot, cases, store, tag: str) -> dict:
+    rows = []
+    for i, move in enumerate(cases):
+        t0 = time.perf_counter()
+        r = planner.plan(move[0], move[1], payload=move[2], duration=3.0)
+        wall = time.perf_counter() - t0
+        e_ref = reference(robot, move, store, f"{tag}{i:03d}")
+        row = {"wall_s": wall, **dataclasses.asdict(planner.last), "feasible": r.feasible, "energy_J": r.total, "reference_J": e_ref}
+        rows.append(row | {"gap_pct": 100 * (r.total / e_ref - 1), "started_from": r.record.search_info.started_from})
+    walls = [r["wall_s"] for r in rows]
+    warm = [r for r in rows if r["started_from"] == "atlas"]
+    summary = {
+        "moves": len(rows),
+        "median_ms": 1e3 * percentile(walls, 50),
+        "p95_ms": 1e3 * percentile(walls, 95),
+        "max_ms": 1e3 * max(walls),
+        "fallbacks": len(rows) - len(warm),
+        "all_within_limits": all(r["feasible"] for r in rows),
+        "gap_median_pct": percentile([r["gap_pct"] for r in rows], 50),
+        "gap_worst_pct": max(r["gap_pct"] for r in rows),
+        "stages_median_ms": {k: 1e3 * percentile([r[k] for r in warm], 50) for k in STAGES},
+    }
+    return {"summary": summary, "rows": rows}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--moves", type=int, default=200)
+    ap.add_argument("--outside", type=int, default=20)
+    ap.add_argument("--atlas", default="experiments/results/atlas_default.npz")
+    ap.add_argument("--reference", default="experiments/results/online_reference")
+    ap.add_argument("--out", default="experiments/results/online.json")
+    args = ap.parse_args()
+    robot = jp.load_robot()
+    path = Path(args.atlas)
+    if not path.exists():
+        print(f"building the default atlas into {path} ...", flush=True)
+        jp.build_atlas(robot, folder=path.with_suffix(""), progress=print).save(path)
+    atlas = jp.load_atlas(path)
+    planner = jp.Planner(robot, M=8, atlas=atlas)
+    print(f"machine: {machine()}; atlas {path}: {len(atlas.energy)} nodes, built in {atlas.built_s:.0f} s", flush=True)
+    planner.plan(PICK, np.array([1.9, 0.0, 1.2, 0.0]), payload=60.0)  # compile
+    store = RunStore(Path(args.reference))
+    results = {"inside": run(planner, robot, moves(args.moves, VOLUME, 0), store, "in"),
+               "outside": run(planner, robot, moves(args.outside, OUTSIDE, 1), store, "out")}  # fmt: skip
+    Path(args.out).write_text(json.dumps({"machine": machine(), **results}, indent=1))
+    print("\n| moves | calls | median ms | p95 ms | max ms | fallbacks | all within limits | gap median | gap worst |")
+    print("|---|---:|---:|---:|---:|---:|---|---:|---:|")
+    for name, res in results.items():
+        s = res["summary"]
+        timing = f"{s['median_ms']:.1f} | {s['p95_ms']:.1f} | {s['max_ms']:.0f}"
+        gaps = f"{s['gap_median_pct']:+.3f}% | {s['gap_worst_pct']:+.3f}%"
+        within = "yes" if s["all_within_limits"] else "NO"
+        print(f"| {name} the atlas's region | {s['moves']} | {timing} | {s['fallbacks']} | {within} | {gaps} |")
+    st = results["inside"]["summary"]["stages_median_ms"]
+    print("\nmedian of a warm call, ms: " + ", ".join(f"{k[:-2]} {v:.2f}" for k, v in st.items()))
+
+
+if __name__ == "__main__":
+    main()

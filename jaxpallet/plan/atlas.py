@@ -1,0 +1,290 @@
+"""An atlas of solved moves: minimum-energy motions on a grid over a region of start and end
+poses and payloads, from which the online planner starts (:mod:`jaxpallet.plan.online`).
+
+A region (:class:`AtlasSpec`, the ``atlas:`` config block) is a box of start points, a box
+of end points (X, Y, Z in the base frame; a box may be a single point) and a range of
+payloads, for one duration and order M; ``points`` says how many grid values each of the
+seven coordinates takes (1 for a coordinate that does not vary). Every grid node is one
+move, solved by :func:`solve_nodes` (called by :func:`jaxpallet.build_atlas`): the first with the full search (the ``best`` preset),
+each next one warm-started from the nearest node already solved (and kept only when it is
+at least as good as the full search's answer would be expected to be; see
+:func:`build_atlas`). The tool yaw does not enter: the wrist carries no energy and follows
+its polynomial law whatever the yaw.
+
+A move inside the region starts from the multilinear interpolation of its cell's corners'
+decision vectors (a decision vector is the motion's shape beyond the rest-to-rest
+constraints, so it carries over between moves), with the same interpolation of their
+energies as the prediction of its minimum. An atlas is saved as one ``.npz`` file (the
+nodes' vectors and energies, and the region, order, limits and robot it was built for as
+JSON) and read back by :func:`load_atlas`, which refuses a file that is not an atlas.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import jax.numpy as jnp
+import numpy as np
+
+from jaxpallet._version import __version__
+from jaxpallet.errors import ConfigError, DataFileError
+from jaxpallet.io.files import atomic_savez
+from jaxpallet.io.records import fingerprint
+from jaxpallet.model.limits import DEFAULT, LimitsSpec
+from jaxpallet.model.robot import Robot
+from jaxpallet.model.task import RATED_PAYLOAD, Task
+from jaxpallet.spec import Array, Real, Whole, Wholes, field, from_config, invalid
+
+COORDINATES = ("start X", "start Y", "start Z", "end X", "end Y", "end Z", "payload")
+"""The seven coordinates of a move in an atlas: its start and end points (m) and payload (kg)."""
+
+POINT = Array(shape=(3,), what="a point (X, Y, Z) of 3 numbers")
+
+
+@dataclasses.dataclass(frozen=True)
+class AtlasSpec:
+    """The region an atlas covers and its grid (the ``atlas:`` block).
+
+    Attributes:
+      start_low, start_high: corners of the box of start points (X, Y, Z), m.
+      end_low, end_high: corners of the box of end points, m.
+      payload_low, payload_high: the payloads, kg (at most the rated 120 kg).
+      duration: every move's duration T, s.
+      M: the Fourier law's order.
+      points: grid values per coordinate (:data:`COORDINATES`), 7 whole numbers (1 where a
+        coordinate does not vary).
+      tolerance: how far outside the region a move still counts as inside, m and kg.
+    """
+
+    SETTING = "atlas setting"
+
+    start_low: Any = field(rule=POINT, unit="m")
+    start_high: Any = field(rule=POINT, unit="m")
+    end_low: Any = field(rule=POINT, unit="m")
+    end_high: Any = field(rule=POINT, unit="m")
+    payload_low: float = field(0.0, rule=Real(min=0.0, max=RATED_PAYLOAD), unit="kg")
+    payload_high: float = field(RATED_PAYLOAD, rule=Real(min=0.0, max=RATED_PAYLOAD), unit="kg")
+    duration: float = field(3.0, rule=Real(above=0.0, max=60.0), unit="s")
+    M: int = field(8, rule=Whole(min=3, max=200))
+    points: tuple[int, ...] = field((1, 1, 1, 4, 3, 3, 4), rule=Wholes(min=1))
+    tolerance: float = field(1e-6, rule=Real(min=0.0, max=0.1))
+
+    def check(self, prefix: str) -> None:
+        """Rules between fields (``spec.from_config`` calls this last)."""
+        if len(self.points) != len(COORDINATES):
+            raise invalid(
+                prefix, self, "points", f"must hold {len(COORDINATES)} whole numbers, one per coordinate ({', '.join(COORDINATES)})"
+            )
+        low, high = self.low, self.high
+        for i in np.flatnonzero(low > high):
+            raise ConfigError(f"{prefix}: the {COORDINATES[i]} range [{low[i]:g}, {high[i]:g}] is empty (low above high)")
+        for i in np.flatnonzero((low == high) & (np.asarray(self.points) > 1)):
+            raise invalid(prefix, self, "points", f"asks {self.points[i]} values of {COORDINATES[i]}, whose range is a single value")
+
+    @property
+    def low(self) -> np.ndarray:
+        return np.concatenate([np.asarray(self.start_low), np.asarray(self.end_low), [self.payload_low]])
+
+    @property
+    def high(self) -> np.ndarray:
+        return np.concatenate([np.asarray(self.start_high), np.asarray(self.end_high), [self.payload_high]])
+
+    def axes(self) -> list[np.ndarray]:
+        """The grid values of each coordinate."""
+        return [np.linspace(lo, hi, n) for lo, hi, n in zip(self.low, self.high, self.points, strict=True)]
+
+    def nodes(self) -> np.ndarray:
+        """Every node's coordinates, (n, 7), the last coordinate varying fastest."""
+        return np.array(list(itertools.product(*self.axes())), dtype=float)
+
+
+def coordinates(task: Task) -> np.ndarray:
+    """A move's seven atlas coordinates: start and end points (m) and payload (kg)."""
+    return np.concatenate([np.asarray(task.start, dtype=float)[:3], np.asarray(task.end, dtype=float)[:3], [float(task.payload)]])
+
+
+def move_task(spec: AtlasSpec, x: np.ndarray, name: str = "atlas node") -> Task:
+    """The move of a node (tool yaw 0 at both ends)."""
+    start, end = jnp.asarray(np.append(x[:3], 0.0)), jnp.asarray(np.append(x[3:6], 0.0))
+    return Task(start=start, end=end, duration=jnp.asarray(float(spec.duration)), payload=jnp.asarray(float(x[6])), name=name)
+
+
+@dataclasses.dataclass(frozen=True)
+class Atlas:
+    """Solved moves on a region's grid.
+
+    Attributes:
+      spec: the region and grid.
+      z: (nodes, dim) every node's decision vector (the Fourier family of order ``spec.M``).
+      energy: (nodes,) their total energies, J (the exact model, on max(1000, 8 M) samples).
+      feasible: (nodes,) whether each is within the limits.
+      limits: the limits settings the nodes were planned under (plain data).
+      robot: the fingerprint of the robot's parameters they were planned for.
+      built_s: seconds the build took.
+    """
+
+    spec: AtlasSpec
+    z: np.ndarray
+    energy: np.ndarray
+    feasible: np.ndarray
+    limits: dict[str, Any]
+    robot: str
+    built_s: float = 0.0
+
+    def covers(self, task: Task) -> bool:
+        """Whether a move lies in the region (within ``spec.tolerance``) with its duration."""
+        x, s = coordinates(task), self.spec
+        inside = np.all(x >= s.low - s.tolerance) and np.all(x <= s.high + s.tolerance)
+        return bool(inside and abs(float(task.duration) - s.duration) <= 1e-9 * s.duration)
+
+    def interpolate(self, task: Task) -> tuple[np.ndarray, float, np.ndarray]:
+        """For a move in the region: the multilinear interpolation of its cell's corners'
+        decision vectors, that of their energies (the predicted minimum, J), and the
+        decision vector of the nearest node."""
+        weights = self._weights(coordinates(task))
+        index = np.array(list(weights))
+        w = np.array(list(weights.values()))
+        nearest = index[int(np.argmax(w))]
+        return w @ self.z[index], float(w @ self.energy[index]), self.z[nearest]
+
+    def _weights(self, x: np.ndarray) -> dict[int, float]:
+        """Node index → multilinear weight, for the cell around x."""
+        axes, points = self.spec.axes(), self.spec.points
+        strides = np.cumprod([1, *points[::-1]])[:-1][::-1]  # the last coordinate varies fastest
+        per_axis = []
+        for d, (axis, n) in enumerate(zip(axes, points, strict=True)):
+            if n == 1:
+                per_axis.append([(0, 1.0)])
+                continue
+            s = np.clip((x[d] - axis[0]) / (axis[-1] - axis[0]) * (n - 1), 0.0, n - 1)
+            i = min(int(np.floor(s)), n - 2)
+            per_axis.append([(i, 1.0 - (s - i)), (i + 1, s - i)])
+        out: dict[int, float] = {}
+        for corner in itertools.product(*per_axis):
+            node = int(sum(i * stride for (i, _), stride in zip(corner, strides, strict=True)))
+            out[node] = out.get(node, 0.0) + float(np.prod([w for _, w in corner]))
+        return out
+
+    def save(self, path: str | Path) -> Path:
+        """Write the atlas as one ``.npz`` file."""
+        meta = {
+            "kind": "jaxpallet atlas",
+            "version": __version__,
+            "spec": atlas_document(self.spec),
+            "limits": self.limits,
+            "robot": self.robot,
+            "built_s": self.built_s,
+        }
+        return atomic_savez(Path(path), z=self.z, energy=self.energy, feasible=self.feasible, meta=np.asarray(json.dumps(meta)))
+
+
+def atlas_document(spec: AtlasSpec) -> dict[str, Any]:
+    """A region as plain data (the ``atlas:`` settings it is read from)."""
+    return {f.name: np.asarray(getattr(spec, f.name)).tolist() for f in dataclasses.fields(AtlasSpec)}
+
+
+def robot_key(robot: Robot) -> str:
+    """The fingerprint of a robot's parameters (an atlas is valid for that robot only)."""
+    return fingerprint({"what": "atlas robot"}, robot)
+
+
+def load_atlas(path: str | Path) -> Atlas:
+    """An atlas written by :meth:`Atlas.save`.
+
+    Raises:
+      DataFileError: the file is missing, not an ``.npz``, or not an atlas (one line naming it).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise DataFileError(f"{path}: no such atlas file")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            meta = json.loads(str(data["meta"]))
+            z, energy, feasible = np.asarray(data["z"], float), np.asarray(data["energy"], float), np.asarray(data["feasible"], bool)
+    except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
+        raise DataFileError(f"{path}: not a jaxpallet atlas ({type(exc).__name__})") from None
+    if not isinstance(meta, dict) or meta.get("kind") != "jaxpallet atlas":
+        raise DataFileError(f"{path}: not a jaxpallet atlas (no atlas header)")
+    spec = from_config(AtlasSpec, meta["spec"], f"{path} atlas")
+    n = int(np.prod(spec.points))
+    if z.ndim != 2 or z.shape[0] != n or energy.shape != (n,) or feasible.shape != (n,):
+        raise DataFileError(f"{path}: a corrupt atlas ({z.shape[0] if z.ndim else 0} decision vectors for {n} grid nodes)")
+    return Atlas(spec, z, energy, feasible, dict(meta.get("limits") or {}), str(meta.get("robot", "")), float(meta.get("built_s", 0.0)))
+
+
+def check_atlas(atlas: Atlas, robot: Robot, limits: LimitsSpec, M: int) -> None:
+    """Refuse an atlas planned for another robot, other limits or another order."""
+    if atlas.robot != robot_key(robot):
+        raise ConfigError("atlas: it was built for another robot (its parameters differ): build one for this robot (experiment=atlas)")
+    if atlas.limits != dataclasses.asdict(limits):
+        raise ConfigError("atlas: it was built under other limits than the planner's: build one with the same limits")
+    if atlas.spec.M != M:
+        raise ConfigError(f"atlas: it was built for M = {atlas.spec.M}, the planner plans M = {M}")
+
+
+class NodeStore:
+    """The nodes an atlas build has solved so far, one ``.npz`` per node in a folder, so
+    that an interrupted build resumes where it stopped; tagged with a fingerprint of the
+    build's settings (a folder of another build is refused)."""
+
+    def __init__(self, folder: Path, key: str):
+        self.folder, self.key = Path(folder), key
+
+    def load(self) -> dict[int, tuple[float, bool, np.ndarray]]:
+        out = {}
+        for path in sorted(self.folder.glob("node_*.npz")):
+            with np.load(path, allow_pickle=False) as d:
+                if str(d["key"]) != self.key:
+                    raise ConfigError(f"{self.folder} holds the nodes of another atlas build: give another output folder")
+                out[int(d["index"])] = (float(d["energy"]), bool(d["feasible"]), np.asarray(d["z"]))
+        return out
+
+    def save(self, i: int, energy: float, feasible: bool, z: np.ndarray) -> None:
+        atomic_savez(
+            self.folder / f"node_{i:05d}.npz", index=i, energy=energy, feasible=feasible, z=np.asarray(z), key=np.asarray(self.key)
+        )
+
+
+def solve_nodes(
+    robot: Robot,
+    spec: AtlasSpec,
+    *,
+    limits: LimitsSpec | None = None,
+    solve: Callable[[Task, np.ndarray | None], tuple[float, bool, np.ndarray]],
+    store: NodeStore | None = None,
+    progress: Callable[[str], None] = lambda line: None,
+) -> Atlas:
+    """Solve every node of ``spec``'s grid, in grid order: ``solve(task, start)`` returns
+    (energy, feasible, decision vector) of the move from ``start`` (None: a full search),
+    each next node starting from the nearest node solved so far (coordinates scaled to
+    the region's size). Nodes already in ``store`` are read back; each new one is saved
+    there as it is solved."""
+    limits = DEFAULT if limits is None else limits
+    nodes = spec.nodes()
+    scale = np.where(spec.high > spec.low, spec.high - spec.low, 1.0)
+    solved = {} if store is None else store.load()
+    if solved:
+        progress(f"[atlas] {len(solved)} of {len(nodes)} nodes read back from {store.folder}")
+    t0 = time.perf_counter()
+    for i, x in enumerate(nodes):
+        if i in solved:
+            continue
+        done = sorted(solved)
+        start = None
+        if done:
+            start = solved[done[int(np.argmin(np.sum(((nodes[done] - x) / scale) ** 2, axis=1)))]][2]
+        solved[i] = solve(move_task(spec, x, f"atlas node {i}"), start)
+        if store is not None:
+            store.save(i, *solved[i])
+        if len(solved) % 10 == 0 or len(solved) == len(nodes):
+            progress(f"[atlas] {len(solved)}/{len(nodes)} nodes, {time.perf_counter() - t0:.0f} s")
+    energy = np.array([solved[i][0] for i in range(len(nodes))])
+    feasible = np.array([solved[i][1] for i in range(len(nodes))])
+    z = np.stack([np.asarray(solved[i][2]) for i in range(len(nodes))])
+    return Atlas(spec, z, energy, feasible, dataclasses.asdict(limits), robot_key(robot), time.perf_counter() - t0)
