@@ -3,11 +3,13 @@ PYTHON ?= python3
 VENV   ?= .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-dev
+BENCH  := $(VENV)/.installed-bench
+DOCS   := $(VENV)/.installed-docs
+IPOPT  := $(VENV)/.installed-ipopt
 
 .DEFAULT_GOAL := help
-BENCH  := $(VENV)/.installed-bench
 
-.PHONY: help venv run test test-slow lint calibrate sweep bench clean
+.PHONY: help venv run test test-slow lint docs calibrate sweep bench clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -15,9 +17,21 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-$(BENCH): $(STAMP)
+# cyipopt (the IPOPT peer of the benchmarks and its test) builds against the system's Ipopt
+# (Debian: coinor-libipopt-dev, liblapack-dev, libblas-dev, pkg-config); without it the
+# IPOPT test is skipped and says why.
+$(IPOPT): $(STAMP)
+	@if pkg-config --exists ipopt 2>/dev/null; then $(PY) -m pip install --quiet -e '.[dev,ipopt]' || echo "cyipopt did not build: the IPOPT test will be skipped"; \
+	else echo "no Ipopt library (pkg-config ipopt): the IPOPT test will be skipped"; fi
+	touch $(IPOPT)
+
+$(BENCH): $(IPOPT)
 	$(PY) -m pip install --quiet -e '.[dev,bench]'
 	touch $(BENCH)
+
+$(DOCS): $(STAMP)
+	$(PY) -m pip install --quiet -e '.[dev,docs]'
+	touch $(DOCS)
 
 help: ## list the targets
 	@awk 'BEGIN {FS = ":.*## "} /^[a-zA-Z_-]+:.*## / {printf "  make %-10s %s\n", $$1, $$2}' $(MAKEFILE_LIST)
@@ -27,10 +41,10 @@ venv: $(STAMP) ## create .venv and install jaxpallet (editable) with its dev ext
 run: $(STAMP) ## run the paper experiment: 3-4-5 vs Fourier M0 = 8, 600 (ARGS="key=value ..." to override)
 	$(PY) -m jaxpallet experiment=paper $(ARGS)
 
-test: $(STAMP) ## run the tests (slow ones excluded)
+test: $(IPOPT) ## run the tests (slow ones excluded)
 	$(PY) -m pytest $(PYTEST_ARGS)
 
-test-slow: $(STAMP) ## run only the slow tests
+test-slow: $(IPOPT) ## run only the slow tests
 	$(PY) -m pytest -m slow $(PYTEST_ARGS)
 
 lint: $(STAMP) ## ruff check, format check, and the import-layer contracts (lint-imports)
@@ -38,14 +52,17 @@ lint: $(STAMP) ## ruff check, format check, and the import-layer contracts (lint
 	$(PY) -m ruff format --check jaxpallet tests experiments
 	$(VENV)/bin/lint-imports
 
+docs: $(DOCS) ## build the documentation site (mkdocs, strict) into site/
+	$(VENV)/bin/mkdocs build --strict --site-dir site
+
 calibrate: $(STAMP) ## refit the calibrated robot parameters to the paper's 3-4-5 figures
 	$(PY) -m jaxpallet experiment=calibrate $(ARGS)
 
-sweep: $(STAMP) ## sweep M = 3..600 with the best preset (Figure 18; about 6 minutes on 2 cores)
+sweep: $(STAMP) ## sweep M = 3..600 with the best presets (Figure 18)
 	$(PY) -m jaxpallet experiment=sweep_m $(ARGS)
 
-bench: $(BENCH) ## benchmarks: evaluator, compile/run, peer optimisers, memory -> experiments/bench/results.md
+bench: $(BENCH) ## benchmarks: evaluator, search quality against the best known and IPOPT, online planner -> experiments/bench/results.md
 	$(PY) experiments/bench/run_all.py $(ARGS)
 
 clean: ## remove the virtualenv and run outputs
-	rm -rf $(VENV) outputs multirun .pytest_cache
+	rm -rf $(VENV) outputs multirun site .pytest_cache

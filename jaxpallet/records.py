@@ -286,7 +286,7 @@ class Reduction:
 @dataclasses.dataclass(frozen=True)
 class Gap:
     """A run's energy against the best known for the same problem
-    (experiments/results/best_known.csv): that energy, J, and the gap, % (positive:
+    (jaxpallet/best_known.csv): that energy, J, and the gap, % (positive:
     above it)."""
 
     best_known_J: float

@@ -268,10 +268,13 @@ class Array(Rule):
         return jnp.asarray(arr)
 
 
-def field(default: Any = dataclasses.MISSING, *, rule: Rule | None = None, unit: str = "", static: bool = False, **kwargs: Any):
-    """A dataclass field with its rule, its SI unit (for messages) and, for pytree
-    dataclasses, whether it is static metadata rather than a leaf."""
-    metadata = {"rule": rule, "unit": unit, "static": static}
+def field(
+    default: Any = dataclasses.MISSING, *, rule: Rule | None = None, unit: str = "", static: bool = False, added: str = "", **kwargs: Any
+):
+    """A dataclass field with its rule, its SI unit (for messages), for pytree dataclasses
+    whether it is static metadata rather than a leaf, and the version that added it (a
+    field added after records were first written: see :func:`settings`)."""
+    metadata = {"rule": rule, "unit": unit, "static": static, "added": added}
     if default is not dataclasses.MISSING:
         kwargs["default"] = default
     return dataclasses.field(metadata=metadata, **kwargs)
@@ -347,6 +350,23 @@ def from_config(cls: type, cfg: Any, prefix: str) -> Any:
     if callable(check):
         check(prefix)
     return spec
+
+
+def settings(spec: Any) -> Any:
+    """A spec as plain data for a fingerprint: :func:`dataclasses.asdict`, but a field
+    added in a later version (``field(added=...)``) is left out while it holds its default,
+    so that the records written before it keep their fingerprints (and resume)."""
+    if isinstance(spec, tuple | list):
+        return [settings(v) for v in spec]
+    if not dataclasses.is_dataclass(spec):
+        return spec
+    out = {}
+    for f in dataclasses.fields(spec):
+        value = getattr(spec, f.name)
+        if f.metadata.get("added") and f.default is not dataclasses.MISSING and value == f.default:
+            continue
+        out[f.name] = settings(value)
+    return out
 
 
 def _as_plain(value: Any) -> Any:

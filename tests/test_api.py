@@ -124,7 +124,7 @@ def test_csv_export(result, tmp_path):
     assert (
         any("M = 6" in c for c in comments)
         and any(f"total {result.total:.3f}" in c for c in comments)
-        and any("0.1.0" in c for c in comments)
+        and any(jp.__version__ in c for c in comments)
     )
     col = {name: data[:, i] for i, name in enumerate(header)}
     assert len(data) == 3501 and col["t_s"][0] == 0.0 and col["t_s"][-1] == pytest.approx(3.5, abs=1e-12)
@@ -220,6 +220,7 @@ def test_the_bus_can_be_the_objective(robot, task):
     assert bus.drive.shared_bus <= bus.total
 
 
+@pytest.mark.slow
 def test_quickstart_example(tmp_path):
     proc = subprocess.run(
         [sys.executable, str(ROOT / "experiments" / "examples" / "quickstart.py"), str(tmp_path)],

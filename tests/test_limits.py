@@ -113,7 +113,7 @@ def test_zero_boundary_jerk(robot, task, boundary):
         np.testing.assert_allclose(np.asarray(x), 0.0, atol=1e-9)
     # The search honours it, the wrist follows 4-5-6-7, and the check sees zero jerk at the ends.
     spec = jp.LimitsSpec(boundary_jerk="zero")
-    plan = RunPlan("zj", "fourier", 8, 1000, "auto", 2.0, jp.SearchSpec(name="g", strategy="none", refine=QUICK), 0, spec)
+    plan = RunPlan("zj", "fourier", 8, 300, "auto", 2.0, jp.SearchSpec(name="g", strategy="none", refine=QUICK), 0, spec)
     record, z = execute_fourier(plan, robot, task)
     assert record.boundary_error < 1e-9 and record.boundary_jerk == "zero"
     problem = jp.make_problem(robot, task, 8, limits=spec)

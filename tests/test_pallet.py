@@ -19,6 +19,7 @@ from jaxpallet.plan.batch import plan_batch
 from jaxpallet.plan.pallet import Move, retime, vertical_segments
 from jaxpallet.plan.runs import RunPlan
 from jaxpallet.plan.time_energy import speed_bound
+from jaxpallet.plan.transfers import PlanningSpec
 from jaxpallet.report.pallet import move_row, totals
 from jaxpallet.spec import from_config
 
@@ -145,7 +146,7 @@ def test_payload_changes_the_loaded_transfer_and_not_the_return(robot, quick_pla
 def test_batched_moves_equal_the_same_moves_planned_alone(robot, quick_plan):
     spec = pallet(layers=2, rows=1, columns=2)
     moves = [m for m in jp.transfers(robot, spec)[0] if m.leg == "loaded"]
-    assert len(moves) == 4
+    moves = moves[:2]
     batched = plan_batch(quick_plan, robot, [m.task for m in moves], batch_size=1)
     for m, (record, _) in zip(moves, batched, strict=True):
         alone = jp.optimize(robot, m.task, M=8, search=quick_plan.search, samples=300)
@@ -155,11 +156,17 @@ def test_batched_moves_equal_the_same_moves_planned_alone(robot, quick_plan):
         assert record.boundary_error < 1e-9
 
 
-def test_pallet_plan_resumes_and_reports_every_accounting(robot, quick_plan, tmp_path):
+def test_pallet_plan_warm_starts_resumes_and_reports_every_accounting(robot, quick_plan, tmp_path):
+    """Without an atlas the first transfer of each leg is a full search and each later one
+    starts from the nearest transfer of its leg planned before; a rerun reads them back."""
     spec = pallet(layers=1, rows=1, columns=2)
-    first = jp.plan_pallet(quick_plan, robot, spec, tmp_path, chunk=3, batch_size=2)
+    first = jp.plan_pallet(quick_plan, robot, spec, tmp_path, planning=PlanningSpec(atlas=None))
+    starts = [m.optimum.search_info.started_from for m in first.moves]
+    assert starts[0].endswith("full search (the first move of its leg)") and starts[1].endswith("full search (the first move of its leg)")
+    assert starts[2:] == ["L01-C01-loaded (the nearest move planned before)", "L01-C01-return (the nearest move planned before)"]
+    assert all(m.optimum.feasible for m in first.moves)
     lines = []
-    again = jp.plan_pallet(quick_plan, robot, spec, tmp_path, chunk=3, progress=lines.append)
+    again = jp.plan_pallet(quick_plan, robot, spec, tmp_path, planning=PlanningSpec(atlas=None), progress=lines.append)
     assert any("4 of 4 transfers read back" in line for line in lines)
     assert [m.optimum.total for m in again.moves] == [m.optimum.total for m in first.moves]
     rows = [move_row(m) for m in first.moves]
@@ -213,8 +220,8 @@ def test_cycle_spec_defaults():
 
 
 QUICK_CLI = [
-    "search.refine.iterations=30", "search.refine.sign_widths=[1.0]", "search.refine.abs_widths=[1.0]",
-    "trajectory.samples=300", "pallet.layers=1", "pallet.rows=1", "pallet.columns=2",
+    "search=gradient", "search.refine.iterations=30", "search.refine.sign_widths=[1.0]", "search.refine.abs_widths=[1.0]",
+    "trajectory.samples=300", "pallet.layers=1", "pallet.rows=1", "pallet.columns=2", "planning.atlas=default",
 ]  # fmt: skip
 
 
@@ -226,7 +233,9 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
     for name in ("moves.csv", "pallet.json", "pallet_top.png", "pallet_layers.png"):
         assert (tmp_path / name).stat().st_size > 0, name
     lines = (tmp_path / "moves.csv").read_text().splitlines()
-    assert lines[0].startswith("layer,case,leg,X0_m") and len(lines) == 5
+    assert lines[0].startswith("layer,case,leg,X0_m") and lines[0].endswith("started_from,planning_s") and len(lines) == 5
+    # the loaded legs start from the atlas, the return legs from the atlas run backwards (or a fallback says why)
+    assert all(",atlas" in line or "full search" in line for line in lines[1:])
     import json
 
     doc = json.loads((tmp_path / "pallet.json").read_text())

@@ -5,21 +5,44 @@ import json
 import numpy as np
 import pytest
 
+import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
+from jaxpallet.plan import best_known
 from jaxpallet.plan.sweep import RESULTS_FILE
-
-BEST_KNOWN_M8 = 855.36  # J: the lowest M = 8 energy found here (CMA-ES, population 100, seed 2; README)
 
 
 @pytest.mark.slow
-def test_default_sweep_reaches_the_targets_up_to_m20(tmp_path):
-    """The best preset's sweep (gradient, sweep=fast, under the default limits): E(8) within
-    0.5% of the best known M = 8 energy, E(20) at or below the independent gradient check's
-    847 J, every order within the limits, and a non-increasing curve."""
+def test_default_sweep_reaches_the_targets_up_to_m20(tmp_path, robot, task):
+    """The sweep of experiment=sweep_m under the default limits up to M = 20: every order
+    within the limits, a non-increasing curve, and each anchor order within 0.5% of the
+    best-known energy on the sweep's report grid."""
     summary = run(compose_config(["experiment=sweep_m", "sweep.stop=20", f"output_dir={tmp_path}"]))
     recs = {r["M"]: r for r in map(json.loads, (tmp_path / RESULTS_FILE).read_text().splitlines())}
     E = np.array([recs[M]["energy"]["sum"]["total"] for M in range(3, 21)])
     assert np.all(E[1:] <= E[:-1] * (1 + 1e-6)) and summary["non_increasing"]
-    assert E[8 - 3] <= BEST_KNOWN_M8 * 1.005
-    assert E[20 - 3] <= 847.0
     assert all(recs[M]["feasible"] for M in range(3, 21))
+    held = [M for M in range(3, 21) if "best_known" in recs[M]]
+    assert held and all(recs[M]["best_known"]["gap_pct"] < 0.5 for M in held)
+
+
+@pytest.mark.slow
+def test_batched_pallet_side_by_side(robot, tmp_path):
+    """planning.warm = false with vmap 2: every transfer by the full search, two side by
+    side in one program; the same energies as one after another, to 0.5%."""
+    from jaxpallet.plan.runs import RunPlan
+    from jaxpallet.plan.transfers import PlanningSpec
+    from jaxpallet.spec import from_config
+
+    spec = from_config(jp.PalletSpec, {"layers": 1, "rows": 1, "columns": 2}, "pallet")
+    quick = jp.search_spec({"preset": "gradient", "refine": {"sign_widths": [5.0, 0.25], "abs_widths": [5.0, 0.25], "iterations": 40}})
+    plan = RunPlan("pallet", "fourier", 8, 300, "auto", 2.0, quick, 0)
+    side = jp.plan_pallet(plan, robot, spec, tmp_path / "a", planning=PlanningSpec(warm=False, chunk=4, vmap=2))
+    one = jp.plan_pallet(plan, robot, spec, tmp_path / "b", planning=PlanningSpec(warm=False, chunk=4, vmap=1))
+    for a, b in zip(side.moves, one.moves, strict=True):
+        assert a.optimum.total == pytest.approx(b.optimum.total, rel=5e-3)
+
+
+@pytest.mark.slow
+def test_best_preset_at_m20_is_near_the_best_known(robot, task):
+    entry = best_known.read_table()[best_known.problem_key(robot, task, 20, 1000, jp.limits_spec("none"))]
+    assert jp.optimize(robot, task, M=20, limits="none").total <= entry.energy_J * 1.005

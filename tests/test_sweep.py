@@ -172,6 +172,7 @@ def _multirun(launcher_args: list[str], sweep_dir) -> dict[int, dict]:
     return {r["M"]: r for f in sorted(sweep_dir.rglob(RESULTS_FILE)) for r in _records(f)}
 
 
+@pytest.mark.slow
 def test_submitit_local_jobs_write_the_joblib_records(tmp_path):
     """The SLURM experiment's launcher config, run for real by submitit's local executor
     (real submitit jobs, as local processes), gives the records the joblib multirun gives."""

@@ -3,7 +3,7 @@
 # (M = 8), each warm-started from the nearest transfer planned before (or an atlas), the
 # best preset as the fallback; moves.csv, pallet.json, pallet_top.png, pallet_layers.png.
 #   python -m jaxpallet experiment=pallet
-#   python -m jaxpallet experiment=pallet planning.atlas=experiments/results/atlas_default.npz
+#   python -m jaxpallet experiment=pallet planning.atlas=/path/to/atlas.npz
 #   python -m jaxpallet experiment=pallet pallet.retime=energy_per_cycle_time
 #   python -m jaxpallet experiment=pallet planning.warm=false planning.chunk=16   # every move by the full search, batched
 job: pallet
@@ -14,7 +14,7 @@ trajectory:
   M: 8
 planning:
   warm: true      # from the nearest move planned before (or the atlas); false: the full search for every move
-  atlas: null     # an atlas file (experiment=atlas) to start from
+  atlas: default  # an atlas file (experiment=atlas) to start from; default: the packaged one (the default pallet); null: none
   refine: null    # the warm refinement (null: 4 stages, widths 0.3 -> 0.01, 300 steps)
   accept: 0.003   # the largest excess over the atlas's prediction before the full search runs
   chunk: 16       # warm: false: transfers per compiled program

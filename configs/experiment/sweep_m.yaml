@@ -8,7 +8,7 @@
 #   python -m jaxpallet experiment=sweep_m search=ga_paper sweep=cold
 defaults:
   - override /search: gradient
-  - override /sweep: fast
+  - override /sweep: anchored
 
 job: sweep
 

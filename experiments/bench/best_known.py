@@ -1,4 +1,4 @@
-"""Long-effort searches that set the best-known energies (experiments/results/best_known.csv).
+"""Long-effort searches that set the best-known energies (jaxpallet/best_known.csv).
 
     .venv/bin/python experiments/bench/best_known.py --task paper --limits none --orders 3 4 5 8 20 50
     .venv/bin/python experiments/bench/best_known.py --task heavy --limits default --orders 8 20 50 --effort 2

@@ -6,7 +6,8 @@ pallet, against ``jaxpallet.optimize`` with the best preset on the same moves.
 The atlas is the default one (configs/atlas/default.yaml), read from ``--atlas`` or built
 there first (experiment=atlas does the same; an interrupted build resumes). The moves, drawn
 with a fixed seed: from the approach point above the pick to the approach point above a
-place pose drawn uniformly inside the default pallet's volume (tool yaw too), payload
+place pose drawn uniformly inside the default pallet's volume (a case centre: at least
+half a case from the pallet's edges; tool yaw too), payload
 uniform in 0 to 120 kg, T = 3 s; ``--outside`` more moves to places outside the atlas's
 region (beside the pallet) show the fallback. Programs are compiled by a first call before
 the timing. Per call: the wall time and its stages (settings and inverse kinematics,
@@ -31,7 +32,7 @@ import jaxpallet as jp
 from jaxpallet.io.records import RunStore
 
 PICK = np.array([0.0, 1.9, 1.1, 0.0])
-VOLUME = (np.array([1.3, -0.4, 0.7]), np.array([2.5, 0.4, 1.7]))  # approach points above the pallet's volume
+VOLUME = (np.array([1.45, -0.25, 0.7]), np.array([2.35, 0.25, 1.7]))  # approach points above the case centres of the pallet's volume
 OUTSIDE = (np.array([0.9, 0.6, 0.7]), np.array([1.5, 1.2, 1.4]))  # beside the pallet, still reachable
 STAGES = ("setup_s", "lookup_s", "refine_s", "check_s", "record_s")
 
@@ -89,20 +90,26 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--moves", type=int, default=200)
     ap.add_argument("--outside", type=int, default=20)
-    ap.add_argument("--atlas", default="experiments/results/atlas_default.npz")
+    ap.add_argument("--atlas", default="jaxpallet/atlas_default.npz")
     ap.add_argument("--reference", default="experiments/results/online_reference")
     ap.add_argument("--out", default="experiments/results/online.json")
+    ap.add_argument("--references-only", action="store_true", help="compute the best preset's references, then stop")
     args = ap.parse_args()
     robot = jp.load_robot()
     path = Path(args.atlas)
-    if not path.exists():
+    if not path.exists() and not args.references_only:
         print(f"building the default atlas into {path} ...", flush=True)
         jp.build_atlas(robot, folder=path.with_suffix(""), progress=print).save(path)
+    store = RunStore(Path(args.reference))
+    if args.references_only:
+        for tag, cases in (("in", moves(args.moves, VOLUME, 0)), ("out", moves(args.outside, OUTSIDE, 1))):
+            for i, move in enumerate(cases):
+                print(f"reference {tag}{i:03d}: {reference(robot, move, store, f'{tag}{i:03d}'):.3f} J", flush=True)
+        return
     atlas = jp.load_atlas(path)
     planner = jp.Planner(robot, M=8, atlas=atlas)
     print(f"machine: {machine()}; atlas {path}: {len(atlas.energy)} nodes, built in {atlas.built_s:.0f} s", flush=True)
     planner.plan(PICK, np.array([1.9, 0.0, 1.2, 0.0]), payload=60.0)  # compile
-    store = RunStore(Path(args.reference))
     results = {"inside": run(planner, robot, moves(args.moves, VOLUME, 0), store, "in"),
                "outside": run(planner, robot, moves(args.outside, OUTSIDE, 1), store, "out")}  # fmt: skip
     Path(args.out).write_text(json.dumps({"machine": machine(), **results}, indent=1))

@@ -1,89 +1,89 @@
-"""Batched against one-at-a-time planning of a pallet's transfers (issue: the default
-pattern at M = 8 with ``gradient``, batched at least 5x faster, under 5 minutes, each move
-within 0.5% of the same move optimised alone).
+"""A whole pallet planned warm, against every transfer planned alone with the best preset.
 
-Both run in this one process, on the same transfers, after one warm-up of each path (so
-neither pays compilation in the timing; compile times are printed apart):
+    .venv/bin/python experiments/bench/pallet.py [--atlas default] [--references-only]
 
-- one at a time: ``jaxpallet.optimize(robot, task, M=8, search="gradient")`` per transfer;
-- batched: :func:`jaxpallet.plan.batch.plan_batch` over all of them, one compiled program
-  per search stage, ``--vmap`` of them side by side.
-
-    python experiments/bench/pallet.py                    # the default pattern, 80 transfers
-    python experiments/bench/pallet.py --moves 16 --vmap 1 4
+Runs ``experiment=pallet`` (the default pattern: 80 transfers, the robot's default limits,
+M = 8; each transfer from the nearest transfer planned before or from the atlas, the best
+preset as the fallback) into a fresh folder, with the compilation cache as it is (run it
+twice for the warm-cache figure), and reports its planning time, how each transfer
+started, and each transfer's energy against ``jaxpallet.optimize(..., search="best")`` on
+the same move (those references are kept in ``--reference`` and read back on a rerun;
+``--references-only`` computes them and stops).
 """
 
 from __future__ import annotations
 
 import argparse
+import collections
 import json
-import time
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
+from common import machine
 
 import jaxpallet as jp
-from jaxpallet.io.configs import load_preset
-from jaxpallet.model.limits import DEFAULT
-from jaxpallet.model.pallet import PalletSpec, transfers
-from jaxpallet.plan.batch import plan_batch
-from jaxpallet.plan.runs import make_plan
+from jaxpallet.cli import compose_config, run
+from jaxpallet.io.records import RunStore
 from jaxpallet.spec import from_config
 
 
+def references(robot, moves, store: RunStore) -> dict[str, float]:
+    out = {}
+    for i, m in enumerate(moves):
+        found = store.load(m.key, with_z=False)
+        if found is None:
+            r = jp.optimize(robot, m.task, M=8, search="best", name=m.key)
+            store.save(m.key, "best", r.record, r.z)
+            found = (r.record, None)
+            print(f"  reference {i + 1}/{len(moves)} {m.key}: {r.total:.3f} J", flush=True)
+        out[m.key] = found[0].total
+    return out
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--moves", type=int, default=None, help="plan only the first N transfers (default: all)")
-    parser.add_argument("--vmap", type=int, nargs="+", default=[1], help="batched widths to time (default: 1)")
-    parser.add_argument("--search", default="gradient")
-    parser.add_argument("--json", type=Path, default=None, help="also write every figure here")
-    args = parser.parse_args()
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--atlas", default=None, help="planning.atlas (default: the experiment's)")
+    ap.add_argument("--reference", default="experiments/results/pallet_reference")
+    ap.add_argument("--references-only", action="store_true")
+    ap.add_argument("--out", default="experiments/results/pallet_bench.json")
+    args = ap.parse_args()
     robot = jp.load_robot()
-    spec = from_config(PalletSpec, load_preset("pallet", "default"), "pallet")
-    moves = transfers(robot, spec)[0][: args.moves]
-    plan = make_plan("pallet", {"law": "fourier", "M": 8}, load_preset("search", args.search), 0, DEFAULT)
-    tasks = [m.task for m in moves]
-
-    t0 = time.perf_counter()
-    jp.optimize(robot, tasks[0], M=8, search=args.search)  # warm-up: compiles the one-at-a-time path
-    warm_single = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    alone = [jp.optimize(robot, t, M=8, search=args.search) for t in tasks]
-    single_s = time.perf_counter() - t0
-    e_alone = np.array([r.total for r in alone])
-
-    rows = {}
-    for width in args.vmap:
-        t0 = time.perf_counter()
-        plan_batch(plan, robot, tasks[: max(2, width)], batch_size=width)  # warm-up: compiles the batched path
-        warm = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        out = plan_batch(plan, robot, tasks, batch_size=width)
-        seconds = time.perf_counter() - t0
-        e = np.array([o.record["energy"]["sum"]["total"] for o, _ in out])
-        rel = np.abs(e - e_alone) / e_alone
-        rows[width] = {
-            "seconds": seconds,
-            "warmup_s": warm,
-            "speedup": single_s / seconds,
-            "max_rel_diff": float(rel.max()),
-            "median_rel_diff": float(np.median(rel)),
-            "feasible": int(sum(o.record["feasible"] for o, _ in out)),
-            "total_J": float(e.sum()),
-        }
-
-    n = len(tasks)
-    print(f"pallet {spec.name}: {n} transfers, M = 8, search {args.search}, default limits; one process, one run each")
-    print(f"one optimize call at a time: {single_s:8.1f} s  ({single_s / n:.2f} s per move; warm-up incl. compile {warm_single:.1f} s)")
-    print(f"{'batched, vmap width':<22}{'seconds':>9}{'s/move':>8}{'speed-up':>10}{'max |dE|/E':>12}{'median':>10}{'feasible':>10}")
-    for width, r in rows.items():
-        print(
-            f"{width:<22d}{r['seconds']:>9.1f}{r['seconds'] / n:>8.2f}{r['speedup']:>9.2f}x"
-            f"{r['max_rel_diff']:>12.2e}{r['median_rel_diff']:>10.2e}{r['feasible']:>6d}/{n}"
-        )
-    print(f"energy of all transfers: alone {e_alone.sum():.2f} J; alone within the limits: {sum(r.feasible for r in alone)}/{n}")
-    if args.json:
-        args.json.write_text(json.dumps({"moves": n, "single_s": single_s, "alone_J": e_alone.tolist(), "batched": rows}, indent=1))
+    moves, _ = jp.transfers(robot, from_config(jp.PalletSpec, {}, "pallet"))
+    store = RunStore(Path(args.reference))
+    if args.references_only:
+        references(robot, moves, store)
+        return
+    folder = Path(tempfile.mkdtemp(prefix="pallet_bench_"))
+    overrides = ["experiment=pallet", f"output_dir={folder}", "figures=false"] + ([f"planning.atlas={args.atlas}"] if args.atlas else [])
+    result = run(compose_config(overrides))
+    shutil.rmtree(folder, ignore_errors=True)
+    ref = references(robot, moves, store)
+    gaps = {m.transfer.key: 100.0 * (m.optimum.total / ref[m.transfer.key] - 1.0) for m in result.moves}
+    starts = collections.Counter(m.optimum.search_info.started_from.split(" (")[0].split(":")[0] for m in result.moves)
+    fallbacks = sum("full search" in m.optimum.search_info.started_from for m in result.moves)
+    summary = {
+        "machine": machine(),
+        "planning_s": result.planning_s,
+        "transfers": len(result.moves),
+        "within_limits": sum(m.optimum.feasible for m in result.moves),
+        "full_searches": fallbacks,
+        "gap_median_pct": float(np.median(list(gaps.values()))),
+        "gap_worst_pct": max(gaps.values()),
+        "worst": max(gaps, key=gaps.get),
+        "above_0.1pct": sum(g > 0.1 for g in gaps.values()),
+        "started": dict(starts),
+        "gaps": gaps,
+    }
+    Path(args.out).write_text(json.dumps(summary, indent=1))
+    print(f"\n{machine()}")
+    print("| transfers | planning s | within limits | full searches | gap to alone: median | worst | above 0.1% |")
+    print("|---:|---:|---:|---:|---:|---:|---:|")
+    s = summary
+    print(f"| {s['transfers']} | {s['planning_s']:.1f} | {s['within_limits']} | {s['full_searches']} | {s['gap_median_pct']:+.3f}% | "
+          f"{s['gap_worst_pct']:+.3f}% ({s['worst']}) | {s['above_0.1pct']} |")  # fmt: skip
+    print("started from: " + ", ".join(f"{k}: {v}" for k, v in starts.items()))
 
 
 if __name__ == "__main__":

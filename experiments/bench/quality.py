@@ -7,7 +7,7 @@
 Each preset runs as ``jaxpallet.optimize`` runs it (from the better polynomial path, the
 dense check and its tightenings after), on the order's default grid (max(1000, 8 M)
 samples), under no limits or the robot's default ones. The table gives the exact energy,
-the gap to experiments/results/best_known.csv (an answer below the table's entry lowers
+the gap to jaxpallet/best_known.csv (an answer below the table's entry lowers
 the entry: ``--no-update`` keeps it), whether the answer is within the limits, the run time
 (s, compiling excluded: the compilation cache warm) and the compile time. ``ipopt`` (with
 cyipopt installed) is experiments/bench/ipopt_peer.py's solver on the same problem.

@@ -29,7 +29,7 @@ def inverse_dynamics(
 ) -> jax.Array:
     """Joint-side driving torques of joints 1-3, N·m (eq 1, 37, 49).
 
-    τ = H(q) q̈ + C(q, q̇) + G(q) [+ F_S(q̇)] [− M_T(θ2) on the shoulder].
+    τ = H(q) q̈ + C(q, q̇) + G(q), plus F_S(q̇) with ``friction``, minus M_T(θ2) on the shoulder with ``spring``.
 
     Args:
       q, qd, qdd: (..., 3) joint angles (rad), speeds (rad/s), accelerations (rad/s²) of

@@ -25,6 +25,7 @@ import dataclasses
 import itertools
 import json
 import time
+import zipfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -194,21 +195,31 @@ def robot_key(robot: Robot) -> str:
     return fingerprint({"what": "atlas robot"}, robot)
 
 
+PACKAGED = Path(__file__).resolve().parents[1] / "atlas_default.npz"
+"""The default pallet's atlas (configs/atlas/default.yaml, built by experiment=atlas) as it
+ships in the package."""
+
+
 def load_atlas(path: str | Path) -> Atlas:
-    """An atlas written by :meth:`Atlas.save`.
+    """An atlas written by :meth:`Atlas.save`; ``"default"``: the packaged one
+    (:data:`PACKAGED`).
 
     Raises:
       DataFileError: the file is missing, not an ``.npz``, or not an atlas (one line naming it).
     """
-    path = Path(path)
+    path = PACKAGED if str(path) == "default" else Path(path)
     if not path.is_file():
         raise DataFileError(f"{path}: no such atlas file")
     try:
-        with np.load(path, allow_pickle=False) as data:
+        data = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, zipfile.BadZipFile):
+        raise DataFileError(f"{path}: not a jaxpallet atlas (not an .npz file)") from None
+    try:
+        with data:
             meta = json.loads(str(data["meta"]))
             z, energy, feasible = np.asarray(data["z"], float), np.asarray(data["energy"], float), np.asarray(data["feasible"], bool)
-    except (OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
-        raise DataFileError(f"{path}: not a jaxpallet atlas ({type(exc).__name__})") from None
+    except (KeyError, ValueError, json.JSONDecodeError):
+        raise DataFileError(f"{path}: not a jaxpallet atlas (no atlas header)") from None
     if not isinstance(meta, dict) or meta.get("kind") != "jaxpallet atlas":
         raise DataFileError(f"{path}: not a jaxpallet atlas (no atlas header)")
     spec = from_config(AtlasSpec, meta["spec"], f"{path} atlas")

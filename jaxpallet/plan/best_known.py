@@ -4,14 +4,14 @@ the minimum.
 
 A *problem* is a task, the limits a search enforces, the objective it minimises, the
 order M and the grid (samples): :func:`problem_key` hashes them with the robot's
-parameters. ``experiments/results/best_known.csv`` (one row per problem: task, limits, M,
+parameters. ``jaxpallet/best_known.csv`` (one row per problem: task, limits, M,
 samples, energy, how it was found, date, key, vector file) holds the entries; each
-entry's vector is ``experiments/results/best_known/<key>.npz``, so the energy can be
+entry's vector is ``jaxpallet/best_known/<key>.npz``, so the energy can be
 checked by re-evaluating it (the tests do, to 1e-9). :func:`propose` lowers an entry
 whenever a search finds better (benchmarks and long-effort runs call it).
 
-The table ships in the wheel (``jaxpallet/best_known.csv``, a link to the file in a
-checkout); ``JAXPALLET_BEST_KNOWN=<csv>`` reads another one.
+The table and its vectors ship in the wheel; ``JAXPALLET_BEST_KNOWN=<csv>`` reads another
+table (its vectors beside it).
 """
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ from jaxpallet.records import Gap, RunRecord
 
 COLUMNS = ("task", "limits", "M", "samples", "energy_J", "method", "date", "key", "vector")
 PACKAGED = Path(__file__).resolve().parents[1] / "best_known.csv"
-"""The table in the package (in a checkout, a link to experiments/results/best_known.csv)."""
+"""The table in the package, ``jaxpallet/best_known.csv``."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -120,12 +120,14 @@ def gap(energy: float, entry: Entry) -> Gap:
     return Gap(best_known_J=entry.energy_J, gap_pct=100.0 * (energy / entry.energy_J - 1.0), method=entry.method)
 
 
-def with_gap(record: RunRecord, robot: Robot, task: Task, plan: RunPlan) -> RunRecord:
-    """The record with its gap to the best-known energy of the same problem, where the
-    table holds one (a Fourier run within the limits only)."""
+def with_gap(record: RunRecord, robot: Robot, task: Task, plan: RunPlan, samples: int | None = None) -> RunRecord:
+    """The record with its gap to the best-known energy of the same problem (on the grid of
+    ``samples``; None: the plan's), where the table holds one (a Fourier run within the
+    limits only)."""
     if plan.polynomial or not record.feasible:
         return record
-    entry = read_table().get(plan_key(plan, robot, task))
+    key = problem_key(robot, task, plan.M, samples or plan.samples, plan.limits, plan.energy.minimised)
+    entry = read_table().get(key)
     return record if entry is None else dataclasses.replace(record, gap=gap(record.total, entry))
 
 

@@ -21,7 +21,7 @@ from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
 from jaxpallet.motion.fourier import ORDER, samples_for_order
 from jaxpallet.motion.synthesis import SYNTHESES
 from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.spec import Choice, Maybe, Real, Whole, check_value, field, from_config, plain
+from jaxpallet.spec import Choice, Maybe, Real, Whole, check_value, field, from_config, plain, settings
 
 LAWS = ("poly345", "poly4567", "fourier")
 POLYNOMIAL_LAWS = ("poly345", "poly4567")
@@ -80,8 +80,8 @@ class RunPlan:
         return self.law in POLYNOMIAL_LAWS
 
     def describe(self) -> dict[str, Any]:
-        """The plan as plain data (what its fingerprint hashes)."""
-        return dataclasses.asdict(self)
+        """The plan as plain data (what its fingerprint hashes; :func:`~jaxpallet.spec.settings`)."""
+        return settings(self)
 
 
 def _trajectory_settings(entry: Any) -> dict:

@@ -43,6 +43,7 @@ from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
 from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, samples_for_order
 from jaxpallet.plan.assess import assess
+from jaxpallet.plan.best_known import with_gap
 from jaxpallet.plan.execute import start_point
 from jaxpallet.plan.runs import RunPlan
 from jaxpallet.records import SweepRecord
@@ -51,7 +52,7 @@ from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.method import Searched, run_method
 from jaxpallet.search.problem import Problem, fitness, make_problem, total_energy
 from jaxpallet.search.refine import RefineSpec
-from jaxpallet.spec import Choice, Flag, Maybe, Nested, Whole, Wholes, field, invalid
+from jaxpallet.spec import Choice, Flag, Maybe, Nested, Whole, Wholes, field, invalid, settings
 
 RESULTS_FILE = "sweep.jsonl"
 
@@ -76,6 +77,12 @@ class SweepSpec:
         ``evolution_max_order`` (None: not). With the gradient preset, ``auto_cma`` finds the
         basin that a gradient from the 3-4-5 path misses at M = 4.
       warm_refine: the refinement of warm-started orders (None: the search's own).
+      anchors: orders at which the sweep searches harder (the orders the best-known table
+        holds): the warm start is refined by ``anchor_refine`` instead of ``warm_refine``,
+        and up to ``anchor_max_order`` ``anchor_search`` also runs from the polynomial
+        path; the better answer is kept (None: no anchors).
+      anchor_search, anchor_refine, anchor_max_order: as above (``anchor_search`` None: the
+        sweep's search).
       samples_per_harmonic, min_samples: the optimisation grid, max(min_samples,
         samples_per_harmonic x bucket) samples.
       report_samples: the common report grid of every order (None: that of the stop).
@@ -93,6 +100,10 @@ class SweepSpec:
     cold_restart: bool = field(False, rule=Flag())
     cold_strategy: str | None = field(None, rule=Maybe(Choice(STRATEGIES)))
     warm_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)))
+    anchors: tuple[int, ...] | None = field(None, rule=Maybe(Wholes(min=3)), added="0.2.0")
+    anchor_search: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)), added="0.2.0")
+    anchor_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.2.0")
+    anchor_max_order: int = field(52, rule=Whole(min=3), added="0.2.0")
     samples_per_harmonic: int = field(8, rule=Whole(min=1))
     min_samples: int = field(1000, rule=Whole(min=1))
     report_samples: int | None = field(None, rule=Maybe(Whole(min=1)))
@@ -128,11 +139,11 @@ def sweep_fingerprint(
     robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, seed: int, limits: LimitsSpec, energy: EnergySpec = PAPER
 ) -> str:
     """What determines every order's result (the range aside, so a sweep can be extended)."""
-    spec = {k: v for k, v in dataclasses.asdict(sweep).items() if k not in ("start", "stop", "step")}
+    spec = {k: v for k, v in settings(sweep).items() if k not in ("start", "stop", "step")}
     for key, unset in (("cold_restart", False), ("cold_strategy", None)):
         if spec[key] == unset:  # (so that sweeps from before the setting keep their fingerprint)
             del spec[key]
-    content = {"search": dataclasses.asdict(search), "sweep": spec, "seed": seed, "limits": dataclasses.asdict(limits)}
+    content = {"search": settings(search), "sweep": spec, "seed": seed, "limits": dataclasses.asdict(limits)}
     if energy != PAPER:  # (so that sweeps from before drive accounting keep their fingerprint)
         content["energy"] = dataclasses.asdict(energy)
     return fingerprint(content, (robot, task))
@@ -173,8 +184,13 @@ def _searches(robot: Robot, task: Task, problem: Problem, search: SearchSpec, sw
     path), and up to ``evolution_max_order`` with ``cold_restart`` also from the polynomial
     path, by the same search and by ``cold_strategy``."""
     method = method_for(search, sweep, M, warm is not None)
-    cold = start_point(robot, task, problem, search)[0] if warm is None or sweep.cold_restart else None
+    anchor = M in (sweep.anchors or ())
+    if anchor and warm is not None and sweep.anchor_refine is not None:
+        method = dataclasses.replace(method, strategy="none", refine=sweep.anchor_refine, portfolio=None)
+    cold = start_point(robot, task, problem, search)[0] if warm is None or sweep.cold_restart or anchor else None
     plans = [(warm if warm is not None else cold, method)]
+    if anchor and M <= sweep.anchor_max_order and warm is not None:
+        plans.append((cold, sweep.anchor_search or search))
     cap = sweep.evolution_max_order
     if sweep.cold_restart and (cap is None or M <= cap):
         if warm is not None:
@@ -191,7 +207,7 @@ def _best_search(problem: Problem, plans, sweep: SweepSpec, seed: int, label: st
     runs = []
     for z_start, how in plans:
         for r in range(sweep.evolution_restarts if how.evolutionary else 1):
-            found = run_method(how, problem, z_start, seed + 1000 * r, label=label)
+            found = run_method(how.quiet(), problem, z_start, seed + 1000 * r, label=label)
             runs.append((float(fitness(problem, jnp.asarray(found.z))), len(runs), found, how))
     _, _, best, won = min(runs, key=lambda run: run[:2])
     timing = functools.reduce(lambda a, b: a + b, (run[2].time for run in runs))
@@ -228,6 +244,7 @@ def sweep_order(
     t_report = time.perf_counter()
     plan = RunPlan(f"M = {M}", "fourier", M, problem.grid.size, problem.synthesis, 2.0, None, seed, limits, energy)
     run = assess(plan, robot, task, candidates[chosen], problem=report, info=found.info, time=found.time)
+    run = with_gap(run, robot, task, plan, samples=report.grid.size)
     run = dataclasses.replace(run, search={"name": search.name}, samples=problem.grid.size, decision_dim=None, synthesis=None)
     report_s = time.perf_counter() - t_report
     run = dataclasses.replace(run, time=dataclasses.replace(run.time, report_s=report_s, wall_s=time.perf_counter() - t_start))

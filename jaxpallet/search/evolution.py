@@ -54,8 +54,9 @@ class SearchSpec:
     Attributes:
       name: the preset's name (``ga_paper``, ``cma``, ...).
       strategy: one of :data:`STRATEGIES`.
-      population_size, max_generations, stall_generations, function_tolerance,
-        fitness_limit: as MATLAB's ga (Table 13: 50, 200, 150, 1e-6 (default), 1e-6).
+      population_size: individuals per generation (Table 13: 50).
+      max_generations, stall_generations, function_tolerance, fitness_limit: the stops, as
+        MATLAB's ga (Table 13: 200, 150, 1e-6 (default), 1e-6).
       init: centre of the initial population: ``poly345`` (the 3-4-5 path's least-squares
         fit) or ``particular`` (z = 0, the minimum-norm motion).
       init_std: spread of the initial population around the centre (GA), or CMA's σ0,
@@ -97,12 +98,12 @@ class SearchSpec:
     max_full_cma_dim: int = field(400, rule=Whole(min=1))
     progress_every: int = field(10, rule=Whole(min=0))
     refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)))
-    portfolio: tuple[SearchSpec, ...] | None = field(None, rule=Maybe(Items(Nested())))
-    min_samples: int | None = field(None, rule=Maybe(Whole(min=8)))
-    samples_per_harmonic: int = field(4, rule=Whole(min=1))
-    order: int | None = field(None, rule=Maybe(Whole(min=3)))
-    min_dim: int | None = field(None, rule=Maybe(Whole(min=1)))
-    max_dim: int | None = field(None, rule=Maybe(Whole(min=1)))
+    portfolio: tuple[SearchSpec, ...] | None = field(None, rule=Maybe(Items(Nested())), added="0.2.0")
+    min_samples: int | None = field(None, rule=Maybe(Whole(min=8)), added="0.2.0")
+    samples_per_harmonic: int = field(4, rule=Whole(min=1), added="0.2.0")
+    order: int | None = field(None, rule=Maybe(Whole(min=3)), added="0.2.0")
+    min_dim: int | None = field(None, rule=Maybe(Whole(min=1)), added="0.2.0")
+    max_dim: int | None = field(None, rule=Maybe(Whole(min=1)), added="0.2.0")
 
     def check(self, prefix: str) -> None:
         """Rules between fields (``spec.from_config`` calls this last)."""

@@ -1,0 +1,19 @@
+# The sweep of experiment=sweep_m: sweep=fast, and at the anchor orders (those the
+# best-known table holds: jaxpallet/best_known.csv) more effort: the best preset
+# from the 3-4-5 path beside the warm chain up to M = 20, and a longer refinement of the warm
+# start (5 stages, widths 5 -> 0.01, 400 steps) at every anchor; the better answer is kept,
+# and as everywhere in the chain the reported curve cannot rise.
+defaults:
+  - fast
+  - /search@anchor_search: best
+  - _self_
+
+anchors: [3, 4, 5, 6, 8, 10, 12, 16, 20, 25, 32, 40, 50, 64, 80, 100, 128, 160, 200, 256, 320, 400, 500, 600]
+anchor_max_order: 20
+anchor_refine:
+  optimizer: lbfgs
+  sign_widths: [5.0, 1.0, 0.2, 0.05, 0.01]
+  abs_widths: [5.0, 1.0, 0.2, 0.05, 0.01]
+  iterations: 400
+  memory: 200
+  tolerance: 1.0e-10

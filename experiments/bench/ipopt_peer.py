@@ -1,0 +1,119 @@
+"""IPOPT (cyipopt) as the peer on jaxpallet's own problem.
+
+    .venv/bin/python experiments/bench/ipopt_peer.py --orders 8 20 50 --limits none default
+
+The same problem as the presets solve: the Fourier family's free values (the
+rest-to-rest constraints exact by construction), the same smoothed energy (sgn → tanh,
+|·| → √(x² + w²) − w) through the same continuation (8 geometric stages of smoothing width
+from 100 down to 0.01, each warm-started from the last), from the 3-4-5 path, on the order's
+default grid; under limits the sampled limits (peak speed, motor and reducer torque per
+joint and sample, RMS torque per joint) as inequality constraints. Gradients, constraint
+Jacobians and Hessians of the Lagrangian are exact, from JAX (up to 300 free values; above,
+IPOPT's limited-memory quasi-Newton Hessian). The answer is the exact energy of the best
+stage's iterate within the limits, checked on the dense grid as every jaxpallet result is.
+Times exclude JAX's compilation (a first evaluation before the clock starts). Needs cyipopt
+(``pip install -e '.[bench]'``, which builds it against Debian's coinor-libipopt-dev).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import jaxpallet as jp
+from jaxpallet.search.problem import constraint_values, objective
+
+WIDTHS = tuple(float(w) for w in np.geomspace(100.0, 0.01, 8))
+EXACT_HESSIAN_MAX_DIM = 300
+
+
+class _Stage:
+    """The NLP of one continuation stage for cyipopt."""
+
+    def __init__(self, problem, width: float, scale: float):
+        s = jp.Smoothing(jnp.asarray(width), jnp.asarray(width))
+        f = lambda z: objective(problem, z, s) / scale
+        self.f, self.g = jax.jit(f), jax.jit(jax.grad(f))
+        self.constrained = problem.constrained
+        if self.constrained:
+            c = lambda z: jnp.concatenate([x.reshape(-1) for x in constraint_values(problem, z, s)])
+            self.c, self.jac = jax.jit(c), jax.jit(jax.jacfwd(c))
+            lag = lambda z, sigma, lam: sigma * f(z) + lam @ c(z)
+        else:
+            lag = lambda z, sigma, lam: sigma * f(z)
+        self.h = jax.jit(jax.hessian(lag))
+        self.lower = np.tril_indices(problem.dim)
+
+    def objective(self, z):
+        return float(self.f(z))
+
+    def gradient(self, z):
+        return np.asarray(self.g(z))
+
+    def constraints(self, z):
+        return np.asarray(self.c(z)) if self.constrained else np.zeros(0)
+
+    def jacobian(self, z):
+        return np.asarray(self.jac(z)).reshape(-1) if self.constrained else np.zeros(0)
+
+    def hessianstructure(self):
+        return self.lower
+
+    def hessian(self, z, lagrange, obj_factor):
+        lam = jnp.asarray(lagrange) if self.constrained else jnp.zeros(0)
+        return np.asarray(self.h(z, obj_factor, lam))[self.lower]
+
+
+def solve(robot, task, M: int, limits, max_iter: int = 300) -> dict:
+    """IPOPT through the continuation from the 3-4-5 path: energy, feasibility, run time."""
+    import cyipopt
+
+    problem = jp.make_problem(robot, task, M, limits=limits)
+    z = np.asarray(jp.polynomial_start(robot, task, problem))
+    scale = max(float(jp.total_energy(problem, jnp.asarray(z))), 1.0)
+    stages = [_Stage(problem, w, scale) for w in WIDTHS]
+    m = stages[0].constraints(z).size
+    exact_hessian = problem.dim <= EXACT_HESSIAN_MAX_DIM
+    for st in stages:  # compile before the clock starts
+        st.objective(z), st.gradient(z), st.constraints(z), st.jacobian(z)
+        if exact_hessian:
+            st.hessian(z, np.zeros(m), 1.0)
+    best, best_e, evaluations, t0 = z, np.inf, 0, time.perf_counter()
+    for st in stages:
+        nlp = cyipopt.Problem(n=problem.dim, m=m, problem_obj=st, lb=None, ub=None, cl=np.full(m, -np.inf), cu=np.zeros(m))
+        nlp.add_option("print_level", 0)
+        nlp.add_option("max_iter", max_iter)
+        nlp.add_option("tol", 1e-9)
+        if not exact_hessian:
+            nlp.add_option("hessian_approximation", "limited-memory")
+        z, info = nlp.solve(z)
+        evaluations += int(info.get("iter", 0)) if isinstance(info, dict) else 0
+        e = float(jp.total_energy(problem, jnp.asarray(z)))
+        if e < best_e and jp.feasibility(problem, z, limits).feasible:
+            best, best_e = np.asarray(z), e
+    run_s = time.perf_counter() - t0
+    feasible = bool(np.isfinite(best_e))
+    energy = best_e if feasible else float(jp.total_energy(problem, jnp.asarray(z)))
+    return {"energy_J": energy, "feasible": feasible, "run_s": run_s, "compile_s": 0.0, "evaluations": evaluations, "z": best}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--task", default="paper")
+    ap.add_argument("--orders", type=int, nargs="+", default=[8, 20, 50])
+    ap.add_argument("--limits", nargs="+", default=["none", "default"], choices=("none", "default"))
+    args = ap.parse_args()
+    robot, task = jp.load_robot(), jp.load_task(args.task)
+    print("| limits | M | IPOPT J | within limits | run s |\n|---|---:|---:|---|---:|")
+    for lim in args.limits:
+        for M in args.orders:
+            r = solve(robot, task, M, jp.limits_spec(lim if lim == "none" else None))
+            print(f"| {lim} | {M} | {r['energy_J']:.3f} | {'yes' if r['feasible'] else 'no'} | {r['run_s']:.1f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
