@@ -41,11 +41,15 @@ venv: $(STAMP) ## create .venv and install jaxpallet (editable) with its dev ext
 run: $(STAMP) ## run the paper experiment: 3-4-5 vs Fourier M0 = 8, 600 (ARGS="key=value ..." to override)
 	$(PY) -m jaxpallet experiment=paper $(ARGS)
 
-test: $(IPOPT) ## run the tests (slow ones excluded)
-	$(PY) -m pytest $(PYTEST_ARGS)
+# The tests run in one process per core (pytest-xdist), each test file in one process, so
+# that a module's fixtures are built once; TEST_WORKERS=0 runs them in this process.
+TEST_WORKERS ?= auto
+
+test: $(IPOPT) ## run the tests (slow ones excluded), one process per core
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
 
 test-slow: $(IPOPT) ## run only the slow tests
-	$(PY) -m pytest -m slow $(PYTEST_ARGS)
+	$(PY) -m pytest -m slow -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
 
 lint: $(STAMP) ## ruff check, format check, and the import-layer contracts (lint-imports)
 	$(PY) -m ruff check jaxpallet tests experiments
@@ -53,7 +57,7 @@ lint: $(STAMP) ## ruff check, format check, and the import-layer contracts (lint
 	$(VENV)/bin/lint-imports
 
 docs: $(DOCS) ## build the documentation site (mkdocs, strict) into site/
-	$(VENV)/bin/mkdocs build --strict --site-dir site
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
 
 calibrate: $(STAMP) ## refit the calibrated robot parameters to the paper's 3-4-5 figures
 	$(PY) -m jaxpallet experiment=calibrate $(ARGS)

@@ -229,6 +229,7 @@ def test_quickstart_example(tmp_path):
         timeout=600,
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
-    assert "feasible: True" in proc.stdout and (tmp_path / "M0_8_gradient_1ms.csv").exists()
-    assert jp.load_result(tmp_path).total == pytest.approx(854.942, abs=1e-3)
+    assert "feasible: True" in proc.stdout and (tmp_path / "M0_8_best_1ms.csv").exists()
+    r = jp.load_result(tmp_path)  # the best preset at M = 8 under the default limits: within 0.1% of the best known
+    assert r.record.gap is not None and r.record.gap.gap_pct <= 0.1
     shutil.rmtree(tmp_path)

@@ -59,16 +59,16 @@ def test_paper_experiment_plans_its_runs():
 
 
 @pytest.mark.parametrize(
-    ("override", "message"),
+    ("overrides", "message"),
     [
-        ("trajectory.M=2", r"trajectory\.M = 2 must be a whole number >= 3"),
-        ("search.population_size=1", r"search\.population_size = 1 must be"),
-        ("trajectory.samples=4", r"trajectory\.samples = 4 must be a whole number >= 8"),
+        (["trajectory.M=2"], r"trajectory\.M = 2 must be a whole number >= 3"),
+        (["search=cma", "search.population_size=1"], r"search\.population_size = 1 must be"),
+        (["trajectory.samples=4"], r"trajectory\.samples = 4 must be a whole number >= 8"),
     ],
 )
-def test_bad_run_settings(override, message):
+def test_bad_run_settings(overrides, message):
     with pytest.raises(jp.ConfigError, match=message):
-        plan_runs(compose_config([override]))
+        plan_runs(compose_config(overrides))
 
 
 @pytest.fixture(scope="module")

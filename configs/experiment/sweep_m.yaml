@@ -1,6 +1,6 @@
 # @package _global_
-# Sweep the truncation order M (the paper's Figure 18) with the best preset (gradient,
-# sweep=fast; the earlier hybrid chain: search=hybrid sweep=best):
+# Sweep the truncation order M (the paper's Figure 18): the gradient preset along the warm
+# chain, the best preset at the anchors (sweep=anchored; the hybrid chain: search=hybrid sweep=best):
 #   python -m jaxpallet experiment=sweep_m                      (M = 3..600)
 #   python -m jaxpallet experiment=sweep_m sweep.stop=100 sweep.step=5
 #   python -m jaxpallet experiment=sweep_m hydra.run.dir=outputs/sweep   (rerun = resume)

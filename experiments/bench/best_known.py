@@ -5,8 +5,8 @@
 
 For every order M, several searches with far more effort than any preset, each a candidate:
 
-- *cold*: L-BFGS (memory 200) from the 3-4-5 path through a long continuation, smoothing
-  widths from 100 down to 0.01 in 20 geometric stages of ``3000 x effort`` steps;
+- *cold* (M <= 52): L-BFGS (memory 200) from the 3-4-5 path through a long continuation,
+  smoothing widths from 100 down to 0.01 in 20 geometric stages of ``3000 x effort`` steps;
 - *warm*: the best-known optimum of the nearest lower order held for the same task and
   limits, embedded exactly into M, through the continuation's last 10 stages (1 to 0.01);
 - *CMA-ES* (M <= 20): CMA-ES (population 100, 1000 generations, σ0 0.15) from the 3-4-5 path
@@ -35,6 +35,10 @@ from jaxpallet.motion.fourier import embed, make_family, n_free, samples_for_ord
 from jaxpallet.plan import best_known
 
 SWEEP_GRID = 4800
+COLD_MAX_ORDER = 52
+"""Above this order the cold continuation is left out: at M = 600 it takes 20 minutes here,
+and from the 3-4-5 path it ends higher than a lower order's optimum carried up (the best
+preset's from_order_40 member is built on the same finding)."""
 
 
 def schedule(first: float, last: float, stages: int, steps: int) -> jp.RefineSpec:
@@ -74,7 +78,7 @@ def candidates(robot, task, problem, limits, M: int, effort: float):
     cold = jp.SearchSpec(name="cold", strategy="none", refine=schedule(100.0, 0.01, 20, steps))
     warm = jp.SearchSpec(name="warm", strategy="none", refine=schedule(1.0, 0.01, 10, steps))
     z345 = np.asarray(jp.polynomial_start(robot, task, problem))
-    out = [("cold 3-4-5", z345, cold)]
+    out = [("cold 3-4-5", z345, cold)] if M <= COLD_MAX_ORDER else []
     low = lower_entry(robot, task, limits, M)
     if low is not None:
         out.append((f"warm from M = {low[0]}", embedded(robot, task, problem, low[0], best_known.vector(low[1]), limits), warm))
@@ -117,7 +121,7 @@ def run_order(robot, task, limits, M: int, effort: float, seed: int = 0) -> list
             best = (energy, found.z, name)
     if best is None:
         return []
-    method = f"long effort x{effort:g}: {best[2]} (L-BFGS m200, continuation 100..0.01)"
+    method = f"long effort x{effort:g}: {best[2]} (L-BFGS m200 continuation)"
     return offer(robot, task, limits, M, best[1], method)
 
 

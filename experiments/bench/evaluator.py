@@ -9,7 +9,7 @@ A trajectory-sample is one time sample of one individual's motion through the wh
 (synthesis, inverse dynamics, friction, spring, motor, energy integral). Per case:
 
 - samples/s of ``population_fitness`` compiled as the searches compile it
-  (``jaxpallet.search._compile.compiled``, with its XLA options), default chunking,
+  (``jaxpallet.search.programs.compiled``, with its XLA options), default chunking,
   median of ``--repeats``;
 - the same run's NumPy matmul rate (float64 2048², GFLOP/s): a yardstick of the machine,
   and samples/s per GFLOP/s of it;
@@ -46,19 +46,14 @@ from common import block, machine, median_time
 
 import jaxpallet as jp
 from jaxpallet.reference import numpy_model as RN
+from jaxpallet.search import problem as ev
+from jaxpallet.search.layout import make_layout
+from jaxpallet.search.programs import compiler_options
 
-try:  # the layered package (issue 9 on)
-    from jaxpallet.search._compile import compiled
 
-    from jaxpallet.search import problem as ev
-    from jaxpallet.search.layout import make_layout
-except ImportError:  # the flat package before it
-    from jaxpallet.evaluator import make_layout  # type: ignore[no-redef]
-
-    from jaxpallet import evaluator as ev  # type: ignore[no-redef]
-
-    def compiled(key, fn, *args, **_):  # type: ignore[no-redef]
-        return fn.lower(*args).compile(), 0.0
+def compiled(fn, *args):
+    """``fn`` jitted and compiled for ``args`` with the package's XLA options."""
+    return jax.jit(fn).lower(*args).compile(compiler_options=compiler_options() or None)
 
 
 COLUMNS = ("population", "M", "samples", "median_s", "samples_per_s", "per_gflops", "flops", "transcendentals", "bytes", "vs_numpy")
@@ -73,7 +68,7 @@ def matmul_gflops(repeats: int = 5, n: int = 2048) -> float:
 
 def cost_per_sample(problem, pop) -> dict[str, float]:
     whole = dataclasses.replace(problem, layout=make_layout(1, chunk_size=None))
-    executable, _ = compiled(("bench-cost",), ev.population_fitness, whole, pop)
+    executable = compiled(ev.population_fitness, whole, pop)
     cost = executable.cost_analysis()
     cost = cost[0] if isinstance(cost, list) else cost
     n = pop.shape[0] * problem.grid.size
@@ -109,7 +104,7 @@ def measure(args) -> dict:
         for P in args.populations:
             pop = np.random.default_rng(0).normal(scale=0.02, size=(P, problem.dim))
             pop_j = jnp.asarray(pop)
-            executable, _ = compiled(("bench",), ev.population_fitness, problem, pop_j)
+            executable = compiled(ev.population_fitness, problem, pop_j)
             value = np.asarray(block(executable(problem, pop_j))[0])
             med, _ = median_time(lambda: block(executable(problem, pop_j)), args.repeats)
             k = min(P, args.numpy_trajectories)

@@ -18,11 +18,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from common import block, machine, median_time
-from jaxpallet.search._compile import compiled
 
 import jaxpallet as jp
 from jaxpallet.model import limits as L
 from jaxpallet.search import problem as ev
+from jaxpallet.search.programs import compiler_options
 
 
 def lagrangian(problem, smoothing):
@@ -51,7 +51,7 @@ def main() -> None:
         for spec in (L.NONE, L.DEFAULT):
             problem = ev.make_problem(robot, task, M, limits=spec)
             z = jnp.asarray(np.random.default_rng(0).normal(scale=0.02, size=(problem.dim,)))
-            executable, _ = compiled(("bench-gradient", M, problem.constrained), lagrangian(problem, smoothing), z)
+            executable = jax.jit(lagrangian(problem, smoothing)).lower(z).compile(compiler_options=compiler_options() or None)
             times.append(median_time(lambda executable=executable, z=z: block(executable(z)), args.repeats)[0])
         print(f"| {M} | {problem.grid.size} | {times[0] * 1e3:.2f} | {times[1] * 1e3:.2f} |", flush=True)
 

@@ -29,6 +29,12 @@ from jaxpallet.search.problem import constraint_values, objective
 
 WIDTHS = tuple(float(w) for w in np.geomspace(100.0, 0.01, 8))
 EXACT_HESSIAN_MAX_DIM = 300
+MAX_JACOBIAN_ENTRIES = 20_000_000  # a dense constraint Jacobian beyond this is not attempted (M = 600 under limits: 1.5e8)
+STAGE_CPU_S = 60.0  # IPOPT's max_cpu_time per continuation stage
+
+
+class TooLarge(Exception):
+    """The problem is beyond what this dense formulation can take."""
 
 
 class _Stage:
@@ -68,15 +74,22 @@ class _Stage:
         return np.asarray(self.h(z, obj_factor, lam))[self.lower]
 
 
-def solve(robot, task, M: int, limits, max_iter: int = 300) -> dict:
-    """IPOPT through the continuation from the 3-4-5 path: energy, feasibility, run time."""
+def solve(robot, task, M: int, limits, max_iter: int = 300, stage_cpu_s: float = STAGE_CPU_S) -> dict:
+    """IPOPT through the continuation from the 3-4-5 path: energy, feasibility, run time.
+    Each stage stops after ``max_iter`` iterations or ``stage_cpu_s`` CPU seconds.
+
+    Raises:
+      TooLarge: under limits, a dense constraint Jacobian over MAX_JACOBIAN_ENTRIES."""
     import cyipopt
 
     problem = jp.make_problem(robot, task, M, limits=limits)
     z = np.asarray(jp.polynomial_start(robot, task, problem))
     scale = max(float(jp.total_energy(problem, jnp.asarray(z))), 1.0)
-    stages = [_Stage(problem, w, scale) for w in WIDTHS]
-    m = stages[0].constraints(z).size
+    first = _Stage(problem, WIDTHS[0], scale)
+    m = first.constraints(z).size
+    if m * problem.dim > MAX_JACOBIAN_ENTRIES:
+        raise TooLarge(f"a dense constraint Jacobian of {m} x {problem.dim} = {m * problem.dim:.2g} entries")
+    stages = [first] + [_Stage(problem, w, scale) for w in WIDTHS[1:]]
     exact_hessian = problem.dim <= EXACT_HESSIAN_MAX_DIM
     for st in stages:  # compile before the clock starts
         st.objective(z), st.gradient(z), st.constraints(z), st.jacobian(z)
@@ -88,6 +101,7 @@ def solve(robot, task, M: int, limits, max_iter: int = 300) -> dict:
         nlp.add_option("print_level", 0)
         nlp.add_option("max_iter", max_iter)
         nlp.add_option("tol", 1e-9)
+        nlp.add_option("max_cpu_time", float(stage_cpu_s))
         if not exact_hessian:
             nlp.add_option("hessian_approximation", "limited-memory")
         z, info = nlp.solve(z)
@@ -111,7 +125,11 @@ def main() -> None:
     print("| limits | M | IPOPT J | within limits | run s |\n|---|---:|---:|---|---:|")
     for lim in args.limits:
         for M in args.orders:
-            r = solve(robot, task, M, jp.limits_spec(lim if lim == "none" else None))
+            try:
+                r = solve(robot, task, M, jp.limits_spec(lim if lim == "none" else None))
+            except TooLarge as e:
+                print(f"| {lim} | {M} | not run: {e} | | |", flush=True)
+                continue
             print(f"| {lim} | {M} | {r['energy_J']:.3f} | {'yes' if r['feasible'] else 'no'} | {r['run_s']:.1f} |", flush=True)
 
 

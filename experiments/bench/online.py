@@ -1,7 +1,7 @@
 """The online planner's latency and quality: ``Planner.plan`` on random moves of the default
 pallet, against ``jaxpallet.optimize`` with the best preset on the same moves.
 
-    .venv/bin/python experiments/bench/online.py [--moves 200] [--outside 20] [--atlas experiments/results/atlas_default.npz]
+    .venv/bin/python experiments/bench/online.py [--moves 200] [--outside 20] [--atlas jaxpallet/atlas_default.npz]
 
 The atlas is the default one (configs/atlas/default.yaml), read from ``--atlas`` or built
 there first (experiment=atlas does the same; an interrupted build resumes). The moves, drawn
@@ -94,6 +94,7 @@ def main() -> None:
     ap.add_argument("--reference", default="experiments/results/online_reference")
     ap.add_argument("--out", default="experiments/results/online.json")
     ap.add_argument("--references-only", action="store_true", help="compute the best preset's references, then stop")
+    ap.add_argument("--shard", default="0/1", help="K/N: with --references-only, every N-th move from the K-th (parallel processes)")
     args = ap.parse_args()
     robot = jp.load_robot()
     path = Path(args.atlas)
@@ -102,8 +103,9 @@ def main() -> None:
         jp.build_atlas(robot, folder=path.with_suffix(""), progress=print).save(path)
     store = RunStore(Path(args.reference))
     if args.references_only:
+        k, n = (int(x) for x in args.shard.split("/"))
         for tag, cases in (("in", moves(args.moves, VOLUME, 0)), ("out", moves(args.outside, OUTSIDE, 1))):
-            for i, move in enumerate(cases):
+            for i, move in list(enumerate(cases))[k::n]:
                 print(f"reference {tag}{i:03d}: {reference(robot, move, store, f'{tag}{i:03d}'):.3f} J", flush=True)
         return
     atlas = jp.load_atlas(path)

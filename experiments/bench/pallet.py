@@ -47,13 +47,15 @@ def main() -> None:
     ap.add_argument("--atlas", default=None, help="planning.atlas (default: the experiment's)")
     ap.add_argument("--reference", default="experiments/results/pallet_reference")
     ap.add_argument("--references-only", action="store_true")
+    ap.add_argument("--shard", default="0/1", help="K/N: with --references-only, every N-th move from the K-th (parallel processes)")
     ap.add_argument("--out", default="experiments/results/pallet_bench.json")
     args = ap.parse_args()
     robot = jp.load_robot()
     moves, _ = jp.transfers(robot, from_config(jp.PalletSpec, {}, "pallet"))
     store = RunStore(Path(args.reference))
     if args.references_only:
-        references(robot, moves, store)
+        k, n = (int(x) for x in args.shard.split("/"))
+        references(robot, moves[k::n], store)
         return
     folder = Path(tempfile.mkdtemp(prefix="pallet_bench_"))
     overrides = ["experiment=pallet", f"output_dir={folder}", "figures=false"] + ([f"planning.atlas={args.atlas}"] if args.atlas else [])

@@ -11,7 +11,8 @@ the gap to jaxpallet/best_known.csv (an answer below the table's entry lowers
 the entry: ``--no-update`` keeps it), whether the answer is within the limits, the run time
 (s, compiling excluded: the compilation cache warm) and the compile time. ``ipopt`` (with
 cyipopt installed) is experiments/bench/ipopt_peer.py's solver on the same problem.
-The results are also written as JSON (``--out``).
+The results are also written as JSON (``--out``); ``--summary FILE ...`` prints one table
+per task from such files, every gap against the table as it is then.
 """
 
 from __future__ import annotations
@@ -39,9 +40,12 @@ def task_of(args) -> jp.Task:
 def run_preset(robot, task, M: int, limits, preset: str) -> dict:
     """One preset on one problem: energy, feasibility, times, gap."""
     if preset == "ipopt":
-        from ipopt_peer import solve
+        from ipopt_peer import TooLarge, solve
 
-        return solve(robot, task, M, limits)
+        try:
+            return solve(robot, task, M, limits)
+        except TooLarge as e:
+            return {"energy_J": float("nan"), "feasible": False, "run_s": float("nan"), "compile_s": 0.0, "skipped": str(e)}
     t0 = time.perf_counter()
     r = jp.optimize(robot, task, M=M, search=preset, limits=limits)
     wall = time.perf_counter() - t0
@@ -56,6 +60,31 @@ def run_preset(robot, task, M: int, limits, preset: str) -> dict:
     }
 
 
+def summary(robot, files: list[Path]) -> None:
+    """One table per task from result files, every gap against the table as it is now
+    (an entry lowered after a row was written makes that row's gap larger)."""
+    rows = [r for f in files for r in json.loads(Path(f).read_text())]
+    presets = list(dict.fromkeys(r["preset"] for r in rows))
+    for task_name in dict.fromkeys(r["task"] for r in rows):
+        task = jp.load_task(task_name)
+        print(f"\n{task_name}: energy J (gap to the best known, run s)")
+        print("| limits | M | best known | " + " | ".join(presets) + " |")
+        print("|---|---:|---:|" + "---:|" * len(presets))
+        for lim, M in dict.fromkeys((r["limits"], r["M"]) for r in rows if r["task"] == task_name):
+            limits = jp.limits_spec(lim if lim == "none" else None)
+            entry = best_known.read_table().get(best_known.problem_key(robot, task, M, max(1000, 8 * M), limits))
+            cells = []
+            for preset in presets:
+                r = next((r for r in rows if (r["task"], r["limits"], r["M"], r["preset"]) == (task_name, lim, M, preset)), None)
+                if r is None or "skipped" in r:
+                    cells.append("" if r is None else "not run")
+                    continue
+                gap = "" if entry is None else f"{100.0 * (r['energy_J'] / entry.energy_J - 1.0):+.3f}%, "
+                cells.append(f"{r['energy_J']:.2f} ({gap}{r['run_s']:.1f} s){'' if r['feasible'] else ' OUTSIDE the limits'}")
+            known = "" if entry is None else f"{entry.energy_J:.3f}"
+            print(f"| {lim} | {M} | {known} | " + " | ".join(cells) + " |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", default="paper", help="a task config name (configs/task/), or the name of --start/--end")
@@ -68,7 +97,11 @@ def main() -> None:
     ap.add_argument("--presets", nargs="+", default=list(PRESETS))
     ap.add_argument("--no-update", action="store_true", help="never lower the best-known table")
     ap.add_argument("--out", default=None, help="JSON results (default: experiments/results/quality_<task>.json)")
+    ap.add_argument("--summary", type=Path, nargs="+", help="only print the tables of these result files, gaps against the table now")
     args = ap.parse_args()
+    if args.summary:
+        summary(jp.load_robot(), args.summary)
+        return
     robot, task = jp.load_robot(), task_of(args)
     out = Path(args.out or f"experiments/results/quality_{task.name}.json")
     rows = json.loads(out.read_text()) if out.exists() else []
@@ -82,6 +115,9 @@ def main() -> None:
             print("|---|---:|---:|---|---:|---:|---|")
             for preset in args.presets:
                 r = run_preset(robot, task, M, limits, preset)
+                if "skipped" in r:
+                    print(f"| {preset} | not run: {r['skipped']} | | | | | |", flush=True)
+                    continue
                 if r["feasible"] and not args.no_update:
                     best_known.propose(robot, task, M, samples, limits, r["energy_J"], r["z"], f"preset {preset}")
                 entry = best_known.read_table().get(best_known.problem_key(robot, task, M, samples, limits))

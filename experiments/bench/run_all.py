@@ -20,6 +20,9 @@ are the median over seeds. The machine is named in the table's header.
    so the comparison is of the optimisers and their loops, not of the energy code.
 4. Peak memory of the evaluator at population 1000, M = 600, all at once and in the
    default (auto) chunks.
+5. Quality: the best preset beside IPOPT (experiments/bench/ipopt_peer.py) at M = 8, 20, 50
+   and 600, limits off and on, energy, gap to the best known and run time
+   (experiments/bench/quality.py; ``--quality-results`` tabulates a finished run's file).
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import json
 import math
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -113,20 +117,18 @@ def compile_vs_run(robot, task, sweep_records: Path | None) -> None:
         problem = ev.make_problem(robot, task, M)
         z0 = ev.polynomial_start(robot, task, problem)
         _, timing = run_search(spec, problem, z0, seed=0)
-        share = timing["compile_s"] / (timing["compile_s"] + timing["run_s"])
+        share = timing.compile_s / (timing.compile_s + timing.run_s)
         row(
             "compile vs run",
             f"ga_paper, M = {M}",
-            f"{timing['compile_s']:.1f} s + {timing['run_s']:.1f} s",
+            f"{timing.compile_s:.1f} s + {timing.run_s:.1f} s",
             f"compiling {100 * share:.0f}%",
         )
     if sweep_records is not None and sweep_records.exists():
         recs = list(SweepStore(sweep_records).load(repair=False).values())
-        s = summarise(recs, recs[0].get("energy_345") or float("nan"))
-        label = f"sweep M = {s['first']}..{s['last']} ({recs[0]['search']}, {sweep_records})"
+        s = summarise(recs, recs[0].energy_345)
+        label = f"sweep M = {s['first']}..{s['last']} ({recs[0].run.search}, {sweep_records})"
     else:
-        import tempfile
-
         from jaxpallet.cli import run
 
         out = Path(tempfile.mkdtemp(prefix="bench-sweep-"))
@@ -134,7 +136,7 @@ def compile_vs_run(robot, task, sweep_records: Path | None) -> None:
             ["experiment=sweep_m", "sweep.stop=60", "sweep.evolution_restarts=1", "search.progress_every=0", f"output_dir={out}"]
         )
         s = run(cfg)
-        label = "sweep M = 3..60 (hybrid, one CMA-ES restart)"
+        label = "sweep M = 3..60 (experiment=sweep_m, one CMA-ES restart)"
     compute = s["wall_s"] - s["compile_s"]
     row(
         "compile vs run",
@@ -253,8 +255,8 @@ def peers(robot, task, seeds: int) -> None:
 
 
 def _run_jaxpallet(spec, problem, z0, seed):
-    z, info = run_method(spec, problem, z0, seed)
-    return float(ev.total_energy(problem, jnp.asarray(z))), info["evaluations"]
+    found = run_method(spec, problem, z0, seed)
+    return float(ev.total_energy(problem, jnp.asarray(found.z))), found.info.evaluations
 
 
 # ----------------------------------------------------------------------------- 4. memory
@@ -296,14 +298,56 @@ def memory() -> None:
         )
 
 
+# ----------------------------------------------------------------------------- 5. quality
+
+
+QUALITY_ORDERS = (8, 20, 50, 600)
+
+
+def quality(robot, task, results: Path | None) -> None:
+    """The best preset beside IPOPT at M = 8, 20, 50 and 600, limits off and on, each against
+    the best-known energy (experiments/bench/quality.py: ``--quality-results`` names its
+    result file instead of running it)."""
+    import quality as q
+
+    if results is None or not results.exists():
+        results = Path(tempfile.mkdtemp(prefix="bench-quality-")) / "quality.json"
+        cmd = [
+            sys.executable,
+            str(Path(q.__file__)),
+            "--presets",
+            "best",
+            "ipopt",
+            "--orders",
+            *map(str, QUALITY_ORDERS),
+            "--out",
+            str(results),
+        ]
+        subprocess.run(cmd, check=True)
+    rows = json.loads(results.read_text())
+    for r in sorted(rows, key=lambda r: (r["limits"], r["M"], r["preset"])):
+        if r["task"] != task.name or r["preset"] not in ("best", "ipopt"):
+            continue
+        limits = jp.limits_spec(r["limits"] if r["limits"] == "none" else None)
+        entry = q.best_known.read_table().get(q.best_known.problem_key(robot, task, r["M"], max(1000, 8 * r["M"]), limits))
+        case = f"{r['preset']}, limits {r['limits']}, M = {r['M']}"
+        if "skipped" in r:
+            row("quality (vs best known)", case, "not run", r["skipped"])
+            continue
+        gap = "" if entry is None else f"gap {100 * (r['energy_J'] / entry.energy_J - 1):+.3f}%; "
+        within = "within the limits" if r["feasible"] else "OUTSIDE the limits"
+        row("quality (vs best known)", case, f"{r['energy_J']:.3f} J", f"{gap}run {r['run_s']:.1f} s; {within}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results.md")
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--sweep-records", type=Path, default=None, help="a finished sweep's sweep.jsonl to summarise")
+    ap.add_argument("--quality-results", type=Path, default=None, help="a quality.py result file to tabulate instead of running it")
     ap.add_argument("--quick", action="store_true", help="fewer repeats and seeds (a smoke run)")
-    ap.add_argument("--only", nargs="*", default=["throughput", "compile", "peers", "memory"])
+    ap.add_argument("--only", nargs="*", default=["throughput", "compile", "peers", "memory", "quality"])
     args = ap.parse_args()
     if args.quick:
         args.repeats, args.seeds = 3, 1
@@ -318,6 +362,8 @@ def main() -> None:
         peers(robot, task, args.seeds)
     if "memory" in args.only:
         memory()
+    if "quality" in args.only:
+        quality(robot, task, args.quality_results)
     table = "\n".join(["| section | case | median | notes |", "|---|---|---:|---|", *(f"| {a} | {b} | {c} | {d} |" for a, b, c, d in ROWS)])
     args.out.write_text(f"{header}\n\n{table}\n")
     print(f"\nwrote {args.out}", file=sys.stderr)

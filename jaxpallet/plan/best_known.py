@@ -16,9 +16,11 @@ table (its vectors beside it).
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import dataclasses
 import datetime as _dt
+import fcntl
 import functools
 import io
 import os
@@ -145,16 +147,29 @@ def propose(
 ) -> bool:
     """Offer a result (energy J on that problem's grid, within the limits, and its flat
     decision vector of order M) to the table: it becomes the entry when it is lower than
-    the entry or the table has none. Returns whether it did."""
+    the entry or the table has none. Returns whether it did. Processes that propose at the
+    same time take turns (a lock file beside the table), so none loses another's entry."""
     path = table_path() if path is None else Path(path)
     key = problem_key(robot, task, M, samples, limits, objective)
-    entries = read_table(path)
-    old = entries.get(key)
-    if old is not None and energy >= old.energy_J:
-        return False
-    file = f"best_known/{task.name}_{limits_label(limits)}_M{M}_N{samples}_{key[:8]}.npz"
-    atomic_savez(path.parent / file, z=np.asarray(z, dtype=float))
-    date = _dt.date.today().isoformat()
-    entries[key] = Entry(task.name, limits_label(limits), int(M), int(samples), float(energy), method, date, key, file)
-    write_table(entries, path)
+    with _locked(path):
+        entries = dict(read_table(path))
+        old = entries.get(key)
+        if old is not None and energy >= old.energy_J:
+            return False
+        file = f"best_known/{task.name}_{limits_label(limits)}_M{M}_N{samples}_{key[:8]}.npz"
+        atomic_savez(path.parent / file, z=np.asarray(z, dtype=float))
+        date = _dt.date.today().isoformat()
+        entries[key] = Entry(task.name, limits_label(limits), int(M), int(samples), float(energy), method, date, key, file)
+        write_table(entries, path)
     return True
+
+
+@contextlib.contextmanager
+def _locked(path: Path):
+    """An exclusive lock on ``<table>.lock`` while the block runs."""
+    with open(path.with_suffix(path.suffix + ".lock"), "a") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
