@@ -1,13 +1,27 @@
-"""Shared fixtures. Strict JAX: float64, and implicit rank promotion is an error."""
+"""Shared fixtures. Strict JAX: float64, and implicit rank promotion is an error. The tests
+read and lower a copy of the best-known table, never the package's own."""
 
 from __future__ import annotations
+
+import atexit
+import os
+import shutil
+import tempfile
+from pathlib import Path
 
 import jax
 import pytest
 
 import jaxpallet as jp
+from jaxpallet.plan import best_known
 
 jax.config.update("jax_numpy_rank_promotion", "raise")
+
+_TABLE = Path(tempfile.mkdtemp(prefix="jaxpallet-best-known-"))
+shutil.copy(best_known.PACKAGED, _TABLE / "best_known.csv")
+shutil.copytree(best_known.PACKAGED.parent / "best_known", _TABLE / "best_known")
+os.environ["JAXPALLET_BEST_KNOWN"] = str(_TABLE / "best_known.csv")
+atexit.register(shutil.rmtree, _TABLE, True)
 
 
 @pytest.fixture(scope="session")
@@ -24,6 +38,18 @@ def task() -> jp.Task:
 @pytest.fixture(scope="session")
 def boundary(robot, task):
     return jp.joint_boundary(robot, task)
+
+
+@pytest.fixture(scope="session")
+def problem8(robot, task):
+    """The paper's task at M = 8 (no limits enforced), 1000 samples."""
+    return jp.make_problem(robot, task, 8)
+
+
+@pytest.fixture(scope="session")
+def start(robot, task, problem8):
+    """Its 3-4-5 start."""
+    return jp.polynomial_start(robot, task, problem8)
 
 
 @pytest.fixture(scope="session")

@@ -8,11 +8,6 @@ import jaxpallet as jp
 from jaxpallet.search.problem import fit_path, motion
 
 
-@pytest.fixture(scope="module")
-def problem8(robot, task):
-    return jp.make_problem(robot, task, 8)
-
-
 def test_batched_equals_one_by_one(problem8):
     pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.05, size=(12, problem8.dim)))
     fitness, valid = jp.population_fitness(problem8, pop)

@@ -13,16 +13,6 @@ QUICK = jp.RefineSpec(sign_widths=(5.0, 0.25), abs_widths=(5.0, 0.25), iteration
 
 
 @pytest.fixture(scope="module")
-def problem8(robot, task):
-    return jp.make_problem(robot, task, 8)
-
-
-@pytest.fixture(scope="module")
-def start(robot, task, problem8):
-    return jp.polynomial_start(robot, task, problem8)
-
-
-@pytest.fixture(scope="module")
 def refined(problem8, start):
     return jp.run_refine(QUICK, problem8, start)
 

@@ -10,16 +10,6 @@ import jaxpallet as jp
 
 
 @pytest.fixture(scope="module")
-def problem8(robot, task):
-    return jp.make_problem(robot, task, 8)
-
-
-@pytest.fixture(scope="module")
-def start(robot, task, problem8):
-    return jp.polynomial_start(robot, task, problem8)
-
-
-@pytest.fixture(scope="module")
 def ga_paper():
     return dataclasses.replace(jp.load_search("ga_paper"), progress_every=0)
 

@@ -1,7 +1,8 @@
 # @package _global_
 # An atlas of solved moves for the online planner (jaxpallet.Planner): the default pallet's
 # transfers, a grid over its volume and payloads 0-120 kg (configs/atlas/default.yaml),
-# under the robot's default limits, each node by the best preset or warm from a neighbour.
+# under the robot's default limits, each node by the best preset and warm from a neighbour,
+# the lower kept.
 #   python -m jaxpallet experiment=atlas
 #   python -m jaxpallet experiment=atlas 'atlas.points=[1,1,1,3,2,2,3]'
 #   python -m jaxpallet experiment=atlas hydra.run.dir=outputs/atlas   # rerun = resume

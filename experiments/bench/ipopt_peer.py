@@ -30,7 +30,7 @@ from jaxpallet.search.problem import constraint_values, objective
 WIDTHS = tuple(float(w) for w in np.geomspace(100.0, 0.01, 8))
 EXACT_HESSIAN_MAX_DIM = 300
 MAX_JACOBIAN_ENTRIES = 20_000_000  # a dense constraint Jacobian beyond this is not attempted (M = 600 under limits: 1.5e8)
-STAGE_CPU_S = 60.0  # IPOPT's max_cpu_time per continuation stage
+STAGE_CPU_S = 15.0  # IPOPT's max_cpu_time per continuation stage (8 stages: at most 2 minutes a problem)
 
 
 class TooLarge(Exception):
@@ -107,7 +107,8 @@ def solve(robot, task, M: int, limits, max_iter: int = 300, stage_cpu_s: float =
         z, info = nlp.solve(z)
         evaluations += int(info.get("iter", 0)) if isinstance(info, dict) else 0
         e = float(jp.total_energy(problem, jnp.asarray(z)))
-        if e < best_e and jp.feasibility(problem, z, limits).feasible:
+        within = limits == jp.limits_spec("none") or jp.feasibility(problem, z, limits).feasible  # nothing enforced: every answer counts
+        if e < best_e and within:
             best, best_e = np.asarray(z), e
     run_s = time.perf_counter() - t0
     feasible = bool(np.isfinite(best_e))

@@ -110,7 +110,8 @@ def main() -> None:
         return
     atlas = jp.load_atlas(path)
     planner = jp.Planner(robot, M=8, atlas=atlas)
-    print(f"machine: {machine()}; atlas {path}: {len(atlas.energy)} nodes, built in {atlas.built_s:.0f} s", flush=True)
+    built = f"its nodes solved in {atlas.built_s:.0f} s" if atlas.built_s > 0 else "its build time not recorded"
+    print(f"machine: {machine()}; atlas {path}: {len(atlas.energy)} nodes, {built}", flush=True)
     planner.plan(PICK, np.array([1.9, 0.0, 1.2, 0.0]), payload=60.0)  # compile
     results = {"inside": run(planner, robot, moves(args.moves, VOLUME, 0), store, "in"),
                "outside": run(planner, robot, moves(args.outside, OUTSIDE, 1), store, "out")}  # fmt: skip

@@ -29,6 +29,13 @@ from jaxpallet.io.records import RunStore
 from jaxpallet.spec import from_config
 
 
+def _start_kind(started_from: str) -> str:
+    """How a move started, without the move's name: the atlas, a move planned before, or the full search."""
+    if "full search" in started_from:
+        return "the full search"
+    return "the atlas" if started_from.startswith("atlas") else "a move planned before"
+
+
 def references(robot, moves, store: RunStore) -> dict[str, float]:
     out = {}
     for i, m in enumerate(moves):
@@ -63,7 +70,7 @@ def main() -> None:
     shutil.rmtree(folder, ignore_errors=True)
     ref = references(robot, moves, store)
     gaps = {m.transfer.key: 100.0 * (m.optimum.total / ref[m.transfer.key] - 1.0) for m in result.moves}
-    starts = collections.Counter(m.optimum.search_info.started_from.split(" (")[0].split(":")[0] for m in result.moves)
+    starts = collections.Counter(_start_kind(m.optimum.search_info.started_from) for m in result.moves)
     fallbacks = sum("full search" in m.optimum.search_info.started_from for m in result.moves)
     summary = {
         "machine": machine(),

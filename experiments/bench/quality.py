@@ -80,7 +80,8 @@ def summary(robot, files: list[Path]) -> None:
                     cells.append("" if r is None else "not run")
                     continue
                 gap = "" if entry is None else f"{100.0 * (r['energy_J'] / entry.energy_J - 1.0):+.3f}%, "
-                cells.append(f"{r['energy_J']:.2f} ({gap}{r['run_s']:.1f} s){'' if r['feasible'] else ' OUTSIDE the limits'}")
+                outside = "" if r["feasible"] or lim == "none" else " OUTSIDE the limits"
+                cells.append(f"{r['energy_J']:.2f} ({gap}{r['run_s']:.1f} s){outside}")
             known = "" if entry is None else f"{entry.energy_J:.3f}"
             print(f"| {lim} | {M} | {known} | " + " | ".join(cells) + " |")
 
@@ -118,7 +119,7 @@ def main() -> None:
                 if "skipped" in r:
                     print(f"| {preset} | not run: {r['skipped']} | | | | | |", flush=True)
                     continue
-                if r["feasible"] and not args.no_update:
+                if (r["feasible"] or lim == "none") and not args.no_update:  # with no limits enforced every answer counts
                     best_known.propose(robot, task, M, samples, limits, r["energy_J"], r["z"], f"preset {preset}")
                 entry = best_known.read_table().get(best_known.problem_key(robot, task, M, samples, limits))
                 gap = None if entry is None else 100.0 * (r["energy_J"] / entry.energy_J - 1.0)

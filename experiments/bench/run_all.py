@@ -335,7 +335,7 @@ def quality(robot, task, results: Path | None) -> None:
             row("quality (vs best known)", case, "not run", r["skipped"])
             continue
         gap = "" if entry is None else f"gap {100 * (r['energy_J'] / entry.energy_J - 1):+.3f}%; "
-        within = "within the limits" if r["feasible"] else "OUTSIDE the limits"
+        within = "no limits enforced" if r["limits"] == "none" else "within the limits" if r["feasible"] else "OUTSIDE the limits"
         row("quality (vs best known)", case, f"{r['energy_J']:.3f} J", f"{gap}run {r['run_s']:.1f} s; {within}")
 
 
@@ -346,6 +346,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--sweep-records", type=Path, default=None, help="a finished sweep's sweep.jsonl to summarise")
     ap.add_argument("--quality-results", type=Path, default=None, help="a quality.py result file to tabulate instead of running it")
+    ap.add_argument("--keep-other-sections", action="store_true", help="keep the rows of the sections --only leaves out")
     ap.add_argument("--quick", action="store_true", help="fewer repeats and seeds (a smoke run)")
     ap.add_argument("--only", nargs="*", default=["throughput", "compile", "peers", "memory", "quality"])
     args = ap.parse_args()
@@ -364,7 +365,13 @@ def main() -> None:
         memory()
     if "quality" in args.only:
         quality(robot, task, args.quality_results)
-    table = "\n".join(["| section | case | median | notes |", "|---|---|---:|---|", *(f"| {a} | {b} | {c} | {d} |" for a, b, c, d in ROWS)])
+    rows = ROWS
+    if args.keep_other_sections and args.out.exists():  # the rows of the sections not run now, as they were
+        ran = {r[0] for r in ROWS}
+        old = [line.strip("|").split(" | ") for line in args.out.read_text().splitlines() if line.startswith("| ") and " | " in line]
+        rows = [tuple(c.strip() for c in r) for r in old[1:] if len(r) == 4 and r[0].strip() not in ran] + ROWS
+        header += " (sections not run now: from the file's earlier run)"
+    table = "\n".join(["| section | case | median | notes |", "|---|---|---:|---|", *(f"| {a} | {b} | {c} | {d} |" for a, b, c, d in rows)])
     args.out.write_text(f"{header}\n\n{table}\n")
     print(f"\nwrote {args.out}", file=sys.stderr)
 

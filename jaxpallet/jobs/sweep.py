@@ -16,7 +16,7 @@ from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import LimitsSpec, limits_from_config
 from jaxpallet.motion.fourier import ORDER
 from jaxpallet.plan.runs import check_seed
-from jaxpallet.plan.sweep import RESULTS_FILE, SweepSpec, run_chain, sweep_fingerprint, sweep_order
+from jaxpallet.plan.sweep import RESULTS_FILE, SweepSpec, propose_records, regap, run_chain, sweep_fingerprint, sweep_order
 from jaxpallet.records import SweepRecord
 from jaxpallet.report import sweep as report
 from jaxpallet.search.evolution import SearchSpec
@@ -45,6 +45,10 @@ def run(cfg: Any) -> dict[str, Any]:
     e345 = polynomial_baseline(robot, task, sweep.common_samples).total
     layout = layout_from_config(cfg)
     records = run_chain(robot, task, search, sweep, seed, store, e345, layout=layout, say=say, limits=limits, energy=energy)
+    lowered = propose_records(records, robot, task, limits, energy)
+    if lowered:
+        say(f"lowered the best-known energies at M = {', '.join(map(str, lowered))}")
+    records = regap(records, robot, task, limits, energy)
     summary = report.summarise(records, e345)
     report.write_report(out, {report.series_name(records[0]): records}, e345)
     say(report.summary_text(summary))
@@ -75,6 +79,22 @@ def run_point(cfg: Any) -> SweepRecord:
     return record
 
 
+def _regapped(cfg: Any, series: dict[str, list[SweepRecord]]) -> dict[str, list[SweepRecord]]:
+    """Each series' gaps against the best-known table as it is now, for the config's task
+    (a series of another task, told by its 3-4-5 energy, keeps the gaps it was written
+    with); the limits are those its records were searched under."""
+    setup = load_setup(cfg)
+    e345 = polynomial_baseline(setup.robot, setup.task, next(iter(series.values()))[0].report_samples).total
+    out = {}
+    for name, recs in series.items():
+        if recs[0].energy_345 is None or abs(recs[0].energy_345 - e345) > 1e-6 * e345:
+            out[name] = recs
+            continue
+        limits = from_config(LimitsSpec, dict(recs[0].run.limits.spec), "limits")
+        out[name] = regap(recs, setup.robot, setup.task, limits, EnergySpec())
+    return out
+
+
 def run_report(cfg: Any) -> dict[str, Any]:
     """The ``sweep_report`` job: gather ``sweep_report.paths`` (sweep folders, multirun
     folders or sweep.jsonl files) into one table and Figure 18, written to
@@ -89,6 +109,7 @@ def run_report(cfg: Any) -> dict[str, Any]:
     series = report.gather(paths)
     out = Path(str(rcfg["out"])) if rcfg.get("out") else (paths[0] if paths[0].is_dir() else paths[0].parent)
     e345 = next(iter(series.values()))[0].energy_345
+    series = _regapped(cfg, series)
     report.write_report(out, series, e345)
     say(report.table(series))
     summaries = {}

@@ -53,11 +53,13 @@ N_CONSTRAINTS = 6
 N_ZERO_JERK = 8
 """... and zero jerk at both ends."""
 DENSE_BYTES_PER_ORDER = 160_000
-"""Bytes per unit of M that the largest allocations of a run need at their peak: the
-feasibility check's dense grid (``dense_factor`` 8 x max(1000, 8 M) samples, about 2.5 kB
-each through the dynamics), and the synthesis basis (N x 2 (M + 1) float64) of a matrix
-product up to M = 800 (:data:`~jaxpallet.motion.synthesis.FFT_ABOVE_M`). Measured as the
-peak resident memory of short gradient runs at M = 1000 to 4000 (experiments/bench/memory.py)."""
+"""Bytes per unit of M that the largest allocation of a run needs at its peak, estimated
+from its size: the feasibility check's dense grid, ``dense_factor`` 8 x 8 M samples for
+M >= 125, at about 2.5 kB a sample through the dynamics (64 x 2.5 kB = 160 kB per unit of
+M). :func:`order_memory` adds the synthesis basis (N x 2 (M + 1) float64) of a matrix
+product up to M = 800 (:data:`~jaxpallet.motion.synthesis.FFT_ABOVE_M`). An estimate, not
+a measurement: it is meant to refuse an order that cannot fit (M = 10⁶: 150 GiB) before
+anything is allocated, not to find the exact largest one."""
 
 
 def order_memory(M: int) -> float:

@@ -5,11 +5,10 @@ A region (:class:`AtlasSpec`, the ``atlas:`` config block) is a box of start poi
 of end points (X, Y, Z in the base frame; a box may be a single point) and a range of
 payloads, for one duration and order M; ``points`` says how many grid values each of the
 seven coordinates takes (1 for a coordinate that does not vary). Every grid node is one
-move, solved by :func:`solve_nodes` (called by :func:`jaxpallet.build_atlas`): the first with the full search (the ``best`` preset),
-each next one warm-started from the nearest node already solved (and kept only when it is
-at least as good as the full search's answer would be expected to be; see
-:func:`build_atlas`). The tool yaw does not enter: the wrist carries no energy and follows
-its polynomial law whatever the yaw.
+move, solved by :func:`solve_nodes` (called by :func:`jaxpallet.build_atlas`): each by
+the full search (the ``best`` preset) and, after the first, also by a refinement from the
+nearest node already solved, the lower answer within the limits kept. The tool yaw does
+not enter: the wrist carries no energy and follows its polynomial law whatever the yaw.
 
 A move inside the region starts from the multilinear interpolation of its cell's corners'
 decision vectors (a decision vector is the motion's shape beyond the rest-to-rest
@@ -127,7 +126,7 @@ class Atlas:
       feasible: (nodes,) whether each is within the limits.
       limits: the limits settings the nodes were planned under (plain data).
       robot: the fingerprint of the robot's parameters they were planned for.
-      built_s: seconds the build took.
+      built_s: seconds spent solving the nodes (a build resumed from nodes saved before 0.2.0 counts only those it solved itself).
     """
 
     spec: AtlasSpec
@@ -247,18 +246,36 @@ class NodeStore:
     def __init__(self, folder: Path, key: str):
         self.folder, self.key = Path(folder), key
 
-    def load(self) -> dict[int, tuple[float, bool, np.ndarray]]:
-        out = {}
+    def load(self) -> tuple[dict[int, tuple[float, bool, np.ndarray]], float]:
+        """The solved nodes by index, and the seconds spent solving them (nodes saved
+        before 0.2.0 did not record theirs)."""
+        out, seconds = {}, 0.0
         for path in sorted(self.folder.glob("node_*.npz")):
             with np.load(path, allow_pickle=False) as d:
                 if str(d["key"]) != self.key:
                     raise ConfigError(f"{self.folder} holds the nodes of another atlas build: give another output folder")
                 out[int(d["index"])] = (float(d["energy"]), bool(d["feasible"]), np.asarray(d["z"]))
-        return out
+                seconds += float(d["seconds"]) if "seconds" in d.files else 0.0
+        return out, seconds
 
-    def save(self, i: int, energy: float, feasible: bool, z: np.ndarray) -> None:
+    def read(self, i: int) -> tuple[float, bool, np.ndarray] | None:
+        """Node ``i`` if it is in the folder (another process of the same build may have
+        solved it since :meth:`load`), else None."""
+        path = self.folder / f"node_{i:05d}.npz"
+        if not path.exists():
+            return None
+        with np.load(path, allow_pickle=False) as d:
+            return float(d["energy"]), bool(d["feasible"]), np.asarray(d["z"])
+
+    def save(self, i: int, energy: float, feasible: bool, z: np.ndarray, seconds: float = 0.0) -> None:
         atomic_savez(
-            self.folder / f"node_{i:05d}.npz", index=i, energy=energy, feasible=feasible, z=np.asarray(z), key=np.asarray(self.key)
+            self.folder / f"node_{i:05d}.npz",
+            index=i,
+            energy=energy,
+            feasible=feasible,
+            z=np.asarray(z),
+            key=np.asarray(self.key),
+            seconds=seconds,
         )
 
 
@@ -274,28 +291,33 @@ def solve_nodes(
     """Solve every node of ``spec``'s grid, in grid order: ``solve(task, start)`` returns
     (energy, feasible, decision vector) of the move from ``start`` (None: a full search),
     each next node starting from the nearest node solved so far (coordinates scaled to
-    the region's size). Nodes already in ``store`` are read back; each new one is saved
-    there as it is solved."""
+    the region's size). Nodes already in ``store`` are read back, and so is a node another
+    process building into the same folder has solved meanwhile; each new one is saved there
+    as it is solved."""
     limits = DEFAULT if limits is None else limits
     nodes = spec.nodes()
     scale = np.where(spec.high > spec.low, spec.high - spec.low, 1.0)
-    solved = {} if store is None else store.load()
+    solved, earlier_s = ({}, 0.0) if store is None else store.load()
     if solved:
         progress(f"[atlas] {len(solved)} of {len(nodes)} nodes read back from {store.folder}")
     t0 = time.perf_counter()
     for i, x in enumerate(nodes):
+        found = None if i in solved or store is None else store.read(i)  # solved by a process sharing the folder
+        if found is not None:
+            solved[i] = found
         if i in solved:
             continue
         done = sorted(solved)
         start = None
         if done:
             start = solved[done[int(np.argmin(np.sum(((nodes[done] - x) / scale) ** 2, axis=1)))]][2]
+        t_node = time.perf_counter()
         solved[i] = solve(move_task(spec, x, f"atlas node {i}"), start)
         if store is not None:
-            store.save(i, *solved[i])
+            store.save(i, *solved[i], seconds=time.perf_counter() - t_node)
         if len(solved) % 10 == 0 or len(solved) == len(nodes):
             progress(f"[atlas] {len(solved)}/{len(nodes)} nodes, {time.perf_counter() - t0:.0f} s")
     energy = np.array([solved[i][0] for i in range(len(nodes))])
     feasible = np.array([solved[i][1] for i in range(len(nodes))])
     z = np.stack([np.asarray(solved[i][2]) for i in range(len(nodes))])
-    return Atlas(spec, z, energy, feasible, dataclasses.asdict(limits), robot_key(robot), time.perf_counter() - t0)
+    return Atlas(spec, z, energy, feasible, dataclasses.asdict(limits), robot_key(robot), earlier_s + time.perf_counter() - t0)

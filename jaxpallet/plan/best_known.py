@@ -124,9 +124,9 @@ def gap(energy: float, entry: Entry) -> Gap:
 
 def with_gap(record: RunRecord, robot: Robot, task: Task, plan: RunPlan, samples: int | None = None) -> RunRecord:
     """The record with its gap to the best-known energy of the same problem (on the grid of
-    ``samples``; None: the plan's), where the table holds one (a Fourier run within the
-    limits only)."""
-    if plan.polynomial or not record.feasible:
+    ``samples``; None: the plan's), where the table holds one (a Fourier run, within the
+    limits where its search enforced any: with none enforced, every answer counts)."""
+    if plan.polynomial or (not record.feasible and plan.limits != NONE):
         return record
     key = problem_key(robot, task, plan.M, samples or plan.samples, plan.limits, plan.energy.minimised)
     entry = read_table().get(key)

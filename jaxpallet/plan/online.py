@@ -52,7 +52,7 @@ from jaxpallet.search.programs import compiled
 from jaxpallet.search.refine import RefineResult, RefineSpec, refine_program
 from jaxpallet.spec import from_config
 
-ONLINE = RefineSpec(sign_widths=(0.05, 0.01), abs_widths=(0.05, 0.01), iterations=45, memory=30, tolerance=1e-9, al_rounds=3)
+ONLINE = RefineSpec(sign_widths=(0.05, 0.01), abs_widths=(0.05, 0.01), iterations=35, memory=30, tolerance=1e-9, al_rounds=3)
 """The online refinement: a short continuation at small smoothing widths (the atlas's start
 is already near the minimum), on the coarse grid."""
 
@@ -243,17 +243,18 @@ class Planner:
         return dataclasses.replace(result, record=dataclasses.replace(result.record, search_info=info))
 
     def solve_node(self, task: Task, start: np.ndarray | None) -> tuple[float, bool, np.ndarray]:
-        """An atlas node: the full search (``start`` None), or :data:`BUILD`'s refinement
-        from ``start`` (the nearest node solved before) on the report grid, with the full
-        search where that answer breaks a limit."""
+        """An atlas node: the full search, and when ``start`` (the nearest node solved
+        before) is given also :data:`BUILD`'s refinement from it on the report grid; the
+        lower answer within the limits is kept (a neighbour's basin is not always the
+        node's best, and the full search alone may land in another basin than its
+        neighbours)."""
+        full = optimize(self.robot, task, M=self.M, search=self.search, limits=self.limits, samples=self.samples)
         if start is None:
-            r = optimize(self.robot, task, M=self.M, search=self.search, limits=self.limits, samples=self.samples)
-            return r.total, r.feasible, r.z
+            return full.total, full.feasible, full.z
         warm = SearchSpec(name="atlas build", strategy="none", refine=BUILD)
         r = optimize_from(self.robot, task, self.M, warm, self.limits, self.samples, start)
-        if not r.feasible:
-            return self.solve_node(task, None)
-        return r.total, r.feasible, r.z
+        best = min((x for x in (full, r) if x.feasible), key=lambda x: x.total, default=full)
+        return best.total, best.feasible, best.z
 
 
 def optimize_from(robot: Robot, task: Task, M: int, search: SearchSpec, limits, samples: int, start: np.ndarray) -> Result:
@@ -274,7 +275,8 @@ def build_atlas(
 ) -> Atlas:
     """The atlas of a region (None: ``configs/atlas/default.yaml``, the default pallet's
     volume, payloads 0 to 120 kg): every node solved as :func:`jaxpallet.plan.atlas.solve_nodes`
-    says, the first by the full search, each next one from its nearest solved neighbour.
+    says, each by the full search and (after the first) by a refinement from its nearest
+    solved neighbour, the lower kept (:meth:`Planner.solve_node`).
     ``folder``: keep each solved node there, so that an interrupted build resumes."""
     spec = (
         region

@@ -38,12 +38,12 @@ import numpy as np
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.records import SweepStore, fingerprint
 from jaxpallet.model.drive import PAPER, EnergySpec
-from jaxpallet.model.limits import DEFAULT, LimitsSpec
+from jaxpallet.model.limits import DEFAULT, NONE, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
 from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, samples_for_order
 from jaxpallet.plan.assess import assess
-from jaxpallet.plan.best_known import with_gap
+from jaxpallet.plan.best_known import problem_key, propose, read_table, with_gap
 from jaxpallet.plan.execute import start_point
 from jaxpallet.plan.runs import RunPlan
 from jaxpallet.records import SweepRecord
@@ -242,7 +242,7 @@ def sweep_order(
     fitnesses = {k: float(fitness(report, c)) for k, c in candidates.items()}  # within the limits first
     chosen = min(fitnesses, key=fitnesses.get)
     t_report = time.perf_counter()
-    plan = RunPlan(f"M = {M}", "fourier", M, problem.grid.size, problem.synthesis, 2.0, None, seed, limits, energy)
+    plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy)
     run = assess(plan, robot, task, candidates[chosen], problem=report, info=found.info, time=found.time)
     run = with_gap(run, robot, task, plan, samples=report.grid.size)
     run = dataclasses.replace(run, search={"name": search.name}, samples=problem.grid.size, decision_dim=None, synthesis=None)
@@ -268,13 +268,16 @@ def sweep_order(
 
 class _ETA:
     """Time left: seconds per unit of cost (samples × bucket size) as measured so far,
-    separately for orders with an evolutionary stage and for refinement-only orders."""
+    separately for anchor orders, orders with an evolutionary stage and refinement-only
+    orders."""
 
     def __init__(self, search: SearchSpec, sweep: SweepSpec, todo: Sequence[int]):
-        self.kind = {M: method_for(search, sweep, M, warm=sweep.warm_start).evolutionary for M in todo}
+        anchors = set(sweep.anchors or ())
+        self.kind = {M: "anchor" if M in anchors else method_for(search, sweep, M, warm=sweep.warm_start).evolutionary for M in todo}
         self.cost = {M: float(sweep.samples_for(M) * (sweep.bucket(M) + 8)) for M in todo}
-        self.left = {k: sum(c for M, c in self.cost.items() if self.kind[M] == k) for k in (True, False)}
-        self.done = {True: [0.0, 0.0], False: [0.0, 0.0]}  # kind -> [cost, seconds]
+        kinds = set(self.kind.values())
+        self.left = {k: sum(c for M, c in self.cost.items() if self.kind[M] == k) for k in kinds}
+        self.done = {k: [0.0, 0.0] for k in kinds}  # kind -> [cost, seconds]
         self.started = time.perf_counter()
 
     def update(self, M: int, seconds: float) -> tuple[float, float | None]:
@@ -292,6 +295,43 @@ class _ETA:
                 return time.perf_counter() - self.started, None
             left += secs / cost * cost_left
         return time.perf_counter() - self.started, left
+
+
+def _plan(M: int, samples: int, synthesis: str, seed: int, limits: LimitsSpec, energy: EnergySpec) -> RunPlan:
+    """The run plan an order's record is assessed under."""
+    return RunPlan(f"M = {M}", "fourier", M, samples, synthesis, 2.0, None, seed, limits, energy)
+
+
+def regap(records: list[SweepRecord], robot: Robot, task: Task, limits: LimitsSpec, energy: EnergySpec) -> list[SweepRecord]:
+    """The records with their gaps against the best-known table as it is now (an entry
+    added or lowered after an order ran changes that order's gap)."""
+    out = []
+    for r in records:
+        plan = _plan(r.M, r.run.samples, "auto", 0, limits, energy)
+        run = with_gap(dataclasses.replace(r.run, gap=None), robot, task, plan, samples=r.report_samples)
+        out.append(dataclasses.replace(r, run=run))
+    return out
+
+
+def propose_records(records: list[SweepRecord], robot: Robot, task: Task, limits: LimitsSpec, energy: EnergySpec) -> list[int]:
+    """Offer the answer of every order the best-known table holds (on the report grid; an
+    answer counts when it is within the limits the sweep enforced) to lower its entry; the
+    sweep adds no entries of its own, so that its gaps stay against independent searches.
+    Returns the orders whose entry it lowered."""
+    lowered, table = [], read_table()
+    for r in records:
+        if energy.minimised != "paper" or (not r.run.feasible and limits != NONE):
+            continue
+        if problem_key(robot, task, r.M, r.report_samples, limits) not in table:
+            continue
+        method = f"sweep ({r.run.search.get('name') if r.run.search else '?'}, {r.strategy}, started from {r.started_from})"
+        z = np.asarray(r.z).reshape(-1)
+        try:
+            if propose(robot, task, r.M, r.report_samples, limits, r.total, z, method):
+                lowered.append(r.M)
+        except OSError:  # an installed package's table may be read-only: nothing to lower there
+            return lowered
+    return lowered
 
 
 def clock(s: float | None) -> str:

@@ -19,8 +19,12 @@ from jaxpallet.report.plotting import pyplot, save_figure
 
 
 def series_name(record: SweepRecord) -> str:
-    """A sweep's label: its search preset and whether orders were warm-started."""
-    return f"{(record.run.search or {}).get('name', '')} ({'warm' if record.sweep_warm_starts else 'cold'} starts)"
+    """A sweep's label: its search preset, whether orders were warm-started, and whether
+    it searched under limits."""
+    spec = record.run.limits.spec
+    limited = any(spec.get(k) for k in ("speed", "torque", "rms", "jerk", "jerk_vs_345"))
+    starts = "warm" if record.sweep_warm_starts else "cold"
+    return f"{(record.run.search or {}).get('name', '')} ({starts} starts{', under limits' if limited else ''})"
 
 
 def gather(paths: Iterable[Path]) -> dict[str, list[SweepRecord]]:
