@@ -213,6 +213,7 @@ def test_accountings_agree_when_every_joint_motors(robot):
     assert float(d.regenerative) == pytest.approx(float(d.paper), rel=1e-12) and float(d.brake) == 0.0
 
 
+@pytest.mark.slow  # a minute or more with an empty compilation cache: make test-slow
 def test_the_bus_can_be_the_objective(robot, task):
     paper = jp.optimize(robot, task, M=6, search=QUICK)
     bus = jp.optimize(robot, task, M=6, search=QUICK, energy={"objective": "shared_bus"})

@@ -30,8 +30,9 @@ def test_the_table_holds_twenty_orders_limits_off_and_on():
 @pytest.mark.parametrize("entry", ENTRIES, ids=lambda e: f"{e.task}-{e.limits}-M{e.M}-N{e.samples}")
 def test_every_entry_reevaluates_to_its_energy(robot, entry):
     """Re-evaluated from its saved vector by the package's energy (run eagerly: nothing to
-    compile) to 1e-9, and by the independent NumPy model (Kane's method) to 1e-8: the two
-    models differ by up to 4e-9 where a joint's speed passes zero between samples."""
+    compile) to 1e-9, and (tasks without payload) by the independent NumPy model (Kane's
+    method) to 1e-8: the two models differ by up to 4e-9 where a joint's speed passes zero
+    between samples."""
     task = jp.load_task(entry.task)
     limits = jp.limits_spec(LIMITS[entry.limits])
     assert entry.key == best_known.problem_key(robot, task, entry.M, entry.samples, limits)
@@ -39,10 +40,11 @@ def test_every_entry_reevaluates_to_its_energy(robot, entry):
     problem = jp.make_problem(robot, task, entry.M, samples=entry.samples, limits=jp.limits_spec("none"))  # the energy alone
     with jax.disable_jit():
         assert float(jp.total_energy(problem, jnp.asarray(z))) == pytest.approx(entry.energy_J, rel=1e-9)
-    q0, qf = jp.joint_boundary(robot, task)
-    family = make_family(entry.M, float(task.duration))
-    energy = FourierFitness(robot, family, np.asarray(q0), np.asarray(qf), entry.samples)(z)
-    assert energy == pytest.approx(entry.energy_J, rel=1e-8)
+    if float(task.payload) == 0.0:  # the NumPy model carries no payload
+        q0, qf = jp.joint_boundary(robot, task)
+        family = make_family(entry.M, float(task.duration))
+        energy = FourierFitness(robot, family, np.asarray(q0), np.asarray(qf), entry.samples)(z)
+        assert energy == pytest.approx(entry.energy_J, rel=1e-8)
 
 
 def test_propose_only_ever_lowers_an_entry(robot, task, tmp_path):

@@ -190,6 +190,7 @@ def test_bad_limit_on_the_command_line(tmp_path):
     assert proc.stderr.strip().splitlines() == ["error: limits.jerk_vs_345 = nan is not a finite number"]
 
 
+@pytest.mark.slow  # a minute or more with an empty compilation cache: make test-slow
 def test_tiny_jerk_front(tmp_path):
     """The jerk front's machinery on a small problem: one row per bound, the files, resume."""
     overrides = [

@@ -2,8 +2,11 @@
 full search; the atlas round-trips through its file; outside the region it falls back and
 says so; bad input is one line."""
 
+import dataclasses
+import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -12,6 +15,7 @@ import jaxpallet as jp
 from jaxpallet.spec import from_config
 
 PICK = [0.0, 1.9, 1.1, 0.0]
+ROOT = Path(__file__).resolve().parent.parent
 QUICK = {
     "name": "quick",
     "strategy": "none",
@@ -25,11 +29,17 @@ def planner(robot):
 
 
 def test_a_planned_move_is_within_the_limits_and_near_the_full_search(robot, planner, tmp_path):
-    r = planner.plan(PICK, [2.0, 0.1, 1.3, 1.5708], payload=70.0, duration=3.0)
+    # the online benchmark's first move (experiments/bench/online.py, seed 0) against the best
+    # preset's answer on it, as jaxpallet.optimize recorded it in experiments/results/online_reference
+    sys.path.insert(0, str(ROOT / "experiments" / "bench"))
+    from online import VOLUME, moves
+
+    start, end, payload = moves(1, VOLUME, 0)[0]
+    reference = json.loads((ROOT / "experiments" / "results" / "online_reference" / "runs" / "in000.json").read_text())
+    r = planner.plan(start, end, payload=payload, duration=3.0)
     assert r.feasible and r.record.search_info.started_from == "atlas" and r.record.limits.grid == 8 * 1000 + 2
-    alone = jp.optimize(robot, r.task, M=8)  # the best preset, on the same move
-    assert r.total <= alone.total * 1.005
-    again = planner.plan(PICK, [2.0, 0.1, 1.3, 1.5708], payload=70.0, duration=3.0)
+    assert r.total <= reference["record"]["energy"]["sum"]["total"] * 1.005
+    again = planner.plan(start, end, payload=payload, duration=3.0)
     assert again.total == r.total and planner.last.total_s < 5.0 and planner.last.refine_s > 0  # compiled once
     assert isinstance(r, jp.Result) and r.coefficients.a.shape == (3, 8)
     rows = r.export(tmp_path / "m.csv", dt=0.004).read_text().splitlines()  # the same Result as optimize's: it exports
@@ -42,7 +52,9 @@ def test_the_atlas_round_trips_through_its_file(tmp_path):
     back = jp.load_atlas(path)
     np.testing.assert_array_equal(back.z, atlas.z)
     np.testing.assert_array_equal(back.energy, atlas.energy)
-    assert back.spec == atlas.spec and back.limits == atlas.limits and back.robot == atlas.robot
+    for f in dataclasses.fields(atlas.spec):
+        np.testing.assert_array_equal(np.asarray(getattr(back.spec, f.name)), np.asarray(getattr(atlas.spec, f.name)))
+    assert back.limits == atlas.limits and back.robot == atlas.robot
     assert back.z.shape == (int(np.prod(atlas.spec.points)), 3 * (2 * 8 - 5)) and back.feasible.all()
 
 

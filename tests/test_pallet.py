@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import cmath
+import csv
 import dataclasses
 import math
 import subprocess
@@ -143,6 +144,7 @@ def test_payload_changes_the_loaded_transfer_and_not_the_return(robot, quick_pla
     assert energies["heavy"]["return"] == energies["light"]["return"]
 
 
+@pytest.mark.slow  # a minute or more with an empty compilation cache: make test-slow
 def test_batched_moves_equal_the_same_moves_planned_alone(robot, quick_plan):
     spec = pallet(layers=2, rows=1, columns=2)
     moves = [m for m in jp.transfers(robot, spec)[0] if m.leg == "loaded"]
@@ -234,8 +236,10 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
         assert (tmp_path / name).stat().st_size > 0, name
     lines = (tmp_path / "moves.csv").read_text().splitlines()
     assert lines[0].startswith("layer,case,leg,X0_m") and lines[0].endswith("started_from,planning_s") and len(lines) == 5
-    # the loaded legs start from the atlas, the return legs from the atlas run backwards (or a fallback says why)
-    assert all(",atlas" in line or "full search" in line for line in lines[1:])
+    # every move says how it started: the atlas (run backwards for a return leg), a move planned before, or why the full search ran
+    started = [row["started_from"] for row in csv.DictReader(lines)]
+    assert all(s.startswith("atlas") or "the nearest move planned before" in s or "full search" in s for s in started), started
+    assert any(s.startswith("atlas") for s in started)
     import json
 
     doc = json.loads((tmp_path / "pallet.json").read_text())

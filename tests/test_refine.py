@@ -87,5 +87,5 @@ def test_bad_refine_settings(change, message):
 
 
 def test_gradient_only_needs_a_refinement():
-    with pytest.raises(jp.ConfigError, match=r"search\.strategy = 'none' is none, so search\.refine must say how to refine"):
+    with pytest.raises(jp.ConfigError, match=r"search\.refine \(or search\.portfolio\) must say how to search"):
         jp.search_spec({"name": "x", "strategy": "none"})

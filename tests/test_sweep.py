@@ -108,6 +108,7 @@ def test_killed_sweep_resumes_with_every_order_once(tmp_path):
     assert all(b <= a * (1 + 1e-6) for a, b in itertools.pairwise(E))
 
 
+@pytest.mark.slow  # a minute or more with an empty compilation cache: make test-slow
 def test_multirun_points_and_report(tmp_path, short_sweep):
     sweep_dir = tmp_path / "multirun"
     args = [

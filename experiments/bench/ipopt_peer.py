@@ -37,44 +37,55 @@ class TooLarge(Exception):
     """The problem is beyond what this dense formulation can take."""
 
 
-class _Stage:
-    """The NLP of one continuation stage for cyipopt."""
+class _Programs:
+    """The smoothed problem's functions, jitted once with the smoothing width an argument
+    (every stage of the continuation runs the same compiled programs)."""
 
-    def __init__(self, problem, width: float, scale: float):
-        s = jp.Smoothing(jnp.asarray(width), jnp.asarray(width))
-        f = lambda z: objective(problem, z, s) / scale
-        self.f, self.g = jax.jit(f), jax.jit(jax.grad(f))
+    def __init__(self, problem, scale: float):
+        def f(z, w):
+            return objective(problem, z, jp.Smoothing(w, w)) / scale
+
+        def c(z, w):
+            return jnp.concatenate([x.reshape(-1) for x in constraint_values(problem, z, jp.Smoothing(w, w))])
+
         self.constrained = problem.constrained
+        self.f, self.g = jax.jit(f), jax.jit(jax.grad(f))
         if self.constrained:
-            c = lambda z: jnp.concatenate([x.reshape(-1) for x in constraint_values(problem, z, s)])
             self.c, self.jac = jax.jit(c), jax.jit(jax.jacfwd(c))
-            lag = lambda z, sigma, lam: sigma * f(z) + lam @ c(z)
+            self.h = jax.jit(jax.hessian(lambda z, w, sigma, lam: sigma * f(z, w) + lam @ c(z, w)))
         else:
-            lag = lambda z, sigma, lam: sigma * f(z)
-        self.h = jax.jit(jax.hessian(lag))
+            self.h = jax.jit(jax.hessian(lambda z, w, sigma, lam: sigma * f(z, w)))
         self.lower = np.tril_indices(problem.dim)
 
+
+class _Stage:
+    """The NLP of one continuation stage (one smoothing width) for cyipopt."""
+
+    def __init__(self, programs: _Programs, width: float):
+        self.p, self.w = programs, jnp.asarray(width)
+        self.constrained = programs.constrained
+
     def objective(self, z):
-        return float(self.f(z))
+        return float(self.p.f(z, self.w))
 
     def gradient(self, z):
-        return np.asarray(self.g(z))
+        return np.asarray(self.p.g(z, self.w))
 
     def constraints(self, z):
-        return np.asarray(self.c(z)) if self.constrained else np.zeros(0)
+        return np.asarray(self.p.c(z, self.w)) if self.constrained else np.zeros(0)
 
     def jacobian(self, z):
-        return np.asarray(self.jac(z)).reshape(-1) if self.constrained else np.zeros(0)
+        return np.asarray(self.p.jac(z, self.w)).reshape(-1) if self.constrained else np.zeros(0)
 
     def hessianstructure(self):
-        return self.lower
+        return self.p.lower
 
     def hessian(self, z, lagrange, obj_factor):
         lam = jnp.asarray(lagrange) if self.constrained else jnp.zeros(0)
-        return np.asarray(self.h(z, obj_factor, lam))[self.lower]
+        return np.asarray(self.p.h(z, self.w, obj_factor, lam))[self.p.lower]
 
 
-def solve(robot, task, M: int, limits, max_iter: int = 300, stage_cpu_s: float = STAGE_CPU_S) -> dict:
+def solve(robot, task, M: int, limits, max_iter: int = 300, stage_cpu_s: float = STAGE_CPU_S, widths=WIDTHS) -> dict:
     """IPOPT through the continuation from the 3-4-5 path: energy, feasibility, run time.
     Each stage stops after ``max_iter`` iterations or ``stage_cpu_s`` CPU seconds.
 
@@ -85,16 +96,16 @@ def solve(robot, task, M: int, limits, max_iter: int = 300, stage_cpu_s: float =
     problem = jp.make_problem(robot, task, M, limits=limits)
     z = np.asarray(jp.polynomial_start(robot, task, problem))
     scale = max(float(jp.total_energy(problem, jnp.asarray(z))), 1.0)
-    first = _Stage(problem, WIDTHS[0], scale)
-    m = first.constraints(z).size
+    programs = _Programs(problem, scale)
+    stages = [_Stage(programs, w) for w in widths]
+    m = stages[0].constraints(z).size
     if m * problem.dim > MAX_JACOBIAN_ENTRIES:
         raise TooLarge(f"a dense constraint Jacobian of {m} x {problem.dim} = {m * problem.dim:.2g} entries")
-    stages = [first] + [_Stage(problem, w, scale) for w in WIDTHS[1:]]
     exact_hessian = problem.dim <= EXACT_HESSIAN_MAX_DIM
-    for st in stages:  # compile before the clock starts
-        st.objective(z), st.gradient(z), st.constraints(z), st.jacobian(z)
-        if exact_hessian:
-            st.hessian(z, np.zeros(m), 1.0)
+    st = stages[0]  # compile before the clock starts (every stage runs the same programs)
+    st.objective(z), st.gradient(z), st.constraints(z), st.jacobian(z)
+    if exact_hessian:
+        st.hessian(z, np.zeros(m), 1.0)
     best, best_e, evaluations, t0 = z, np.inf, 0, time.perf_counter()
     for st in stages:
         nlp = cyipopt.Problem(n=problem.dim, m=m, problem_obj=st, lb=None, ub=None, cl=np.full(m, -np.inf), cu=np.zeros(m))
