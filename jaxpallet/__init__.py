@@ -24,6 +24,10 @@ from jaxpallet._cache import compilation_cache_dir, default_cache_dir, set_compi
 
 set_compilation_cache(default_cache_dir())
 
+from jaxpallet._compiles import report_at_exit  # noqa: E402
+
+report_at_exit()  # JAXPALLET_COMPILE_REPORT=<file>: this process's compiles, appended at exit
+
 from jaxpallet._version import __version__  # noqa: E402
 from jaxpallet.errors import ConfigError, DataFileError, JaxpalletError, UnreachablePoseError  # noqa: E402
 from jaxpallet.model.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402
@@ -38,12 +42,13 @@ from jaxpallet.model.task import Task, joint_boundary, load_task, task_from_conf
 from jaxpallet.motion.grid import TimeGrid  # noqa: E402
 from jaxpallet.motion.polynomial import poly345, poly345_coefficients, poly4567, poly4567_coefficients  # noqa: E402
 from jaxpallet.motion.sampled import Motion  # noqa: E402
-from jaxpallet.plan.api import FourierCoefficients, MotionSeries, Result, limits_spec, load_result, load_search, optimize, search_spec  # noqa: E402
+from jaxpallet.plan.api import FourierCoefficients, MotionSeries, Result, load_result, optimize  # noqa: E402
 from jaxpallet.plan.assess import feasibility  # noqa: E402
 from jaxpallet.plan.atlas import Atlas, AtlasSpec, load_atlas  # noqa: E402
 from jaxpallet.plan.best_known import read_table as best_known  # noqa: E402
 from jaxpallet.plan.online import Planner, PlanTiming, build_atlas  # noqa: E402
 from jaxpallet.plan.pallet import PalletPlan, plan_pallet  # noqa: E402
+from jaxpallet.plan.runs import RunPlan, limits_spec, load_search, run_plan, search_spec  # noqa: E402
 from jaxpallet.plan.sweep import SweepSpec  # noqa: E402
 from jaxpallet.plan.time_energy import TimeEnergySpec, time_energy  # noqa: E402
 from jaxpallet.records import (  # noqa: E402
@@ -111,6 +116,7 @@ __all__ = [
     "RefineSpec",
     "Result",
     "Robot",
+    "RunPlan",
     "RunRecord",
     "SearchInfo",
     "SearchSpec",
@@ -158,6 +164,7 @@ __all__ = [
     "power",
     "robot_from_config",
     "run_method",
+    "run_plan",
     "run_refine",
     "run_search",
     "search_spec",

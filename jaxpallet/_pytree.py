@@ -24,3 +24,15 @@ def pytree_dataclass(cls: type) -> type:
     if "replace" not in cls.__dict__:
         cls.replace = _replace
     return jax.tree_util.register_dataclass(cls)
+
+
+def array_module(*trees: Any) -> Any:
+    """``numpy`` when every leaf of ``trees`` is a concrete value, else ``jax.numpy``: set-up
+    code (a grid, a basis, a problem's bounds) computes on the host, where each JAX
+    operation on concrete values would compile a program of its own, and traces as usual
+    inside ``jit``."""
+    import jax.numpy as jnp
+    import numpy as np
+
+    traced = any(isinstance(leaf, jax.core.Tracer) for leaf in jax.tree_util.tree_leaves(trees))
+    return jnp if traced else np

@@ -27,6 +27,13 @@ import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
 
+
+def field_added(version: str, default: Any = None) -> Any:
+    """A record field that versions before ``version`` did not write (None when read from
+    them)."""
+    return dataclasses.field(default=default, metadata={"added": version})
+
+
 JOINT_NAMES = ("waist", "shoulder", "elbow")
 """The three joints that carry energy, in the order of every (..., 3) array."""
 
@@ -198,22 +205,54 @@ class Fallback(enum.Enum):
 
 @dataclasses.dataclass(frozen=True)
 class Timing:
-    """Seconds: compiling, running compiled programs, the whole run (and, where they
-    apply, the report of a sweep order and a share of a batch's wall time)."""
+    """Seconds, and what was compiled.
+
+    Attributes:
+      compile_s: seconds XLA spent compiling programs for this run (JAX's own compile
+        events, :mod:`jaxpallet._compiles`; programs loaded from the persistent cache are
+        counted apart).
+      run_s: seconds running compiled programs.
+      wall_s: the whole run.
+      report_s: (a sweep order) writing its report; batch_wall_s: (a batch) its share of
+        the batch's wall time.
+      programs: XLA programs compiled for this run (not found in the persistent cache).
+      cache_hits: programs loaded from the persistent cache instead; cache_s: the seconds
+        that took.
+      trace_s: seconds tracing and lowering the run's functions (a jit's first call).
+    """
 
     compile_s: float = 0.0
     run_s: float = 0.0
     wall_s: float = 0.0
     report_s: float | None = None
     batch_wall_s: float | None = None
+    programs: int | None = field_added("0.3.0")
+    cache_hits: int | None = field_added("0.3.0")
+    cache_s: float | None = field_added("0.3.0")
+    trace_s: float | None = field_added("0.3.0")
 
     def __add__(self, other: Timing) -> Timing:
-        """Compile and run times added (the wall time is the caller's to set)."""
-        return dataclasses.replace(self, compile_s=self.compile_s + other.compile_s, run_s=self.run_s + other.run_s)
+        """Run times added (compiles are counted for a whole run, by its compile log)."""
+        return dataclasses.replace(self, run_s=self.run_s + other.run_s)
 
     def shared(self, parts: int) -> Timing:
-        """An equal share of a batch's compile and run time."""
-        return Timing(compile_s=self.compile_s / parts, run_s=self.run_s / parts)
+        """An equal share of a batch's run time."""
+        return Timing(run_s=self.run_s / parts)
+
+    def compiled(self, log) -> Timing:
+        """This timing with the counts of a :class:`~jaxpallet._compiles.CompileLog`."""
+        return dataclasses.replace(
+            self, compile_s=log.compile_s, programs=log.programs, cache_hits=log.cache_hits, cache_s=log.cache_s, trace_s=log.trace_s
+        )
+
+    def describe(self) -> str:
+        """``compiled 3 programs in 12.1 s (5 from the cache), run 4.2 s``, or the run time
+        alone for a record that does not know its compiles."""
+        if self.programs is None:
+            return f"compile {self.compile_s:.1f} s, run {self.run_s:.1f} s"
+        plural = "s" if self.programs != 1 else ""
+        cached = f", {self.cache_hits} from the cache" if self.cache_hits else ""
+        return f"compiled {self.programs} program{plural} in {self.compile_s:.1f} s{cached}, run {self.run_s:.1f} s"
 
 
 @dataclasses.dataclass(frozen=True)

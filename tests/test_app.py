@@ -90,7 +90,7 @@ def test_smoke_run_writes_valid_results(smoke):
             assert r["energy"]["sum"][field] == pytest.approx(sum(r["energy"]["per_joint"][field]), rel=1e-12)
         assert len(r["jerk"]["peak"]) == 3 and len(r["jerk"]["rms"]) == 3
         assert r["boundary_error"] < 1e-9
-        assert set(r["time"]) == {"compile_s", "run_s", "wall_s"}
+        assert {"compile_s", "run_s", "wall_s", "programs", "cache_hits", "trace_s"} <= set(r["time"])
     assert runs["3-4-5"]["energy"]["sum"]["total"] == pytest.approx(1095.42, abs=0.01)
     assert fourier["law"] == "fourier" and fourier["M"] == 5 and fourier["search"]["name"] == "ga_paper"
     assert fourier["seed"] == 0 and fourier["evaluations"] == 8 * 4 and fourier["generations"] == 3

@@ -15,7 +15,6 @@ from jaxpallet.model import limits
 from jaxpallet.motion import fourier, synthesis
 from jaxpallet.motion.polynomial import PEAK_JERK_345, PEAK_JERK_4567, poly4567, poly4567_coefficients
 from jaxpallet.plan.execute import execute_fourier, within_limits
-from jaxpallet.plan.runs import RunPlan
 
 T = 3.5
 JERK_ONLY = jp.LimitsSpec(speed=False, torque=False, rms=False)
@@ -113,7 +112,7 @@ def test_zero_boundary_jerk(robot, task, boundary):
         np.testing.assert_allclose(np.asarray(x), 0.0, atol=1e-9)
     # The search honours it, the wrist follows 4-5-6-7, and the check sees zero jerk at the ends.
     spec = jp.LimitsSpec(boundary_jerk="zero")
-    plan = RunPlan("zj", "fourier", 8, 300, "auto", 2.0, jp.SearchSpec(name="g", strategy="none", refine=QUICK), 0, spec)
+    plan = jp.run_plan(name="zj", M=8, samples=300, search=jp.SearchSpec(name="g", strategy="none", refine=QUICK), limits=spec)
     record, z = execute_fourier(plan, robot, task)
     assert record.boundary_error < 1e-9 and record.boundary_jerk == "zero"
     problem = jp.make_problem(robot, task, 8, limits=spec)
@@ -149,10 +148,11 @@ def test_an_infeasible_answer_is_never_reported_over_a_feasible_start(robot, tas
     problem = jp.make_problem(robot, task, 8, limits=spec)
     z0 = jp.polynomial_start(robot, task, problem)
     wild = np.asarray(z0) + 0.3  # far outside the jerk bound
-    plan = RunPlan("ga", "fourier", 8, 1000, "auto", 2.0, jp.SearchSpec(name="ga", strategy="SimpleGA"), 0, spec)
+    plan = jp.run_plan(name="ga", M=8, samples=1000, search=jp.SearchSpec(name="ga", strategy="SimpleGA"), limits=spec)
     searched = jp.Searched(wild, jp.SearchInfo(stop=jp.StopReason.MAX_GENERATIONS), jp.Timing())
-    reported = within_limits(problem, z0, searched, plan)
+    reported, measured = within_limits(problem, z0, searched, plan)
     np.testing.assert_array_equal(reported.z, np.asarray(z0))
+    assert measured.feasibility.feasible and measured.total == pytest.approx(float(jp.total_energy(problem, z0)), rel=1e-12)
     assert jp.feasibility(problem, reported.z, spec).feasible and reported.info.fallback is jp.Fallback.START
     assert "the start, within the limits, is reported" in reported.info.stop_text(jp.feasibility(problem, wild, spec))
 

@@ -18,7 +18,6 @@ from jaxpallet.model.cycle import line_motion
 from jaxpallet.model.pallet import approach
 from jaxpallet.plan.batch import plan_batch
 from jaxpallet.plan.pallet import Move, retime, vertical_segments
-from jaxpallet.plan.runs import RunPlan
 from jaxpallet.plan.time_energy import speed_bound
 from jaxpallet.plan.transfers import PlanningSpec
 from jaxpallet.report.pallet import move_row, totals
@@ -30,13 +29,13 @@ def pallet(**settings) -> jp.PalletSpec:
 
 
 @pytest.fixture(scope="module")
-def quick_plan() -> RunPlan:
+def quick_plan() -> jp.RunPlan:
     """The gradient preset cut to two short stages: what batching must not change holds
     for any schedule, and this one keeps the tests quick."""
     spec = jp.load_search("gradient")
     refine = dataclasses.replace(spec.refine, sign_widths=(5.0, 0.25), abs_widths=(5.0, 0.25), iterations=40)
     spec = dataclasses.replace(spec, refine=refine)
-    return RunPlan(name="pallet", law="fourier", M=8, samples=300, synthesis="auto", scale_power=2.0, search=spec, seed=0)
+    return jp.run_plan(name="pallet", M=8, samples=300, search=spec)
 
 
 def test_default_pattern_is_reachable_and_realistic(robot):

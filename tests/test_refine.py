@@ -17,9 +17,9 @@ def refined(problem8, start):
     return jp.run_refine(QUICK, problem8, start)
 
 
-def test_refinement_lowers_the_energy_and_reports_the_exact_one(problem8, start, refined):
+def test_refinement_lowers_the_energy_and_reports_the_exact_one(problem8, start, refined, count_compiles):
     e0 = float(jp.total_energy(problem8, start))  # the 3-4-5 path, 1095 J
-    result, timing = refined
+    result, _ = refined
     assert float(result.stage_energy[0]) == pytest.approx(e0, rel=1e-12)
     assert float(result.best_energy) < 0.85 * e0  # more than 15% saved
     exact = float(jp.total_energy(problem8, jnp.asarray(result.best)))  # no smoothing
@@ -27,9 +27,22 @@ def test_refinement_lowers_the_energy_and_reports_the_exact_one(problem8, start,
     smoothed = float(jp.total_energy(problem8, jnp.asarray(result.best), jp.Smoothing(jnp.asarray(20.0), jnp.asarray(20.0))))
     assert abs(smoothed - exact) > 1e-3  # the smoothing is real, and it is not what is reported
     assert int(result.evaluations) > QUICK.stages
-    again, timing_again = jp.run_refine(QUICK, problem8, start)  # the one program cache: no second compile
-    assert timing.compile_s > 0.0 and timing_again.compile_s == 0.0
+    assert float(result.mismatch) == 0.0  # every line-search trial evaluated where optax's step asked
+    with count_compiles() as counter:  # the one program cache: no second compile
+        again, _ = jp.run_refine(QUICK, problem8, start)
+    assert counter.count == 0
     np.testing.assert_array_equal(again.best, result.best)
+
+
+def test_one_program_serves_every_schedule(problem8, start, refined, count_compiles):
+    """A schedule's numbers are arguments: other widths, steps, rounds or tolerances (and
+    up to 16 stages) run in the program already compiled."""
+    other = dataclasses.replace(QUICK, sign_widths=(9.0, 3.0, 1.0), abs_widths=(7.0, 2.0, 0.5), iterations=40, tolerance=1e-9)
+    with count_compiles() as counter:
+        result, _ = jp.run_refine(other, problem8, start)
+    assert counter.count == 0
+    assert len(result.stage_energy) == other.stages + 1 and np.all(np.isfinite(result.stage_energy))
+    assert float(result.best_energy) < float(result.stage_energy[0])
 
 
 def test_refinement_never_reports_worse_than_its_start(problem8, refined):

@@ -35,8 +35,8 @@ def test_ga_paper_lowers_the_best_energy(ga_run, problem8, start):
 def test_same_seed_same_result_and_no_recompile(ga_run, ga_paper, problem8, start, count_compiles):
     first, _ = ga_run
     with count_compiles() as counter:
-        again, timing = jp.run_search(ga_paper, problem8, start, seed=0)
-    assert counter.count == 0 and timing.compile_s == 0.0
+        again, _ = jp.run_search(ga_paper, problem8, start, seed=0)
+    assert counter.count == 0
     np.testing.assert_array_equal(again.best, first.best)
     np.testing.assert_array_equal(again.history, first.history)
     other, _ = jp.run_search(ga_paper, problem8, start, seed=1)

@@ -29,13 +29,12 @@ def test_default_sweep_reaches_the_targets_up_to_m20(tmp_path, robot, task):
 def test_batched_pallet_side_by_side(robot, tmp_path):
     """planning.warm = false with vmap 2: every transfer by the full search, two side by
     side in one program; the same energies as one after another, to 0.5%."""
-    from jaxpallet.plan.runs import RunPlan
     from jaxpallet.plan.transfers import PlanningSpec
     from jaxpallet.spec import from_config
 
     spec = from_config(jp.PalletSpec, {"layers": 1, "rows": 1, "columns": 2}, "pallet")
     quick = jp.search_spec({"preset": "gradient", "refine": {"sign_widths": [5.0, 0.25], "abs_widths": [5.0, 0.25], "iterations": 40}})
-    plan = RunPlan("pallet", "fourier", 8, 300, "auto", 2.0, quick, 0)
+    plan = jp.run_plan(name="pallet", M=8, samples=300, search=quick)
     side = jp.plan_pallet(plan, robot, spec, tmp_path / "a", planning=PlanningSpec(warm=False, chunk=4, vmap=2))
     one = jp.plan_pallet(plan, robot, spec, tmp_path / "b", planning=PlanningSpec(warm=False, chunk=4, vmap=1))
     for a, b in zip(side.moves, one.moves, strict=True):

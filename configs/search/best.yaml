@@ -1,17 +1,20 @@
 # The best preset: the default of jaxpallet.optimize, for the minimum-energy motion.
 #
 # The landscape has many basins, and which one a search ends in depends on its path, so
-# this is a portfolio: several searches from the 3-4-5 path, each alone, the best answer
-# kept, then polished. Every member runs on a coarser grid than the answer is reported on
-# (max(300, 4 x M) midpoint cells, 4 per half-period of the top harmonic), which halves the
-# cost of an evaluation; the polish (two short stages) runs on the full grid. L-BFGS keeps
-# 200 past gradients throughout: with 10 or 60 it stalls on these stiff smoothed problems.
+# this is a portfolio: several searches from the 3-4-5 path, side by side on the machine's
+# cores, the best answer kept, then polished. Every stage runs on a coarser grid than the
+# answer is reported on (max(300, 4 x M) midpoint cells, 4 per half-period of the top
+# harmonic), which halves the cost of an evaluation, and all of them in one compiled
+# refinement (its schedule is an argument). L-BFGS keeps 200 past gradients throughout:
+# with 10 or 60 it stalls on these stiff smoothed problems.
 #   cold16: a continuation from the 3-4-5 path, smoothing widths 100 -> 0.01 in 16
 #     geometric stages of 1500 steps, up to M = 52;
-#   cold12: the same in 12 stages of 2000 steps, up to M = 27 (another path, often another
+#   cold12: the same in 12 stages of 1500 steps, up to M = 27 (another path, often another
 #     basin: which one a continuation ends in changes with its schedule);
-#   cma: CMA-ES (population 48, 300 generations) then a continuation 1 -> 0.01, up to M = 10
-#     (the lowest orders have basins a gradient path from 3-4-5 misses);
+#   cma: CMA-ES (population 48, 300 generations) then a continuation 1 -> 0.01, up to M = 4
+#     (the lowest orders have basins a gradient path from 3-4-5 misses: M = 4 on the paper's
+#     task; at M = 3, 5, 6 and 10 it found nothing lower than the continuations, and its
+#     program costs a cold start 10-20 s of compiling);
 #   from_order_40: above M = 52, cold16 at M = 40, its answer embedded exactly into M, then
 #     a continuation 5 -> 0.01 in 5 stages of 600 steps at M (a full continuation at
 #     M = 600 would take several minutes).
@@ -42,7 +45,7 @@ portfolio:
     refine:
       sign_widths: &w12 [100.0, 43.2876, 18.7382, 8.1113, 3.5112, 1.5199, 0.6579, 0.2848, 0.1233, 0.0534, 0.0231, 0.01]
       abs_widths: *w12
-      iterations: 2000
+      iterations: 1500
       memory: 200
       tolerance: 1.0e-10
       al_rounds: 3
@@ -57,7 +60,7 @@ portfolio:
     progress_every: 100
     min_samples: 300
     samples_per_harmonic: 4
-    max_dim: 45
+    max_dim: 9
     refine: &warm
       sign_widths: &w8 [1.0, 0.5179, 0.2683, 0.1389, 0.072, 0.0373, 0.0193, 0.01]
       abs_widths: *w8
@@ -82,7 +85,9 @@ portfolio:
       memory: 200
       tolerance: 1.0e-10
       al_rounds: 3
-refine:            # the polish, on the full grid
+min_samples: 300   # the polish runs on the members' grid too (one compiled refinement for all)
+samples_per_harmonic: 4
+refine:            # the polish
   sign_widths: [0.02, 0.01]
   abs_widths: [0.02, 0.01]
   iterations: 300

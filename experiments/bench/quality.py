@@ -52,8 +52,10 @@ def run_preset(robot, task, M: int, limits, preset: str) -> dict:
     return {
         "energy_J": r.total,
         "feasible": r.feasible,
-        "run_s": wall - r.record.time.compile_s,
+        "run_s": r.record.time.run_s,
+        "wall_s": wall,
         "compile_s": r.record.time.compile_s,
+        "programs": r.record.time.programs,
         "evaluations": r.record.search_info.evaluations,
         "portfolio_choice": r.record.search_info.portfolio_choice,
         "z": r.z,

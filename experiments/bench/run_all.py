@@ -44,6 +44,7 @@ import numpy as np
 from common import block, machine, median_time
 
 import jaxpallet as jp
+from jaxpallet._compiles import compile_log
 from jaxpallet.cli import compose_config
 from jaxpallet.io.configs import load_preset
 from jaxpallet.io.records import SweepStore
@@ -116,13 +117,14 @@ def compile_vs_run(robot, task, sweep_records: Path | None) -> None:
     for M in (8, 600):
         problem = ev.make_problem(robot, task, M)
         z0 = ev.polynomial_start(robot, task, problem)
-        _, timing = run_search(spec, problem, z0, seed=0)
-        share = timing.compile_s / (timing.compile_s + timing.run_s)
+        with compile_log() as log:
+            _, timing = run_search(spec, problem, z0, seed=0)
+        share = log.compile_s / (log.compile_s + timing.run_s)
         row(
             "compile vs run",
             f"ga_paper, M = {M}",
-            f"{timing.compile_s:.1f} s + {timing.run_s:.1f} s",
-            f"compiling {100 * share:.0f}%",
+            f"{log.compile_s:.1f} s + {timing.run_s:.1f} s",
+            f"compiling {100 * share:.0f}% ({log.programs} programs)",
         )
     if sweep_records is not None and sweep_records.exists():
         recs = list(SweepStore(sweep_records).load(repair=False).values())

@@ -95,14 +95,13 @@ def feasibility_from_json(d: Mapping[str, Any] | None) -> Feasibility | None:
 
 
 def timing_to_json(t: Timing) -> dict[str, float]:
-    out = {"compile_s": t.compile_s, "run_s": t.run_s, "wall_s": t.wall_s}
-    out.update({k: v for k, v in (("report_s", t.report_s), ("batch_wall_s", t.batch_wall_s)) if v is not None})
-    return out
+    """Every field of :class:`~jaxpallet.records.Timing` that is set."""
+    return {f.name: getattr(t, f.name) for f in dataclasses.fields(Timing) if getattr(t, f.name) is not None}
 
 
 def timing_from_json(d: Mapping[str, Any] | None) -> Timing:
     d = d or {}
-    return Timing(**{k: d[k] for k in ("compile_s", "run_s", "wall_s", "report_s", "batch_wall_s") if k in d})
+    return Timing(**{f.name: d[f.name] for f in dataclasses.fields(Timing) if f.name in d})
 
 
 def _stop_from_text(text: str | None) -> tuple[StopReason, Fallback]:

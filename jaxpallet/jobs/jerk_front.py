@@ -11,7 +11,7 @@ from jaxpallet.jobs.common import load_setup, output_directory, say
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.plan.execute import execute
 from jaxpallet.plan.front import FrontSpec, front_plans, run_front
-from jaxpallet.plan.runs import RunPlan, check_seed
+from jaxpallet.plan.runs import check_seed, run_plan
 from jaxpallet.report import front as report
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import from_config
@@ -29,9 +29,7 @@ def run(cfg: Any) -> dict[str, Any]:
     samples = plans[0].samples
     baselines = {}
     for law, name in (("poly345", "3-4-5"), ("poly4567", "4-5-6-7")):
-        plan = RunPlan(
-            name=name, law=law, M=None, samples=samples, synthesis="auto", scale_power=2.0, search=None, seed=None, limits=limits
-        )
+        plan = run_plan(name=name, law=law, samples=samples, limits=limits)
         rec = execute(plan, robot, task)[0]
         baselines[name] = {"total_J": rec.total, "jerk_ratio": max(rec.limits.jerk_vs_345), "feasible": rec.feasible}
     e345 = baselines["3-4-5"]["total_J"]

@@ -1,6 +1,7 @@
 """The ``optimize`` job: run and compare motion laws on one task, in one output folder.
 
-Each run is :func:`jaxpallet.optimize` with the output folder as its ``folder`` (so the
+Each run is :func:`jaxpallet.optimize`'s (:func:`~jaxpallet.plan.api.optimize_plan` of the
+run's plan) with the output folder as its ``folder`` (so the
 command line and the Python API can never differ, resuming included): a finished run
 with the same settings in ``<output>/runs/`` is read back, and an interrupted job resumes
 with the run it was in. Then results.json, the tables and the figures are written from
@@ -14,7 +15,7 @@ from typing import Any
 
 from jaxpallet.jobs.common import layout_from_config, load_setup, output_directory, say
 from jaxpallet.motion.fourier import n_free
-from jaxpallet.plan.api import Result, optimize
+from jaxpallet.plan.api import Result, optimize_plan
 from jaxpallet.plan.runs import RunPlan, plan_runs
 from jaxpallet.records import RunRecord
 from jaxpallet.report import optimize as report
@@ -29,7 +30,7 @@ def _describe(plan: RunPlan) -> str:
 def _line(record: RunRecord) -> str:
     """What the terminal says of a finished run."""
     info, t = record.search_info, record.time
-    extra = "" if info is None else f", {info.evaluations} evaluations, compile {t.compile_s:.1f} s, run {t.run_s:.1f} s"
+    extra = f", {t.describe()}" if info is None else f", {info.evaluations} evaluations, {t.describe()}"
     feasible = "; feasible" if record.feasible else f"; INFEASIBLE ({record.limits.worst.limit})"
     gap = "" if record.gap is None else f"; {record.gap.gap_pct:+.2f}% vs best known"
     bus = float(record.drive.shared_bus)
@@ -47,11 +48,9 @@ def run(cfg: Any) -> list[RunRecord]:
         label = f"[{i}/{len(plans)}] {plan.name}"
         if plan.law == "fourier":
             say(f"{label}: {_describe(plan)}")
-        result = optimize(
-            robot, task, law=plan.law, M=plan.M, search=plan.search, limits=plan.limits, seed=plan.seed, samples=plan.samples,
-            progress=True, name=plan.name, energy=plan.energy, synthesis=plan.synthesis, scale_power=plan.scale_power,
-            layout=layout, label=label, folder=out, resume=bool(cfg.get("resume", True)),
-        )  # fmt: skip
+        result = optimize_plan(
+            robot, task, plan, progress=True, layout=layout, label=label, folder=out, resume=bool(cfg.get("resume", True))
+        )
         say(f"{label}: {'resumed from ' + str(out / 'runs') + '; ' if result.resumed else ''}{_line(result.record)}")
         results.append(result)
     baseline = str(cfg.get("baseline", "3-4-5"))

@@ -85,9 +85,13 @@ def objective_power(
     return supplied - efficiency * (supplied - bus)
 
 
-def drive_energy(grid: TimeGrid, p: Power, efficiency: jax.Array | float, width: jax.Array | float | None = None) -> DriveEnergy:
+def drive_energy(
+    grid: TimeGrid, p: Power, efficiency: jax.Array | float, width: jax.Array | float | None = None, mask: jax.Array | None = None
+) -> DriveEnergy:
     """The three accountings of a power series (N, 3) on a grid. ``width`` (W) smooths
-    max(x, 0) as (x + √(x² + w²) − w) / 2 for gradient-based search."""
+    max(x, 0) as (x + √(x² + w²) − w) / 2 for gradient-based search; ``mask`` (N,): the
+    samples the peak bus power is taken over (None: all; the integrals follow the grid's
+    weights)."""
     bus = bus_power(p)
     supplied = motoring(bus, width)
     braking = supplied - bus  # max(−P_bus, 0)
@@ -97,6 +101,6 @@ def drive_energy(grid: TimeGrid, p: Power, efficiency: jax.Array | float, width:
         shared_bus=e_bus,
         regenerative=e_bus - efficiency * e_brake,
         brake=e_brake,
-        peak_bus=jnp.max(bus),
+        peak_bus=jnp.max(bus) if mask is None else jnp.max(jnp.where(mask, bus, -jnp.inf)),
         efficiency=jnp.asarray(efficiency, dtype=bus.dtype),
     )

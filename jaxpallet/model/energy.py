@@ -58,10 +58,13 @@ class Power:
 
 
 def smooth_abs(x: jax.Array, width: jax.Array | float | None = None) -> jax.Array:
-    """|x|, or ``sqrt(x² + w²) − w`` for a smoothing width w (same unit as x)."""
+    """|x|, or ``sqrt(x² + w²) − w`` for a smoothing width w (same unit as x); w = 0 (a
+    traced 0 too) is |x| exactly."""
     if width is None:
         return jnp.abs(x)
-    return jnp.sqrt(x * x + width * width) - width
+    smoothed = width > 0
+    w = jnp.where(smoothed, width, 1.0)
+    return jnp.where(smoothed, jnp.sqrt(x * x + w * w) - w, jnp.abs(x))
 
 
 def motor_torque(robot: Robot, tau: jax.Array) -> jax.Array:

@@ -29,10 +29,13 @@ friction on; any real motion of a joint reaches far higher speeds."""
 
 
 def sign(x: jax.Array, width: jax.Array | float | None = None) -> jax.Array:
-    """sgn(x), or ``tanh(x / width)`` when a smoothing width (same unit as x) is given."""
+    """sgn(x), or ``tanh(x / width)`` when a smoothing width (same unit as x) is given; a
+    width of 0 (a traced one too: one compiled program serves the smoothed and the exact
+    model) is sgn(x) exactly."""
     if width is None:
         return jnp.sign(x)
-    return jnp.tanh(x * (1.0 / width))
+    smoothed = width > 0
+    return jnp.where(smoothed, jnp.tanh(x * (1.0 / jnp.where(smoothed, width, 1.0))), jnp.sign(x))
 
 
 def stribeck(
@@ -123,11 +126,12 @@ def friction_torques(robot: Robot, qd: Joints, width: jax.Array | float | None =
     """Joint-side friction torque F_S = τ_f · n (eq 36) of each joint, N·m (Joints).
 
     ``moving`` (3,) bool, if given, says which joints move at all during the motion (see
-    :data:`REST_SPEED`); a joint that holds still has no friction (exact model; the
-    smoothed one, with ``width``, gives it none by itself).
+    :data:`REST_SPEED`); a joint that holds still has no friction (exact model, ``width``
+    None or 0; the smoothed one gives it none by itself).
     """
-    if moving is not None and width is None:  # tanh(ω/w) of a rounding-size ω is 0 anyway
-        qd = tuple(jnp.where(moving[j], w, 0.0) for j, w in enumerate(qd))  # sgn(0) = 0: no friction at rest
+    if moving is not None:  # sgn(0) = 0: no friction at rest (tanh(ω/w) of a rounding-size ω is 0 anyway)
+        keep = moving if width is None else moving | (width > 0)
+        qd = tuple(jnp.where(keep[j], w, 0.0) for j, w in enumerate(qd))
     n = robot.drive.gear_ratio
     return tuple(tau * n[j] for j, tau in enumerate(motor_side_terms(robot, qd, width)))
 

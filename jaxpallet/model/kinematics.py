@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from jaxpallet._pytree import array_module
 from jaxpallet.errors import UnreachablePoseError
 from jaxpallet.model.robot import Robot
 
@@ -74,9 +75,10 @@ def reach(robot: Robot) -> tuple[float, float]:
 
 def _wrist_offset(robot: Robot, pose: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
     g = robot.geometry
-    r = jnp.hypot(pose[..., 0], pose[..., 1]) - (g.shoulder_radius + g.flange_radius)
-    z = pose[..., 2] - (g.shoulder_height - g.flange_drop)
-    return r, z, jnp.hypot(r, z)
+    xp = array_module(pose, g)
+    r = xp.hypot(pose[..., 0], pose[..., 1]) - (xp.asarray(g.shoulder_radius) + xp.asarray(g.flange_radius))
+    z = pose[..., 2] - (xp.asarray(g.shoulder_height) - xp.asarray(g.flange_drop))
+    return r, z, xp.hypot(r, z)
 
 
 def check_reachable(robot: Robot, pose: jax.Array) -> None:

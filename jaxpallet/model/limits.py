@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet._pytree import pytree_dataclass
+from jaxpallet._pytree import array_module, pytree_dataclass
 from jaxpallet.model.dynamics import joint_torques
 from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.joints import Joints
@@ -162,19 +162,22 @@ def bounds(robot: Robot, spec: LimitsSpec, q0: jax.Array, qf: jax.Array, duratio
     """The bounds of a task under ``spec``: all the robot's ratings and the jerk bounds
     (``enforced=False``: what a result is checked against), or only those the spec
     enforces (``enforced=True``: what a search must respect). q0, qf: (≥ 3,) joint angles."""
-    lim, n = robot.limits, robot.drive.gear_ratio
-    inf = jnp.full((3,), jnp.inf)
+    xp = array_module(robot.limits, robot.drive.gear_ratio, q0, qf, duration)
+    lim = jax.tree_util.tree_map(xp.asarray, robot.limits)
+    n = xp.asarray(robot.drive.gear_ratio)
+    inf = xp.full((3,), xp.inf)
     jerk = lim.jerk
     if spec.jerk is not None:
-        jerk = jnp.minimum(jerk, jnp.broadcast_to(jnp.asarray(spec.jerk), (3,)))
+        jerk = xp.minimum(jerk, xp.broadcast_to(xp.asarray(spec.jerk, dtype=float), (3,)))
     if spec.jerk_vs_345 is not None:
-        jerk = jnp.minimum(jerk, jnp.maximum(spec.jerk_vs_345 * peak_jerk_345(q0[:3], qf[:3], duration), JERK_FLOOR))
+        ref = PEAK_JERK_345 * xp.abs(xp.asarray(qf)[:3] - xp.asarray(q0)[:3]) / xp.asarray(duration) ** 3
+        jerk = xp.minimum(jerk, xp.maximum(spec.jerk_vs_345 * ref, JERK_FLOOR))
     out = Bounds(
         speed=lim.motor_max_speed / n,
         motor_torque=lim.motor_peak_torque,
         rms_torque=lim.motor_rated_torque,
         reducer_torque=lim.reducer_peak_torque,
-        jerk=jerk,
+        jerk=xp.broadcast_to(jerk, (3,)),
     )
     if enforced:  # the robot's own jerk rating (if any) holds whatever the spec says
         out = Bounds(**{k: getattr(out, k) if spec.enforced(k) or k == "jerk" else inf for k in LIMITS})
@@ -195,24 +198,42 @@ def sample_ratios(robot: Robot, b: Bounds, qd: Joints, tau: Joints, jerk: Joints
     return tuple(tuple(v * (1.0 / getattr(b, k)[j]) for j, v in enumerate(values[k])) for k in PEAK_LIMITS)
 
 
+def peaks_of(
+    robot: Robot, qd: jax.Array, tau: jax.Array, jerk: jax.Array, rms_weights: jax.Array, duration: jax.Array, mask: jax.Array | None = None
+) -> dict[str, jax.Array]:
+    """The peak of each limited quantity over a sampled motion, (3,) each, from its joint
+    speeds, driving torques (joint side, N·m) and jerks, (K, 3) each: motor speed (rad/s),
+    motor torque, RMS motor torque (N·m, motor side: √(Σ w τ_motor² / T) with the
+    quadrature weights ``rms_weights`` (K,), e.g. the trapezoid rule's), reducer torque
+    (N·m, joint side), jerk (rad/s³). ``mask`` (K,): the samples the peaks are taken over
+    (None: all)."""
+    n = robot.drive.gear_ratio
+    tau_motor = tau / n[None, :]
+    peak = lambda x: jnp.max(jnp.abs(x) if mask is None else jnp.where(mask[:, None], jnp.abs(x), 0.0), axis=0)
+    mean_square = jnp.sum(rms_weights[:, None] * tau_motor**2, axis=0) / duration
+    return {
+        "speed": peak(qd) * n,
+        "motor_torque": peak(tau_motor),
+        "rms_torque": jnp.sqrt(mean_square),
+        "reducer_torque": peak(tau),
+        "jerk": peak(jerk),
+    }
+
+
 def motion_peaks(robot: Robot, t: jax.Array, m: Motion, payload: jax.Array | float = 0.0) -> dict[str, jax.Array]:
-    """The peak of each limited quantity over a sampled motion, (3,) each: motor speed
-    (rad/s), motor torque, RMS motor torque (N·m, motor side), reducer torque (N·m, joint
-    side), jerk (rad/s³). ``t``: (K,) increasing times of the samples (RMS by the trapezoid rule)."""
+    """:func:`peaks_of` a sampled motion (its torques by the model): ``t`` (K,) increasing
+    times of the samples."""
     q, qd, qdd, jerk = (x[:, :3] for x in (m.q, m.qd, m.qdd, m.jerk))
     moving = moving_joints(qd)
     tau = jax.vmap(lambda a, b, c: joint_torques(robot, a, b, c, payload=payload, moving=moving)["total"])(q, qd, qdd)
-    n = robot.drive.gear_ratio
-    tau_motor = tau / n[None, :]
+    return peaks_of(robot, qd, tau, jerk, trapezoid_weights(t), t[-1] - t[0])
+
+
+def trapezoid_weights(t: jax.Array) -> jax.Array:
+    """The trapezoid rule's weights (K,) at increasing times ``t`` (K,)."""
     dt = jnp.diff(t)
-    mean_square = jnp.sum(0.5 * (tau_motor[1:] ** 2 + tau_motor[:-1] ** 2) * dt[:, None], axis=0) / (t[-1] - t[0])
-    return {
-        "speed": jnp.max(jnp.abs(qd), axis=0) * n,
-        "motor_torque": jnp.max(jnp.abs(tau_motor), axis=0),
-        "rms_torque": jnp.sqrt(mean_square),
-        "reducer_torque": jnp.max(jnp.abs(tau), axis=0),
-        "jerk": jnp.max(jnp.abs(jerk), axis=0),
-    }
+    zero = jnp.zeros((1,), t.dtype)
+    return 0.5 * (jnp.concatenate([dt, zero]) + jnp.concatenate([zero, dt]))
 
 
 motion_peaks_jit = jax.jit(motion_peaks)
@@ -240,7 +261,7 @@ def check_peaks(
             unit=UNITS[k],
             enforced=k in in_force,
         )
-    ref = np.asarray(peak_jerk_345(q0[:3], qf[:3], duration))
+    ref = PEAK_JERK_345 * np.abs(np.asarray(qf)[:3] - np.asarray(q0)[:3]) / float(duration) ** 3
     jerk = np.asarray(peaks["jerk"], dtype=float)
     return Feasibility(
         limits=checks,

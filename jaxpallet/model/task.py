@@ -23,6 +23,10 @@ RATED_PAYLOAD = 120.0
 
 POSE = Array(shape=(4,), what="a pose (X, Y, Z, Φ) of 4 numbers")
 
+Boundary = tuple[jax.Array, jax.Array]
+"""A task's joint angles (4,) at S0 and Sf (:func:`joint_boundary`): computed once per
+task and carried to everything that needs them."""
+
 
 @pytree_dataclass
 class Task:
@@ -60,7 +64,7 @@ def load_task(name: str = "paper", config_dir: Path = CONFIG_DIR) -> Task:
     return task_from_config(read_yaml(group_file("task", name, config_dir), "task"))
 
 
-def joint_boundary(robot: Robot, task: Task) -> tuple[jax.Array, jax.Array]:
+def joint_boundary(robot: Robot, task: Task) -> Boundary:
     """Joint angles (4,) at the start and end of the task, by inverse kinematics.
 
     Raises:

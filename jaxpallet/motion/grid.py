@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet._pytree import pytree_dataclass
+from jaxpallet._pytree import array_module, pytree_dataclass
 
 DEFAULT_SAMPLES = 1000
 """Midpoint-rule cells over [t0, tf] for smooth (3-4-5, low-M) trajectories."""
@@ -36,8 +36,9 @@ class TimeGrid:
     @classmethod
     def midpoint(cls, duration: float | jax.Array, n: int = DEFAULT_SAMPLES) -> TimeGrid:
         """N equal cells over [0, T], sampled at their centres (the midpoint rule)."""
-        h = jnp.asarray(duration, dtype=jnp.float64) / n
-        return cls(t=(jnp.arange(n, dtype=jnp.float64) + 0.5) * h, weights=jnp.full((n,), h))
+        xp = array_module(duration)
+        h = xp.asarray(duration, dtype=xp.float64) / n
+        return cls(t=(xp.arange(n, dtype=xp.float64) + 0.5) * h, weights=xp.full((n,), h))
 
     @classmethod
     def gauss_legendre(cls, duration: float | jax.Array, n: int) -> TimeGrid:

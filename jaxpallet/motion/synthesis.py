@@ -13,7 +13,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet._pytree import pytree_dataclass
+from jaxpallet._pytree import array_module, pytree_dataclass
 from jaxpallet.errors import ConfigError
 from jaxpallet.motion.fourier import FourierFamily, along_last, coefficients
 from jaxpallet.motion.grid import TimeGrid
@@ -67,8 +67,10 @@ EMPTY_BASIS = SynthesisBasis(table=np.zeros((0, 0)))
 
 def basis_at(family: FourierFamily, t: jax.Array) -> SynthesisBasis:
     """The matrix-product basis at times t (n,)."""
-    nt = jnp.outer(t, jnp.arange(family.bucket + 1, dtype=t.dtype)) * family.omega0
-    return SynthesisBasis(table=jnp.concatenate([jnp.cos(nt), jnp.sin(nt)], axis=-1))
+    xp = array_module(t, family.duration)
+    t = xp.asarray(t)
+    nt = xp.outer(t, xp.arange(family.bucket + 1, dtype=t.dtype)) * (np.pi / xp.asarray(family.duration))
+    return SynthesisBasis(table=xp.concatenate([xp.cos(nt), xp.sin(nt)], axis=-1))
 
 
 def synthesis_basis(family: FourierFamily, grid: TimeGrid, method: str) -> SynthesisBasis:

@@ -25,18 +25,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.errors import ConfigError, DataFileError
-from jaxpallet.io.configs import load_preset
 from jaxpallet.io.files import atomic_write
 from jaxpallet.io.record_json import results_document
 from jaxpallet.io.records import RunStore
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.energy import power
 from jaxpallet.model.kinematics import forward_kinematics
-from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
+from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.load import load_robot, robot_config, robot_from_config, robot_from_parameters, robot_parameters
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary, task_from_config
-from jaxpallet.motion.fourier import FourierFamily, check_order, coefficients, make_family, samples_for_order
+from jaxpallet.motion.fourier import FourierFamily, coefficients, make_family
 from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.polynomial import poly345_coefficients, poly4567_coefficients, polynomial
 from jaxpallet.motion.sampled import Motion
@@ -44,11 +43,11 @@ from jaxpallet.motion.synthesis import evaluate_chunked, with_wrist
 from jaxpallet.plan import export
 from jaxpallet.plan.best_known import with_gap
 from jaxpallet.plan.execute import evaluate, execute
-from jaxpallet.plan.runs import LAWS, POLYNOMIAL_LAWS, RunPlan, check_seed, plan_fingerprint
+from jaxpallet.plan.runs import POLYNOMIAL_LAWS, RunPlan, plan_fingerprint, run_plan
 from jaxpallet.records import DriveEnergy, Energy, Feasibility, RunRecord
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
-from jaxpallet.spec import Choice, Whole, check_value, from_config, plain
+from jaxpallet.spec import from_config, plain
 
 DEFAULT_SEARCH = "best"
 """The search preset :func:`optimize` uses unless told otherwise."""
@@ -100,6 +99,8 @@ class Result:
       record: what the run reports (:class:`~jaxpallet.records.RunRecord`).
       z: the decision vector (Fourier laws), None for a polynomial law.
       resumed: read back from an output folder rather than planned now.
+      boundary: the task's joint angles (4,) at S0 and Sf (None: computed by inverse
+        kinematics on first use, once).
     """
 
     robot: Robot
@@ -108,6 +109,13 @@ class Result:
     record: RunRecord
     z: np.ndarray | None = None
     resumed: bool = False
+    boundary: tuple[Any, Any] | None = None
+
+    def joint_boundary(self) -> tuple[Any, Any]:
+        """The task's joint angles (4,) at S0 and Sf (inverse kinematics, once)."""
+        if self.boundary is None:
+            self.boundary = joint_boundary(self.robot, self.task)
+        return self.boundary
 
     @property
     def name(self) -> str:
@@ -154,7 +162,7 @@ class Result:
         return None if info is None else info.history
 
     def _coefficients(self) -> tuple[FourierFamily, jnp.ndarray]:
-        q0, qf = joint_boundary(self.robot, self.task)
+        q0, qf = self.joint_boundary()
         family = make_family(
             self.plan.M, float(self.task.duration), scale_power=self.plan.scale_power, zero_jerk=self.plan.limits.zero_jerk
         )
@@ -165,7 +173,7 @@ class Result:
         """q, q̇, q̈ and jerk of all four joints at times ``t`` (n,) from the start, s; each
         field (n, 4): rad, rad/s, rad/s², rad/s³."""
         t = jnp.asarray(t, dtype=jnp.float64).reshape(-1)
-        q0, qf = joint_boundary(self.robot, self.task)
+        q0, qf = self.joint_boundary()
         T = self.task.duration
         if self.law in POLYNOMIAL_LAWS:
             return polynomial(self.law, q0, qf, T, t)
@@ -177,7 +185,7 @@ class Result:
         """For a Fourier law, its :class:`FourierCoefficients` (radians); for a polynomial
         law, the coefficients of t⁰, t¹, … per joint, (4, 6) or (4, 8)."""
         if self.law in POLYNOMIAL_LAWS:
-            q0, qf = joint_boundary(self.robot, self.task)
+            q0, qf = self.joint_boundary()
             fn = poly345_coefficients if self.law == "poly345" else poly4567_coefficients
             return np.asarray(fn(q0, qf, self.task.duration))
         c = np.asarray(self._coefficients()[1])
@@ -211,56 +219,6 @@ class Result:
 
 
 # ----------------------------------------------------------------------------- optimize
-
-
-def load_search(name: str) -> SearchSpec:
-    """The search preset ``configs/search/<name>.yaml`` (e.g. ``ga_paper``, ``gradient``)."""
-    return from_config(SearchSpec, load_preset("search", name), "search")
-
-
-def search_spec(search: str | Mapping | SearchSpec) -> SearchSpec:
-    """A search preset's name, a mapping of search settings (``preset:`` names one to start
-    from) or a :class:`SearchSpec`, as a checked :class:`SearchSpec`."""
-    if isinstance(search, str):
-        return load_search(search)
-    if isinstance(search, Mapping) and "preset" in search:
-        search = {**load_preset("search", search["preset"]), **{k: v for k, v in search.items() if k != "preset"}}
-    return from_config(SearchSpec, search, "search")
-
-
-def limits_spec(limits: LimitsSpec | Mapping | str | None) -> LimitsSpec:
-    """None (the robot's defaults: speed and torque), ``"none"``, a mapping of ``limits:``
-    settings or a :class:`LimitsSpec`, as a checked :class:`LimitsSpec`."""
-    if limits is None:
-        return DEFAULT
-    if isinstance(limits, LimitsSpec):
-        return from_config(LimitsSpec, limits, "limits")
-    return limits_from_config(limits)
-
-
-def make_run_plan(
-    law: str,
-    M: int | None,
-    search: str | Mapping | SearchSpec,
-    limits: LimitsSpec | Mapping | str | None,
-    seed: int,
-    samples: int | None,
-    name: str | None,
-    energy: EnergySpec | Mapping | None,
-    synthesis: str = "auto",
-    scale_power: float = 2.0,
-) -> RunPlan:
-    """The :class:`RunPlan` of :func:`optimize`'s arguments, every value checked."""
-    check_value("law", law, Choice(LAWS))
-    energy_spec = from_config(EnergySpec, energy, "energy") if energy is not None else PAPER
-    if law in POLYNOMIAL_LAWS:
-        n = 1000 if samples is None else check_value("samples", samples, Whole(min=8))
-        return RunPlan(name or law, law, None, n, synthesis, float(scale_power), None, None, limits_spec(limits), energy_spec)
-    spec = search_spec(search)
-    order = check_order(M)
-    n = samples_for_order(order) if samples is None else check_value("samples", samples, Whole(min=8))
-    plan_name = name or f"M0={order} {spec.name}"
-    return RunPlan(plan_name, law, order, n, synthesis, float(scale_power), spec, check_seed(seed), limits_spec(limits), energy_spec)
 
 
 def optimize(
@@ -313,16 +271,35 @@ def optimize(
     Raises:
       ConfigError, UnreachablePoseError: one-line errors naming the bad value.
     """
+    plan = run_plan(
+        law=law, M=M, search=search, limits=limits, seed=seed, samples=samples, name=name, energy=energy, synthesis=synthesis,
+        scale_power=scale_power,
+    )  # fmt: skip
+    return optimize_plan(robot, task, plan, progress=progress, layout=layout, label=label, folder=folder, resume=resume)
+
+
+def optimize_plan(
+    robot: Robot,
+    task: Task,
+    plan: RunPlan,
+    *,
+    progress: bool = False,
+    layout: PopulationLayout = DEFAULT_LAYOUT,
+    label: str = "",
+    folder: str | Path | None = None,
+    resume: bool = True,
+) -> Result:
+    """:func:`optimize` of a :class:`~jaxpallet.plan.runs.RunPlan` (from
+    :func:`~jaxpallet.plan.runs.run_plan`, its settings checked there)."""
     if not isinstance(robot, Robot) or not isinstance(task, Task):
         raise ConfigError("optimize(robot, task, ...) needs a jaxpallet Robot and Task (load_robot(), load_task())")
-    plan = make_run_plan(law, M, search, limits, seed, samples, name, energy, synthesis, scale_power)
-    joint_boundary(robot, task)  # an unreachable pose fails here, before any work
+    boundary = joint_boundary(robot, task)  # once per task (an unreachable pose fails here, before any work)
     if folder is not None and resume:
         found = RunStore(Path(folder)).load(plan.name, plan_fingerprint(plan, robot, task), with_z=not plan.polynomial)
         if found is not None:
-            return Result(robot=robot, task=task, plan=plan, record=found[0], z=found[1], resumed=True)
-    record, z = execute(plan, robot, task, label=label or plan.name, layout=layout, progress=progress)
-    result = Result(robot=robot, task=task, plan=plan, record=with_gap(record, robot, task, plan), z=z)
+            return Result(robot=robot, task=task, plan=plan, record=found[0], z=found[1], resumed=True, boundary=boundary)
+    record, z = execute(plan, robot, task, boundary=boundary, label=label or plan.name, layout=layout, progress=progress)
+    result = Result(robot=robot, task=task, plan=plan, record=with_gap(record, robot, task, plan), z=z, boundary=boundary)
     if folder is not None:
         result.save(folder)
     return result
@@ -384,8 +361,10 @@ def plan_of(record: RunRecord) -> RunPlan:
     limits_spec_ = from_config(LimitsSpec, limits, "limits") if limits else dataclasses.replace(DEFAULT, boundary_jerk=record.boundary_jerk)
     energy = PAPER if record.drive is None else dataclasses.replace(PAPER, efficiency=float(record.drive.efficiency))
     search = from_config(SearchSpec, record.search, "search") if record.search else None
-    synth = record.synthesis or "auto"
-    return RunPlan(record.name, record.law, record.M, record.samples, synth, record.scale_power, search, record.seed, limits_spec_, energy)
+    return run_plan(
+        law=record.law, M=record.M, search=search, limits=limits_spec_, seed=record.seed, samples=record.samples, name=record.name,
+        energy=energy, synthesis=record.synthesis or "auto", scale_power=record.scale_power,
+    )  # fmt: skip
 
 
 def load_result(folder: str | Path, run: str | None = None) -> Result:

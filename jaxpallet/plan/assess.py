@@ -21,19 +21,23 @@ import jax.numpy as jnp
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.model.drive import drive_energy
-from jaxpallet.model.energy import energy, power
-from jaxpallet.model.limits import LimitsSpec, check_peaks, motion_peaks
+from jaxpallet.model.dynamics import torque_terms
+from jaxpallet.model.energy import Power, energy, energy_from_power, power, power_terms
+from jaxpallet.model.friction import moving_joints
+from jaxpallet.model.joints import as_joints, stack_joints
+from jaxpallet.model.limits import LimitsSpec, check_peaks, motion_peaks, peaks_of, trapezoid_weights
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary
 from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.polynomial import polynomial
 from jaxpallet.motion.sampled import jerk_measures, summary_of
-from jaxpallet.motion.synthesis import EMPTY_BASIS, with_wrist
+from jaxpallet.motion.synthesis import EMPTY_BASIS, synthesize, with_wrist
 from jaxpallet.motion.synthesis import boundary_error as family_boundary_error
 from jaxpallet.motion.synthesis import dense as dense_series
 from jaxpallet.plan.runs import RunPlan
 from jaxpallet.records import DriveEnergy, Energy, Feasibility, RunRecord, SearchInfo, Timing
-from jaxpallet.search.problem import Problem, coefficients, motion, total_energy, trajectory_drive, trajectory_energy
+from jaxpallet.search.problem import Problem, coefficients
+from jaxpallet.search.programs import compiled, prefetch
 
 
 @pytree_dataclass
@@ -49,13 +53,6 @@ class Measures:
     jerk_rms: jax.Array
     boundary_error: jax.Array
     peaks: dict[str, jax.Array]
-
-
-def doubled(problem: Problem) -> Problem:
-    """The same problem on a midpoint grid of twice the samples (FFT synthesis: no basis to
-    build), for the quadrature check."""
-    grid = TimeGrid.midpoint(problem.family.duration, 2 * problem.grid.size)
-    return problem.replace(grid=grid, basis=EMPTY_BASIS, synthesis="fft")
 
 
 def _dense_peaks(problem: Problem, z: jax.Array, dense: int) -> dict[str, jax.Array]:
@@ -80,17 +77,46 @@ def feasibility(problem: Problem, z: jax.Array, spec: LimitsSpec) -> Feasibility
 @partial(jax.jit, static_argnames="dense")
 def fourier_measures(problem: Problem, z: jax.Array, dense: int) -> Measures:
     """The :class:`Measures` of a Fourier decision vector: on the problem's grid, on twice
-    its samples, and on the dense grid of ``dense`` cells (and both ends)."""
-    m = motion(problem, z)
-    peak, rms = jerk_measures(m.jerk, problem.grid.weights)
+    its samples, and on the dense grid of ``dense`` cells (and both ends).
+
+    The model runs once over all three grids' samples side by side, and every measure is a
+    weighted sum or a masked peak over them (a grid's quadrature weights, zero on the
+    others'): XLA makes one loop of it, with one copy of the model in the program. A joint
+    that holds still on a grid has no friction there."""
+    fam, N = problem.family, problem.grid.size
+    c = coefficients(problem, z)
+    report = synthesize(fam, problem.basis, c, N, problem.synthesis)
+    twice = synthesize(fam, EMPTY_BASIS, c, 2 * N, "fft")
+    t_dense, on_dense = dense_series(fam, c, dense)
+    grids = (report, twice, on_dense)
+    sizes = [g[0].shape[0] for g in grids]
+    where = lambda i, w: jnp.concatenate([w if j == i else jnp.zeros((k,)) for j, k in enumerate(sizes)])
+    w_report = where(0, problem.grid.weights)
+    w_twice = where(1, TimeGrid.midpoint(fam.duration, 2 * N).weights)
+    w_dense = where(2, trapezoid_weights(t_dense))
+    on_report, on_twice_grid, on_dense_grid = (where(i, jnp.ones((k,))) > 0.5 for i, k in enumerate(sizes))
+    moving = jnp.concatenate([jnp.broadcast_to(moving_joints(g[1]), (k, 3)) for g, k in zip(grids, sizes, strict=True)])
+    q, qd, qdd, jerk = (jnp.concatenate([g[i] for g in grids]) for i in range(4))
+
+    def sample(a, b, c, m):
+        a, b, c = as_joints(a), as_joints(b), as_joints(c)
+        tau = torque_terms(problem.robot, a, b, c, payload=problem.payload, moving=m)
+        powers = power_terms(problem.robot, tau["total"], tau["friction"], b)
+        return stack_joints(tau["total"]), {k: stack_joints(v) for k, v in powers.items()}
+
+    tau, p = jax.vmap(sample)(q, qd, qdd, moving)
+    p = Power(**p)
+    all_samples = TimeGrid(t=jnp.zeros_like(w_report), weights=w_report)
+    peak, rms = jerk_measures(report[3], problem.grid.weights)
+    del on_twice_grid
     return Measures(
-        energy=trajectory_energy(problem, z),
-        total_2n=total_energy(doubled(problem), z),
-        drive=trajectory_drive(problem, z),
+        energy=energy_from_power(all_samples, p),
+        total_2n=jnp.sum(energy_from_power(all_samples.replace(weights=w_twice), p).total),
+        drive=drive_energy(all_samples, p, problem.efficiency, mask=on_report),
         jerk_peak=peak,
         jerk_rms=rms,
-        boundary_error=family_boundary_error(problem.family, z.reshape(3, -1), problem.q0[:3], problem.qf[:3]),
-        peaks=_dense_peaks(problem, z, dense),
+        boundary_error=family_boundary_error(fam, z.reshape(3, -1), problem.q0[:3], problem.qf[:3]),
+        peaks=peaks_of(problem.robot, qd, tau, jerk, w_dense, fam.duration, mask=on_dense_grid),
     )
 
 
@@ -130,17 +156,45 @@ def polynomial_measures(
     )
 
 
-def measure(plan: RunPlan, robot: Robot, task: Task, z: jax.Array | None = None, problem: Problem | None = None) -> tuple[Measures, int]:
-    """The :class:`Measures` of a plan's motion (a polynomial law, or decision vector ``z``
-    of ``problem``, the Fourier family on the run's grid) and the dense grid's size."""
+def measures_program(dense: int):
+    """``(problem, z) -> Measures`` of a Fourier decision vector, with the dense grid of
+    ``dense`` cells (:func:`fourier_measures`), as a program to compile
+    (:func:`jaxpallet.search.programs.compiled`)."""
+    return lambda problem, z: fourier_measures(problem, z, dense=dense)
+
+
+def dense_cells(plan: RunPlan, problem: Problem) -> int:
+    """The cells of a Fourier run's dense grid: ``limits.dense_factor`` x its report grid."""
+    return plan.limits.dense_factor * problem.grid.size
+
+
+def prefetch_measures(plan: RunPlan, problem: Problem, z: jax.Array) -> None:
+    """Start compiling a Fourier run's measures in the background (while it searches)."""
+    prefetch(measures_program, (dense_cells(plan, problem),), problem, jnp.asarray(z))
+
+
+def measure(
+    plan: RunPlan,
+    robot: Robot | None = None,
+    task: Task | None = None,
+    z: jax.Array | None = None,
+    problem: Problem | None = None,
+    boundary: tuple[jax.Array, jax.Array] | None = None,
+) -> tuple[Measures, int]:
+    """The :class:`Measures` (host arrays) of a plan's motion (a polynomial law of the
+    task, or decision vector ``z`` of ``problem``, the Fourier family on the run's grid)
+    and the dense grid's size; ``boundary``: the task's joint angles at S0 and Sf (None:
+    by inverse kinematics)."""
     spec = plan.limits
     if plan.polynomial:
-        q0, qf = joint_boundary(robot, task)
+        q0, qf = joint_boundary(robot, task) if boundary is None else boundary
         dense = spec.dense_factor * plan.samples
         args = (task.duration, task.payload, jnp.asarray(plan.energy.efficiency))
-        return polynomial_measures(robot, q0, qf, *args, law=plan.law, samples=plan.samples, dense=dense), dense + 1
-    dense = spec.dense_factor * problem.grid.size
-    return fourier_measures(problem, jnp.asarray(z), dense=dense), dense + 2
+        m = polynomial_measures(robot, q0, qf, *args, law=plan.law, samples=plan.samples, dense=dense)
+        return jax.device_get(m), dense + 1
+    dense = dense_cells(plan, problem)
+    program = compiled(measures_program, (dense,), problem, jnp.asarray(z))
+    return jax.device_get(program(problem, jnp.asarray(z))), dense + 2
 
 
 def record_of(
@@ -194,17 +248,35 @@ def assess(
     info: SearchInfo | None = None,
     time: Timing | None = None,
     started: float | None = None,
+    boundary: tuple[jax.Array, jax.Array] | None = None,
 ) -> RunRecord:
     """The :class:`~jaxpallet.records.RunRecord` of a plan's motion: a polynomial law, or
     the decision vector ``z`` of ``problem`` (the Fourier family on the grid the record
     reports on), with what its search did (``info``; None: nothing was searched) and the
     time it took (``started``: the ``time.perf_counter()`` at which the run began, for its
-    wall time)."""
-    measures, grid = measure(plan, robot, task, z, problem)
-    record = record_of(plan, robot, task, jax.device_get(measures), grid, problem=problem, info=info, time=time)
+    wall time); ``boundary``: the task's joint angles at S0 and Sf (None: the problem's,
+    else by inverse kinematics)."""
+    if boundary is None and problem is not None:
+        boundary = (problem.q0, problem.qf)
+    if boundary is None:
+        boundary = joint_boundary(robot, task)
+    measures, grid = measure(plan, robot, task, z, problem, boundary)
+    record = record_of(plan, robot, task, measures, grid, problem=problem, info=info, time=time, boundary=boundary)
     if started is None:
         return record
     return dataclasses.replace(record, time=dataclasses.replace(record.time, wall_s=perf_counter() - started))
 
 
-__all__ = ["Measures", "assess", "dense_peaks", "doubled", "feasibility", "fourier_measures", "measure", "polynomial_measures", "record_of"]
+__all__ = [
+    "Measures",
+    "assess",
+    "dense_cells",
+    "dense_peaks",
+    "feasibility",
+    "fourier_measures",
+    "measure",
+    "measures_program",
+    "polynomial_measures",
+    "prefetch_measures",
+    "record_of",
+]

@@ -17,7 +17,7 @@ import numpy as np
 
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
-from jaxpallet.plan.execute import execute_fourier, problem_of, start_point
+from jaxpallet.plan.execute import Start, execute_fourier, problem_of, start_point
 from jaxpallet.plan.runs import RunPlan
 from jaxpallet.records import RunRecord
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
@@ -53,13 +53,14 @@ def plan_batch(
     problems = [problem_of(plan, robot, task, layout) for task in tasks]
     starts = starts or [None] * len(tasks)
     named = [
-        start_point(robot, task, p, plan.search) if s is None else (s, "warm start")
+        start_point(robot, task, p, plan.search) if s is None else Start(np.asarray(s), "warm start")
         for task, p, s in zip(tasks, problems, starts, strict=True)
     ]
-    z0 = [np.asarray(z) for z, _ in named]
+    z0 = [np.asarray(b.z) for b in named]
     searched = run_method_batched(plan.search, stack(problems), stack(z0), plan.seed, batch_size=batch_size)
     out = []
-    for task, start, (_, name), found in zip(tasks, z0, named, searched, strict=True):
-        out.append(execute_fourier(plan, robot, task, start=start, started_from=name, searched=found, layout=layout))
+    for task, p, b, found in zip(tasks, problems, named, searched, strict=True):
+        boundary = (p.q0, p.qf)
+        out.append(execute_fourier(plan, robot, task, boundary=boundary, start=b.z, started_from=b.name, searched=found, layout=layout))
     share = (time.perf_counter() - t0) / len(tasks)
     return [(dataclasses.replace(r, time=dataclasses.replace(r.time, batch_wall_s=share)), z) for r, z in out]

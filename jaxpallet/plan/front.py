@@ -15,7 +15,7 @@ from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
 from jaxpallet.motion.fourier import ORDER, samples_for_order
 from jaxpallet.plan.execute import execute
-from jaxpallet.plan.runs import RunPlan, plan_fingerprint
+from jaxpallet.plan.runs import RunPlan, plan_fingerprint, run_plan
 from jaxpallet.records import RunRecord
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import Items, Maybe, Nested, Real, Whole, field
@@ -47,13 +47,10 @@ def front_plans(front: FrontSpec, search: SearchSpec, limits: LimitsSpec, seed: 
     for b in front.bounds:
         point_search = search if b is None or front.bounded is None else front.bounded
         plans.append(
-            RunPlan(
+            run_plan(
                 name=point_name(b),
-                law="fourier",
                 M=front.M,
                 samples=samples,
-                synthesis="auto",
-                scale_power=2.0,
                 search=point_search,
                 seed=seed,
                 limits=dataclasses.replace(limits, jerk_vs_345=None if b is None else float(b)),

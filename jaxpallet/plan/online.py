@@ -35,21 +35,20 @@ import numpy as np
 
 from jaxpallet.io.configs import load_preset
 from jaxpallet.io.records import fingerprint
-from jaxpallet.model.drive import PAPER
 from jaxpallet.model.limits import check_peaks
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary, task_from_config
 from jaxpallet.motion.fourier import check_order, samples_for_order
-from jaxpallet.plan.api import Result, limits_spec, make_run_plan, optimize, search_spec
+from jaxpallet.plan.api import Result, optimize
 from jaxpallet.plan.assess import fourier_measures, record_of
 from jaxpallet.plan.atlas import Atlas, AtlasSpec, NodeStore, atlas_document, check_atlas, load_atlas, solve_nodes
 from jaxpallet.plan.execute import execute_fourier
-from jaxpallet.plan.runs import RunPlan
+from jaxpallet.plan.runs import limits_spec, run_plan, search_spec
 from jaxpallet.records import SearchInfo, StopReason, Timing
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.problem import Problem, fitness, make_problem, retarget
 from jaxpallet.search.programs import compiled
-from jaxpallet.search.refine import RefineResult, RefineSpec, refine_program
+from jaxpallet.search.refine import RefineResult, RefineSpec, engine_settings, refine_program, schedule, trimmed
 from jaxpallet.spec import from_config
 
 ONLINE = RefineSpec(sign_widths=(0.05, 0.01), abs_widths=(0.05, 0.01), iterations=35, memory=30, tolerance=1e-9, al_rounds=3)
@@ -82,14 +81,14 @@ class PlanTiming:
     total_s: float = 0.0
 
 
-def online_program(spec: RefineSpec):
-    """``(problem, candidates (k, dim)) -> (refinement, fitness of each candidate)``: the
-    best candidate by fitness, refined."""
-    refine = refine_program(spec)
+def online_program(optimizer: str, memory: int):
+    """``(problem, candidates (k, dim), schedule) -> (refinement, fitness of each candidate)``:
+    the best candidate by fitness, refined."""
+    refine = refine_program(optimizer, memory)
 
-    def run(problem: Problem, candidates: jax.Array) -> tuple[RefineResult, jax.Array]:
+    def run(problem: Problem, candidates: jax.Array, sched) -> tuple[RefineResult, jax.Array]:
         f = jax.vmap(lambda z: fitness(problem, z))(candidates)
-        return refine(problem, candidates[jnp.argmin(f)]), f
+        return refine(problem, candidates[jnp.argmin(f)], sched), f
 
     return run
 
@@ -192,11 +191,13 @@ class Planner:
         spent checking."""
         coarse, report = self._problems(task, boundary)
         dense = self.limits.dense_factor * self.samples
-        check, _ = compiled(check_program, (dense,), report, jnp.asarray(candidates[0]))
+        check = compiled(check_program, (dense,), report, jnp.asarray(candidates[0]))
         evaluations, check_s, z, start = len(candidates), 0.0, jnp.asarray(candidates), None
         for problem in (coarse.replace(constrained=False), coarse):
-            refine, _ = compiled(online_program, (self.refine,), problem, jnp.asarray(z))
-            result, f = jax.device_get(refine(problem, jnp.asarray(z)))
+            sched = schedule(self.refine)
+            refine = compiled(online_program, engine_settings(self.refine), problem, jnp.asarray(z), sched)
+            result, f = jax.device_get(refine(problem, jnp.asarray(z), sched))
+            result = trimmed(result, self.refine)
             start = float(np.min(f)) if start is None else start
             evaluations += int(result.evaluations)
             t = time.perf_counter()
@@ -214,7 +215,7 @@ class Planner:
         t1 = time.perf_counter()
         z, info, measures, check_s = self.refine_from(task, boundary, candidates)
         t2 = time.perf_counter()
-        plan = RunPlan(task.name, "fourier", self.M, self.samples, "auto", 2.0, self.online_search, 0, self.limits, PAPER)
+        plan = run_plan(M=self.M, search=self.online_search, limits=self.limits, samples=self.samples, name=task.name)
         info = dataclasses.replace(info, strategy="atlas + optax lbfgs", started_from="atlas")
         dense = self.limits.dense_factor * self.samples
         report = self._templates[float(task.duration)][1]
@@ -259,7 +260,7 @@ class Planner:
 
 def optimize_from(robot: Robot, task: Task, M: int, search: SearchSpec, limits, samples: int, start: np.ndarray) -> Result:
     """:func:`jaxpallet.optimize`'s run from a given start (a warm start of the same family)."""
-    plan = make_run_plan("fourier", M, search, limits, 0, samples, task.name, None)
+    plan = run_plan(M=M, search=search, limits=limits, samples=samples, name=task.name)
     record, z = execute_fourier(plan, robot, task, start=start, started_from="a neighbouring atlas node")
     return Result(robot, task, plan, record, z)
 

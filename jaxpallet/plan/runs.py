@@ -18,7 +18,7 @@ from jaxpallet.io.configs import load_preset
 from jaxpallet.io.records import fingerprint
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
-from jaxpallet.motion.fourier import ORDER, samples_for_order
+from jaxpallet.motion.fourier import ORDER, check_order, samples_for_order
 from jaxpallet.motion.synthesis import SYNTHESES
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import Choice, Maybe, Real, Whole, check_value, field, from_config, plain, settings
@@ -59,19 +59,20 @@ class TrajectorySpec:
             raise ConfigError(f"{prefix}.M is missing: the Fourier law needs a truncation order (>= 3)")
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass(frozen=True, kw_only=True)
 class RunPlan:
     """One run: a law, its settings, the search that finds it (None for a polynomial), a
-    seed, and the limits its search enforces (and every result is checked against)."""
+    seed, and the limits its search enforces (and every result is checked against).
+    Built by :func:`run_plan`, which checks every value once."""
 
     name: str
     law: str
     M: int | None
     samples: int
-    synthesis: str
-    scale_power: float
-    search: SearchSpec | None
-    seed: int | None  # None for a polynomial law: nothing random about it
+    synthesis: str = "auto"
+    scale_power: float = 2.0
+    search: SearchSpec | None = None
+    seed: int | None = None  # None for a polynomial law: nothing random about it
     limits: LimitsSpec = DEFAULT
     energy: EnergySpec = PAPER
 
@@ -82,6 +83,86 @@ class RunPlan:
     def describe(self) -> dict[str, Any]:
         """The plan as plain data (what its fingerprint hashes; :func:`~jaxpallet.spec.settings`)."""
         return settings(self)
+
+
+def load_search(name: str) -> SearchSpec:
+    """The search preset ``configs/search/<name>.yaml`` (e.g. ``ga_paper``, ``gradient``)."""
+    return from_config(SearchSpec, load_preset("search", name), "search")
+
+
+def search_spec(search: str | Mapping | SearchSpec) -> SearchSpec:
+    """A search preset's name, a mapping of search settings (``preset:`` names one to start
+    from) or a :class:`SearchSpec` (taken as it is: it was checked when it was made), as a
+    checked :class:`SearchSpec`."""
+    if isinstance(search, SearchSpec):
+        return search
+    if isinstance(search, str):
+        return load_search(search)
+    if isinstance(search, Mapping) and "preset" in search:
+        search = {**load_preset("search", search["preset"]), **{k: v for k, v in search.items() if k != "preset"}}
+    return from_config(SearchSpec, search, "search")
+
+
+def limits_spec(limits: LimitsSpec | Mapping | str | None) -> LimitsSpec:
+    """None (the robot's defaults: speed and torque), ``"none"``, a mapping of ``limits:``
+    settings or a :class:`LimitsSpec` (taken as it is), as a checked :class:`LimitsSpec`."""
+    if limits is None:
+        return DEFAULT
+    if isinstance(limits, LimitsSpec):
+        return limits
+    return limits_from_config(limits)
+
+
+def energy_spec(energy: EnergySpec | Mapping | None) -> EnergySpec:
+    """None (the paper's accounting), a mapping of ``energy:`` settings or an
+    :class:`EnergySpec` (taken as it is), as a checked :class:`EnergySpec`."""
+    if energy is None:
+        return PAPER
+    if isinstance(energy, EnergySpec):
+        return energy
+    return from_config(EnergySpec, energy, "energy")
+
+
+SAMPLES = Whole(min=8)
+
+
+def run_plan(
+    *,
+    law: str = "fourier",
+    M: int | None = None,
+    search: str | Mapping | SearchSpec | None = None,
+    limits: LimitsSpec | Mapping | str | None = None,
+    seed: Any = 0,
+    samples: int | None = None,
+    name: str | None = None,
+    energy: EnergySpec | Mapping | None = None,
+    synthesis: str = "auto",
+    scale_power: float = 2.0,
+) -> RunPlan:
+    """The one way to make a :class:`RunPlan`, every value checked (each once: a spec
+    object is taken as it is, a name or mapping is read and checked).
+
+    Defaults: the samples of the report grid are 1000 for a polynomial law and
+    max(1000, 8 M) for a Fourier law; the name is the law's, or ``M0=<M> <search>``; a
+    Fourier law needs ``M`` (and a ``search`` to be searched: without one, a plan only
+    assesses a given motion, as a sweep's orders are); a polynomial law has no search and
+    no seed.
+    """
+    check_value("law", law, Choice(LAWS))
+    check_value("trajectory.synthesis", synthesis, Choice(SYNTHESES))
+    if law in POLYNOMIAL_LAWS:
+        n = 1000 if samples is None else check_value("samples", samples, SAMPLES)
+        return RunPlan(
+            name=name or law, law=law, M=None, samples=n, synthesis=synthesis, scale_power=float(scale_power),
+            limits=limits_spec(limits), energy=energy_spec(energy),
+        )  # fmt: skip
+    spec = None if search is None else search_spec(search)
+    order = check_order(M)
+    n = samples_for_order(order) if samples is None else check_value("samples", samples, SAMPLES)
+    return RunPlan(
+        name=name or f"M0={order} {spec.name if spec else 'fourier'}", law=law, M=order, samples=n, synthesis=synthesis,
+        scale_power=float(scale_power), search=spec, seed=check_seed(seed), limits=limits_spec(limits), energy=energy_spec(energy),
+    )  # fmt: skip
 
 
 def _trajectory_settings(entry: Any) -> dict:
@@ -109,25 +190,16 @@ def _search_settings(entry: Any) -> dict | None:
 def make_plan(
     name: str, trajectory: Mapping, search: Mapping | None, seed: Any, limits: LimitsSpec = DEFAULT, energy: EnergySpec = PAPER
 ) -> RunPlan:
-    """Check one run's settings and fix its sample count."""
+    """A run of the config tree: its ``trajectory`` block (checked as a
+    :class:`TrajectorySpec`) and ``search`` block, by :func:`run_plan`."""
     traj = from_config(TrajectorySpec, trajectory, "trajectory")
-    if traj.law == "fourier" and search is None:
-        raise ConfigError(f"run {name!r}: a Fourier trajectory needs a search")
     polynomial = traj.law in POLYNOMIAL_LAWS
-    M = None if polynomial else traj.M
-    samples = traj.samples if traj.samples is not None else (samples_for_order(M) if M else 1000)
-    return RunPlan(
-        name=name,
-        law=traj.law,
-        M=M,
-        samples=samples,
-        synthesis=traj.synthesis,
-        scale_power=traj.scale_power,
-        search=None if polynomial else from_config(SearchSpec, search, "search"),
-        seed=None if polynomial else check_seed(seed),
-        limits=limits,
-        energy=energy,
-    )
+    if not polynomial and search is None:
+        raise ConfigError(f"run {name!r}: a Fourier trajectory needs a search")
+    return run_plan(
+        law=traj.law, M=None if polynomial else traj.M, search=None if polynomial else search, limits=limits, seed=seed,
+        samples=traj.samples, name=name, energy=energy, synthesis=traj.synthesis, scale_power=traj.scale_power,
+    )  # fmt: skip
 
 
 def _run_limits(entry: Any, root: Any, i: int) -> LimitsSpec:

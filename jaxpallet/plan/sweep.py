@@ -45,12 +45,12 @@ from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, s
 from jaxpallet.plan.assess import assess
 from jaxpallet.plan.best_known import problem_key, propose, read_table, with_gap
 from jaxpallet.plan.execute import start_point
-from jaxpallet.plan.runs import RunPlan
+from jaxpallet.plan.runs import RunPlan, run_plan
 from jaxpallet.records import SweepRecord
 from jaxpallet.search.evolution import STRATEGIES, SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.method import Searched, run_method
-from jaxpallet.search.problem import Problem, fitness, make_problem, total_energy
+from jaxpallet.search.problem import Problem, fitness_and_energy, make_problem
 from jaxpallet.search.refine import RefineSpec
 from jaxpallet.spec import Choice, Flag, Maybe, Nested, Whole, Wholes, field, invalid, settings
 
@@ -187,7 +187,7 @@ def _searches(robot: Robot, task: Task, problem: Problem, search: SearchSpec, sw
     anchor = M in (sweep.anchors or ())
     if anchor and warm is not None and sweep.anchor_refine is not None:
         method = dataclasses.replace(method, strategy="none", refine=sweep.anchor_refine, portfolio=None)
-    cold = start_point(robot, task, problem, search)[0] if warm is None or sweep.cold_restart or anchor else None
+    cold = start_point(robot, task, problem, search).z if warm is None or sweep.cold_restart or anchor else None
     plans = [(warm if warm is not None else cold, method)]
     if anchor and M <= sweep.anchor_max_order and warm is not None:
         plans.append((cold, sweep.anchor_search or search))
@@ -200,15 +200,16 @@ def _searches(robot: Robot, task: Task, problem: Problem, search: SearchSpec, sw
     return plans
 
 
-def _best_search(problem: Problem, plans, sweep: SweepSpec, seed: int, label: str) -> tuple[Searched, SearchSpec, int]:
+def _best_search(problem: Problem, report: Problem, plans, sweep: SweepSpec, seed: int, label: str) -> tuple[Searched, SearchSpec, int]:
     """Every search of an order, each evolutionary one with ``evolution_restarts`` seeds:
-    the best by fitness (the first among equals), the search that found it, and how many
-    ran; the evaluations and times of all of them are counted."""
+    the best by fitness on the report grid (the first among equals), the search that found
+    it, and how many ran; the evaluations and times of all of them are counted."""
     runs = []
     for z_start, how in plans:
         for r in range(sweep.evolution_restarts if how.evolutionary else 1):
             found = run_method(how.quiet(), problem, z_start, seed + 1000 * r, label=label)
-            runs.append((float(fitness(problem, jnp.asarray(found.z))), len(runs), found, how))
+            score = float(fitness_and_energy(report, jnp.asarray(found.z))[0])  # on the report grid, one program per bucket
+            runs.append((score, len(runs), found, how))
     _, _, best, won = min(runs, key=lambda run: run[:2])
     timing = functools.reduce(lambda a, b: a + b, (run[2].time for run in runs))
     info = dataclasses.replace(best.info, evaluations=sum(run[2].info.evaluations for run in runs))
@@ -235,12 +236,14 @@ def sweep_order(
     bucket = sweep.bucket(M)
     settings = {"bucket": bucket, "limits": limits, "energy": energy}
     problem = make_problem(robot, task, M, samples=sweep.samples_for(M), layout=layout, **settings)
-    report = make_problem(robot, task, M, samples=sweep.common_samples, synthesis=problem.synthesis, **settings)
+    report = make_problem(
+        robot, task, M, samples=sweep.common_samples, synthesis=problem.synthesis, boundary=(problem.q0, problem.qf), **settings
+    )
     warm = _warm_start(problem, task, previous, limits)
-    found, won, restarts = _best_search(problem, _searches(robot, task, problem, search, sweep, M, warm), sweep, seed, label)
+    found, won, restarts = _best_search(problem, report, _searches(robot, task, problem, search, sweep, M, warm), sweep, seed, label)
     candidates = {"search": jnp.asarray(found.z)} | ({} if warm is None else {"warm_start": warm})
-    fitnesses = {k: float(fitness(report, c)) for k, c in candidates.items()}  # within the limits first
-    chosen = min(fitnesses, key=fitnesses.get)
+    scored = {k: tuple(float(x) for x in fitness_and_energy(report, c)) for k, c in candidates.items()}  # within the limits first
+    chosen = min(scored, key=lambda k: scored[k][0])
     t_report = time.perf_counter()
     plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy)
     run = assess(plan, robot, task, candidates[chosen], problem=report, info=found.info, time=found.time)
@@ -257,7 +260,7 @@ def sweep_order(
         sweep_warm_starts=sweep.warm_start,
         started_from=previous[0] if previous is not None else "poly345",
         chosen=chosen,
-        search_energy=float(total_energy(report, candidates["search"])),
+        search_energy=scored["search"][1],
         z=np.asarray(candidates[chosen]).reshape(3, -1)[:, : n_free(M, limits.zero_jerk)],
         strategy=won.resolved_strategy(problem.dim),
     )
@@ -299,7 +302,7 @@ class _ETA:
 
 def _plan(M: int, samples: int, synthesis: str, seed: int, limits: LimitsSpec, energy: EnergySpec) -> RunPlan:
     """The run plan an order's record is assessed under."""
-    return RunPlan(f"M = {M}", "fourier", M, samples, synthesis, 2.0, None, seed, limits, energy)
+    return run_plan(name=f"M = {M}", M=M, samples=samples, synthesis=synthesis, seed=seed, limits=limits, energy=energy)
 
 
 def regap(records: list[SweepRecord], robot: Robot, task: Task, limits: LimitsSpec, energy: EnergySpec) -> list[SweepRecord]:

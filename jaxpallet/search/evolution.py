@@ -367,8 +367,8 @@ def search_program(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array, 
 def run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "") -> tuple[SearchResult, Timing]:
     """Run a search from ``z0``; returns the result (host arrays) and its timing.
 
-    The compiled programs are kept per (spec, shapes of the problem): ``compile_s`` is 0
-    when they already existed, ``run_s`` is the compiled run alone. With
+    The compiled programs are kept per (spec, shapes of the problem); ``run_s`` is the
+    compiled run alone. With
     ``spec.progress_every``, the loop runs in compiled segments of that many generations
     and the progress is printed between them (no callback from inside the program, so
     the program can be kept in the persistent compilation cache).
@@ -376,13 +376,13 @@ def run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, lab
     key, settings = jax.random.key(seed), (spec, problem.dim)
     if not spec.progress_every:
         return run_program(search_program, settings, problem, key, z0, rank_promotion=True)
-    start, c0 = compiled(start_program, settings, problem, key, z0, rank_promotion=True)
+    start = compiled(start_program, settings, problem, key, z0, rank_promotion=True)
     PROGRESS.start(label or spec.name, spec.max_generations)
     t0 = time.perf_counter()
     carry, f0 = start(problem, key, z0)
     paused = time.perf_counter()
-    advance, c1 = compiled(advance_program, settings, problem, carry, z0, f0, jnp.asarray(0), rank_promotion=True)
-    finish, c2 = compiled(finish_program, settings, carry, z0, f0, rank_promotion=True)
+    advance = compiled(advance_program, settings, problem, carry, z0, f0, jnp.asarray(0), rank_promotion=True)
+    finish = compiled(finish_program, settings, carry, z0, f0, rank_promotion=True)
     t0 += time.perf_counter() - paused  # compiling is not running
     generation = 0
     while generation < spec.max_generations:
@@ -393,4 +393,4 @@ def run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, lab
         generation = reached
         PROGRESS(generation, float(carry.history[generation]))
     result = jax.tree_util.tree_map(np.asarray, jax.block_until_ready(finish(carry, z0, f0)))
-    return result, Timing(compile_s=c0 + c1 + c2, run_s=time.perf_counter() - t0)
+    return result, Timing(run_s=time.perf_counter() - t0)

@@ -14,18 +14,21 @@ import numpy as np
 from jaxpallet.records import SearchInfo, StopReason, Timing
 from jaxpallet.search.evolution import SearchResult, SearchSpec, run_search, search_program
 from jaxpallet.search.problem import INFEASIBLE, Problem, at_order, carried, fitness, resampled
-from jaxpallet.search.programs import run_program
-from jaxpallet.search.refine import RefineResult, refine_program, run_refine
+from jaxpallet.search.programs import in_parallel, prefetch, run_program
+from jaxpallet.search.refine import RefineResult, engine_settings, refine_program, run_refine, schedule, trimmed
 
 
 @dataclasses.dataclass(frozen=True)
 class Searched:
     """What a search method gives: the best decision vector, what the search did and the
-    time it took."""
+    time it took; ``fitness``: its exact fitness on the grid of ``samples`` cells its last
+    stage ran on (None: not known)."""
 
     z: np.ndarray
     info: SearchInfo
     time: Timing
+    fitness: float | None = None
+    samples: int | None = None
 
 
 def search_info(result: SearchResult) -> SearchInfo:
@@ -59,18 +62,37 @@ def _lower_order(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, l
 
 
 def _portfolio(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str) -> Searched:
-    """Every portfolio member that runs at this dimension, each from ``z0``: the best
-    answer by the exact fitness on the problem's grid (the first among equals), with the
-    evaluations and times of all of them."""
-    runs = []
-    for member in spec.portfolio:
-        if member.runs_at(problem.dim):
-            found = run_method(member, problem, z0, seed, label)
-            runs.append((float(fitness(problem, jnp.asarray(found.z))), len(runs), found, member.name))
-    _, _, best, name = min(runs, key=lambda run: run[:2])
-    evaluations = sum(run[2].info.evaluations for run in runs)
-    timing = functools.reduce(lambda a, b: a + b, (run[2].time for run in runs))
-    return Searched(best.z, dataclasses.replace(best.info, evaluations=evaluations, portfolio_choice=name), timing)
+    """Every portfolio member that runs at this dimension, each from ``z0``, side by side
+    on the machine's cores: the best answer by the exact fitness (the first among equals)
+    on the grid the members ran on (or, when they ran on different grids, on the
+    problem's), with the evaluations and run times of all of them."""
+    members = [m for m in spec.portfolio if m.runs_at(problem.dim)]
+    found = in_parallel([functools.partial(run_method, m, problem, z0, seed, label) for m in members])
+    grids = {f.samples for f in found}
+    if len(grids) == 1 and None not in grids and all(f.fitness is not None for f in found):
+        scores = [f.fitness for f in found]
+    else:
+        scores = [float(fitness(problem, jnp.asarray(f.z))) for f in found]
+    i = min(range(len(found)), key=lambda k: (scores[k], k))
+    evaluations = sum(f.info.evaluations for f in found)
+    timing = functools.reduce(lambda a, b: a + b, (f.time for f in found))
+    best = found[i]
+    return Searched(
+        best.z,
+        dataclasses.replace(best.info, evaluations=evaluations, portfolio_choice=members[i].name),
+        timing,
+        best.fitness,
+        best.samples,
+    )
+
+
+def _refined_fitness(result: RefineResult, problem: Problem) -> float:
+    """A refinement's answer's exact fitness (:func:`~jaxpallet.search.problem.fitness`)
+    from what the refinement measured."""
+    e, v = float(result.best_energy), float(result.best_violation)
+    if not problem.constrained or v <= float(problem.slack):
+        return e
+    return INFEASIBLE * (1.0 + v)
 
 
 def run_method(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "") -> Searched:
@@ -85,18 +107,38 @@ def run_method(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, lab
     if spec.order is not None and spec.order < problem.order:
         return _lower_order(spec, problem, z0, seed, label)
     strategy = spec.resolved_strategy(problem.dim)
-    z, info, timing = jnp.asarray(z0), SearchInfo(strategy=strategy), Timing()
+    z, info, timing, score, samples = jnp.asarray(z0), SearchInfo(strategy=strategy), Timing(), None, None
     if spec.portfolio and any(m.runs_at(problem.dim) for m in spec.portfolio):
         found = _portfolio(spec, problem, z, seed, label)
-        z, info, timing = jnp.asarray(found.z), found.info, found.time
+        z, info, timing, score, samples = jnp.asarray(found.z), found.info, found.time, found.fitness, found.samples
     on = resampled(problem, spec.grid_for(problem.family.bucket, problem.grid.size))
     if spec.evolutionary:
         result, t = run_search(spec, on, z, seed, label=label)
         z, info, timing = jnp.asarray(result.best), info.then(search_info(result)), timing + t
+        score, samples = float(result.best_fitness), on.grid.size
     if spec.refine is not None:
         result, t = run_refine(spec.refine, on, z)
         z, info, timing = jnp.asarray(result.best), info.then(refine_info(result, on.constrained)), timing + t
-    return Searched(np.asarray(z), dataclasses.replace(info, strategy=strategy), timing)
+        score, samples = _refined_fitness(result, on), on.grid.size
+    return Searched(np.asarray(z), dataclasses.replace(info, strategy=strategy), timing, score, samples)
+
+
+def prefetch_method(spec: SearchSpec, problem: Problem) -> None:
+    """Start compiling, in the background, the programs :func:`run_method` will run for
+    ``spec`` on ``problem`` (their shapes are known before the start is): the refinement of
+    every stage and member (one program for all their schedules), the evolutionary stages."""
+    z = jnp.zeros(problem.dim)
+    if spec.order is not None and spec.order < problem.order:
+        prefetch_method(dataclasses.replace(spec, order=None), at_order(problem, spec.order))
+        return
+    for member in spec.portfolio or ():
+        if member.runs_at(problem.dim):
+            prefetch_method(member, problem)
+    on = resampled(problem, spec.grid_for(problem.family.bucket, problem.grid.size))
+    if spec.refine is not None:
+        prefetch(refine_program, engine_settings(spec.refine), on, z, schedule(spec.refine))
+    if spec.evolutionary and not spec.progress_every:
+        prefetch(search_program, (spec, problem.dim), on, jax.random.key(0), z, rank_promotion=True)
 
 
 def stack(trees: list) -> object:
@@ -120,9 +162,10 @@ def batched_search_program(spec: SearchSpec, dim: int, batch_size: int) -> Calla
     return _over(search_program(spec, dim), batch_size)
 
 
-def batched_refine_program(spec, batch_size: int) -> Callable:
-    """The refinement of :func:`run_method_batched`."""
-    return _over(refine_program(spec), batch_size)
+def batched_refine_program(optimizer: str, memory: int, batch_size: int) -> Callable:
+    """The refinement of :func:`run_method_batched` (one schedule for the whole batch)."""
+    refine = refine_program(optimizer, memory)
+    return lambda problems, z, sched: _over(lambda p, x: refine(p, x, sched), batch_size)(problems, z)
 
 
 def run_method_batched(spec: SearchSpec, problems: Problem, z0: jax.Array, seed: int, batch_size: int = 1) -> list[Searched]:
@@ -149,7 +192,8 @@ def run_method_batched(spec: SearchSpec, problems: Problem, z0: jax.Array, seed:
         z, timing = jnp.asarray(result.best), timing + t
         infos = [info.then(search_info(_unstack(result, i))) for i, info in enumerate(infos)]
     if spec.refine is not None:
-        result, t = run_program(batched_refine_program, (spec.refine, batch_size), problems, z)
+        result, t = run_program(batched_refine_program, (*engine_settings(spec.refine), batch_size), problems, z, schedule(spec.refine))
+        result = trimmed(result, spec.refine)
         z, timing = jnp.asarray(result.best), timing + t
         infos = [info.then(refine_info(_unstack(result, i), problems.constrained)) for i, info in enumerate(infos)]
     share = timing.shared(B)

@@ -30,6 +30,7 @@ Decision vectors are flat, (3 · (2 M_b − 5),): joints 1-3, each its 2 M_b −
 from __future__ import annotations
 
 import functools
+from functools import partial
 
 import jax
 import jax.numpy as jnp
@@ -116,6 +117,7 @@ def make_problem(
     layout: PopulationLayout = DEFAULT_LAYOUT,
     limits: LimitsSpec = NO_LIMITS,
     energy: EnergySpec = PAPER,
+    boundary: tuple[jax.Array, jax.Array] | None = None,
 ) -> Problem:
     """Build the :class:`Problem` for order M of a task.
 
@@ -128,8 +130,10 @@ def make_problem(
         jerk (``boundary_jerk: zero`` adds two constraints per joint).
       energy: the accounting the search minimises (:mod:`jaxpallet.model.drive`; default
         the paper's) and the regenerative supply's efficiency.
+      boundary: the task's joint angles (4,) at S0 and Sf, if known (None: by inverse
+        kinematics, :func:`~jaxpallet.model.task.joint_boundary`).
     """
-    q0, qf = joint_boundary(robot, task)
+    q0, qf = joint_boundary(robot, task) if boundary is None else boundary
     family = make_family(M, float(task.duration), bucket=bucket, scale_power=scale_power, zero_jerk=limits.zero_jerk)
     method = resolve_synthesis(synthesis, family.bucket)
     n = int(samples) if samples else samples_for_order(family.bucket)
@@ -302,14 +306,20 @@ def _worst(ratios, rms) -> jax.Array:
     return jnp.maximum(functools.reduce(jnp.maximum, rms, jnp.max(peak)) - 1.0, 0.0)
 
 
+def limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """The objective (J) and the enforced limits as g <= 0, from one pass of the model:
+    (4, 3, N), ratio − 1 of each peak limit (:data:`jaxpallet.model.limits.PEAK_LIMITS`)
+    per joint and sample (−1 where not enforced), and (3,) for the RMS torque. With
+    ``smoothing``, from the smoothed model (the refinement's; widths of 0 are the exact
+    model). Samples are the minor axis (each limit's row is contiguous)."""
+    value, ratios, rms = _limit_terms(problem, z, smoothing)
+    return value, jnp.stack([jnp.stack(r) for r in ratios]) - 1.0, jnp.stack(rms) - 1.0
+
+
 @jax.jit
 def constraint_values(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> tuple[jax.Array, jax.Array]:
-    """The enforced limits as g <= 0: (4, 3, N), ratio − 1 of each peak limit
-    (:data:`jaxpallet.model.limits.PEAK_LIMITS`) per joint and sample (−1 where not
-    enforced), and (3,) for the RMS torque. With ``smoothing``, from the smoothed model
-    (the refinement's). Samples are the minor axis (each limit's row is contiguous)."""
-    _, ratios, rms = _limit_terms(problem, z, smoothing)
-    return jnp.stack([jnp.stack(r) for r in ratios]) - 1.0, jnp.stack(rms) - 1.0
+    """The enforced limits as g <= 0 (:func:`limit_terms` without the objective)."""
+    return limit_terms(problem, z, smoothing)[1:]
 
 
 @jax.jit
@@ -335,6 +345,12 @@ def fitness(problem: Problem, z: jax.Array) -> jax.Array:
     value, ratios, rms = _limit_terms(problem, z, None)
     v = _worst(ratios, rms)
     return jnp.where(v <= problem.slack, value, INFEASIBLE * (1.0 + v))
+
+
+@jax.jit
+def fitness_and_energy(problem: Problem, z: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """:func:`fitness` and :func:`total_energy` of a decision vector, from one program."""
+    return fitness(problem, z), total_energy(problem, z)
 
 
 @jax.jit
@@ -396,19 +412,41 @@ def fit_path(problem: Problem, target: Motion, weights: tuple[float, float, floa
     return jnp.stack(out).reshape(-1)
 
 
-def polynomial_start(robot: Robot, task: Task, problem: Problem, law: str = "poly345", fit_order: int = 16) -> jax.Array:
-    """A polynomial law's path (3-4-5 or 4-5-6-7) as a decision vector of ``problem``: its
-    least-squares fit at order min(M, ``fit_order``), embedded exactly into M.
+FIT_ORDER = 16
+"""Polynomial paths are fitted at order min(M, 16) and embedded exactly into M (see
+:func:`polynomial_starts`)."""
 
-    The 3-4-5 path is all but inside the family already at M = 8 (its energy to 1e-9), so
-    fitting at a low order and embedding loses nothing and costs O(M) instead of O(M²N).
-    """
-    M = min(problem.order, fit_order)
-    small = problem
-    if M != problem.order:
-        small = make_problem(robot, task, M, limits=LimitsSpec(boundary_jerk="zero" if problem.family.zero_jerk else "free"))
-    z = fit_path(small, polynomial(law, small.q0, small.qf, small.family.duration, small.grid.t))
-    return z if small is problem else carried(small, z, problem)
+
+def fit_problem(robot: Robot, task: Task, problem: Problem) -> Problem | None:
+    """The problem a polynomial path of ``problem`` is fitted on: the same task at order
+    :data:`FIT_ORDER` when M is higher (None: ``problem`` itself)."""
+    if problem.order <= FIT_ORDER:
+        return None
+    zero_jerk = LimitsSpec(boundary_jerk="zero" if problem.family.zero_jerk else "free")
+    return make_problem(robot, task, FIT_ORDER, limits=zero_jerk, boundary=(problem.q0, problem.qf))
+
+
+@partial(jax.jit, static_argnames="laws")
+def polynomial_starts(problem: Problem, small: Problem | None, laws: tuple[str, ...]) -> jax.Array:
+    """Polynomial laws' paths (``poly345``, ``poly4567``) as decision vectors of ``problem``,
+    (k, dim), in one program.
+
+    Each path is the least-squares fit of the law at order min(M, :data:`FIT_ORDER`)
+    (on ``small``, :func:`fit_problem`; None: on ``problem``), embedded exactly into M: the
+    3-4-5 path is all but inside the family already at M = 8 (its energy to 1e-9), so
+    fitting at a low order loses nothing and costs O(M) instead of O(M²N)."""
+    on = problem if small is None else small
+    out = []
+    for law in laws:
+        z = fit_path(on, polynomial(law, on.q0, on.qf, on.family.duration, on.grid.t))
+        out.append(z if small is None else carried(small, z, problem))
+    return jnp.stack(out)
+
+
+def polynomial_start(robot: Robot, task: Task, problem: Problem, law: str = "poly345") -> jax.Array:
+    """A polynomial law's path (3-4-5 or 4-5-6-7) as a decision vector of ``problem``
+    (:func:`polynomial_starts`)."""
+    return polynomial_starts(problem, fit_problem(robot, task, problem), (law,))[0]
 
 
 def boundary_error(problem: Problem, z: jax.Array) -> float:

@@ -1,25 +1,33 @@
 """The searches' compiled programs: one cache, keyed by what the program is.
 
-A program is built by a *builder*, a plain function of static settings (a search spec, a
-dimension, a batch width) that returns the function to compile. :func:`compiled` lowers
-and compiles it ahead of time for the arguments' shapes, with :func:`compiler_options`,
-and keeps the executable under (the builder's qualified name, its settings, the
-arguments' tree structure, shapes and dtypes): two programs share an entry only when they
-are the same program for the same shapes, so a key can never return another program's
-executable. Nothing else caches programs in memory (builders are not memoised, ``jax.jit``
-is used only to lower). JAX's persistent cache (:mod:`jaxpallet._cache`) then keeps the
-compiled code on disk between processes, keyed by the program's HLO.
+A program is built by a *builder*, a plain function of static settings (an optimizer and
+its memory, a dimension, a batch width) that returns the function to compile. Settings
+that only change numbers (a smoothing width, a step count, a tolerance) are *arguments*
+of the program instead, so that one program serves them all. :func:`compiled` lowers and
+compiles a program ahead of time for the arguments' shapes, with :func:`compiler_options`,
+and keeps the executable under (the builder's qualified name, its settings, the arguments'
+tree structure, shapes and dtypes): two programs share an entry only when they are the same
+program for the same shapes, so a key can never return another program's executable.
+Nothing else caches programs in memory (builders are not memoised, ``jax.jit`` is used only
+to lower). JAX's persistent cache (:mod:`jaxpallet._cache`) then keeps the compiled code on
+disk between processes, keyed by the program's HLO.
 
-The searches report compile time apart from run time (and the sweep the share of each),
-which compiling explicitly makes exact: ``compile_s`` is 0 on a cache hit.
+The cache is shared by threads: a program that one thread is compiling is waited for, not
+compiled again. :func:`prefetch` compiles a program in a background thread while the
+caller goes on (the next stage's program while this stage runs: XLA compiles on one core,
+a search runs on the other); :func:`in_parallel` runs independent calls (a portfolio's
+members) on the machine's cores. What a run compiled is counted from JAX's own events
+(:mod:`jaxpallet._compiles`), not timed here.
 """
 
 from __future__ import annotations
 
+import concurrent.futures
 import functools
 import os
+import threading
 import time
-from collections.abc import Callable, Hashable
+from collections.abc import Callable, Hashable, Sequence
 from typing import Any
 
 import jax
@@ -68,22 +76,58 @@ def signature(tree: Any) -> tuple:
     return treedef, tuple((np.shape(x), str(jnp.asarray(x).dtype)) for x in leaves)
 
 
-def compiled(build: Callable[..., Callable], settings: tuple[Hashable, ...], *args: Any, rank_promotion: bool = False) -> tuple[Any, float]:
-    """The executable of ``build(*settings)`` for ``args``, and the seconds spent
-    compiling it now (0 when the cache held it).
+def _key(build: Callable[..., Callable], settings: tuple[Hashable, ...], args: tuple) -> tuple:
+    return (build.__module__, build.__qualname__, settings, signature(args))
+
+
+_LOCK = threading.Lock()
+_BACKGROUND = concurrent.futures.ThreadPoolExecutor(max_workers=1, thread_name_prefix="jaxpallet-compile")
+
+
+def _compile(build: Callable[..., Callable], settings: tuple[Hashable, ...], args: tuple, rank_promotion: bool) -> Any:
+    with jax.numpy_rank_promotion("allow" if rank_promotion else jax.config.jax_numpy_rank_promotion):
+        return jax.jit(build(*settings)).lower(*args).compile(compiler_options=compiler_options() or None)
+
+
+def _entry(build: Callable[..., Callable], settings: tuple[Hashable, ...], args: tuple, rank_promotion: bool, background: bool):
+    """The cache entry (a future of the executable) of a program, compiling it (here, or in
+    the background thread) when no thread has yet."""
+    key = _key(build, settings, args)
+    with _LOCK:
+        entry = _PROGRAMS.get(key)
+        if entry is not None:
+            return entry
+        entry = concurrent.futures.Future()
+        _PROGRAMS[key] = entry
+
+    def work():
+        try:
+            entry.set_result(_compile(build, settings, args, rank_promotion))
+        except BaseException as error:  # the waiting caller raises it
+            with _LOCK:
+                _PROGRAMS.pop(key, None)
+            entry.set_exception(error)
+
+    if background:
+        _BACKGROUND.submit(work)
+    else:
+        work()
+    return entry
+
+
+def compiled(build: Callable[..., Callable], settings: tuple[Hashable, ...], *args: Any, rank_promotion: bool = False) -> Any:
+    """The executable of ``build(*settings)`` for ``args``: from the cache, from a compile
+    in flight (waited for), or compiled now.
 
     ``rank_promotion``: allow implicit rank promotion while tracing (evosax's own code
     relies on it; the package's tests make it an error)."""
-    key = (build.__module__, build.__qualname__, settings, signature(args))
-    executable = _PROGRAMS.get(key)
-    if executable is not None:
-        return executable, 0.0
-    t0 = time.perf_counter()
-    lowered = jax.jit(build(*settings))
-    with jax.numpy_rank_promotion("allow" if rank_promotion else jax.config.jax_numpy_rank_promotion):
-        executable = lowered.lower(*args).compile(compiler_options=compiler_options() or None)
-    _PROGRAMS[key] = executable
-    return executable, time.perf_counter() - t0
+    return _entry(build, settings, args, rank_promotion, background=False).result()
+
+
+def prefetch(build: Callable[..., Callable], settings: tuple[Hashable, ...], *args: Any, rank_promotion: bool = False) -> None:
+    """Start compiling a program in the background (nothing if it is cached or in flight):
+    a later :func:`compiled` of the same program and shapes takes it from there."""
+    _entry(build, settings, args, rank_promotion, background=True)
 
 
 def run_timed(executable: Any, *args: Any) -> tuple[Any, float]:
@@ -96,7 +140,25 @@ def run_timed(executable: Any, *args: Any) -> tuple[Any, float]:
 def run_program(
     build: Callable[..., Callable], settings: tuple[Hashable, ...], *args: Any, rank_promotion: bool = False
 ) -> tuple[Any, Timing]:
-    """Compile (or fetch) and run a program: its result (host arrays) and its :class:`Timing`."""
-    executable, compile_s = compiled(build, settings, *args, rank_promotion=rank_promotion)
+    """Compile (or fetch) and run a program: its result (host arrays) and its :class:`Timing`
+    (the run; compiles are counted by the run's compile log)."""
+    executable = compiled(build, settings, *args, rank_promotion=rank_promotion)
     out, run_s = run_timed(executable, *args)
-    return out, Timing(compile_s=compile_s, run_s=run_s)
+    return out, Timing(run_s=run_s)
+
+
+def workers() -> int:
+    """Threads for independent runs: the cores this process may use."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def in_parallel(calls: Sequence[Callable[[], Any]]) -> list[Any]:
+    """The results of independent calls, run on :func:`workers` threads (a compiled
+    program runs outside Python's lock, so they share the cores), in order."""
+    if len(calls) <= 1 or workers() == 1:
+        return [call() for call in calls]
+    with concurrent.futures.ThreadPoolExecutor(max_workers=min(len(calls), workers()), thread_name_prefix="jaxpallet-run") as pool:
+        return [f.result() for f in [pool.submit(call) for call in calls]]

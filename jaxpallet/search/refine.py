@@ -5,12 +5,14 @@ sgn(θ̇) (Stribeck friction) have kinks and jumps exactly where an optimum like
 (a joint that pauses, a power that touches zero). Refinement therefore minimises a
 smoothed energy, sgn(ω) → tanh(ω/w_ω) and |P| → √(P² + w_P²) − w_P, in stages whose
 widths shrink towards zero (continuation), each stage warm-started from the last, with
-optax's L-BFGS (zoom line search) or Adam.
+optax's L-BFGS (its zoom line search) or Adam. The energy is minimised in units of the
+start's exact energy E0 (E / E0), so that the stopping tolerance on the gradient's norm
+means the same for every task and order.
 
 After every stage the *exact* (unsmoothed) energy of the iterate is computed, and the
 refinement returns the decision vector with the lowest exact energy among the start and
 all stages. So refinement never makes a result worse, and the energy it reports is always
-the exact model's. The whole refinement is one compiled program per (spec, shapes).
+the exact model's.
 
 Under limits (a problem with enforced bounds), each stage is a few rounds of an augmented
 Lagrangian (Powell-Hestenes-Rockafellar, for inequalities): L-BFGS minimises
@@ -21,28 +23,54 @@ over every enforced limit, joint and sample k (g_k <= 0 is the constraint, from 
 smoothed model), then λ ← max(0, λ + ρ g) and ρ grows where the violation did not fall
 by 4x. The best iterate is then the lowest exact energy among those within the limits
 (exact violation <= the problem's slack), or, while none is, the least violation.
+
+**One program, one evaluation.** A schedule's numbers (the widths of every stage, the
+steps per stage, the tolerance, the rounds and the penalty) are *arguments* of the
+compiled program (:class:`Schedule`), not constants of it: every schedule of one
+optimizer and memory runs in the same program, per problem shape (:func:`engine_settings`).
+And the program evaluates the model in exactly one place. It is one ``while_loop`` whose
+every iteration evaluates the merit, its gradient and the constraint values at one point
+(:func:`_evaluate`) and then advances a small state machine (:class:`Mode`): a fresh start
+of a minimisation, a trial of optax's zoom line search, the end of an augmented-Lagrangian
+round, the exact check at the end of a stage. optax's L-BFGS runs unchanged: its direction
+(``optax.scale_by_lbfgs``) and its zoom line search (the ``init``/``step`` functions of
+``optax._src.linesearch.zoom_linesearch``), whose next trial step is computed here before
+the evaluation (:func:`_next_stepsize`, the same formulas) and whose step is then handed
+the evaluated value and gradient. XLA compiles the model's value and gradient once instead
+of once per call site of optax's loop (three, and five more forward passes for the exact
+checks): the program is about a third of the size and compiles in about a third of the time.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import enum
 from collections.abc import Callable
 from typing import Any
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 import optax
+from optax._src import linesearch as _optax_linesearch
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.records import Timing
-from jaxpallet.search.problem import Problem, Smoothing, constraint_values, objective, safe_fitness, violation
+from jaxpallet.search.problem import Problem, Smoothing, limit_terms, objective
 from jaxpallet.search.programs import run_program
 from jaxpallet.spec import Choice, Real, Reals, Whole, field, invalid
+
+STAGE_CAPACITY = 16
+"""Stages a compiled refinement holds (a schedule of more stages gets a program with room
+for the next multiple of this): unused stages cost nothing, they are never entered."""
+
+MAX_LINESEARCH_STEPS = 20
+"""The zoom line search's trials per step (``optax.lbfgs``'s default)."""
 
 
 @dataclasses.dataclass(frozen=True)
 class RefineSpec:
-    """A continuation schedule for gradient refinement. Hashable (it keys compilation).
+    """A continuation schedule for gradient refinement (hashable).
 
     Attributes:
       optimizer: ``lbfgs`` (optax L-BFGS, zoom line search) or ``adam``.
@@ -59,6 +87,9 @@ class RefineSpec:
         the start's, and constraints as ratios − 1).
       penalty_growth: ρ grows by this factor after a round that did not cut the
         violation by 4x (up to 1e8).
+
+    Only ``optimizer`` and ``memory`` shape the compiled program (:func:`engine_settings`);
+    every other value is an argument of it (:func:`schedule`).
     """
 
     SETTING = "refinement setting"
@@ -85,12 +116,61 @@ class RefineSpec:
 
 
 @pytree_dataclass
+class Schedule:
+    """A :class:`RefineSpec`'s numbers as arguments of the compiled refinement.
+
+    widths: (capacity, 2) the (sgn, |·|) widths of each stage (padded with the last);
+    stages: stages in use; iterations, tolerance, al_rounds, penalty, penalty_growth,
+    learning_rate: as in the spec."""
+
+    widths: jax.Array
+    stages: jax.Array
+    iterations: jax.Array
+    tolerance: jax.Array
+    al_rounds: jax.Array
+    penalty: jax.Array
+    penalty_growth: jax.Array
+    learning_rate: jax.Array
+
+
+def capacity(stages: int) -> int:
+    """The stage capacity of the program that runs ``stages`` stages."""
+    return STAGE_CAPACITY * max(1, -(-stages // STAGE_CAPACITY))
+
+
+def schedule(spec: RefineSpec) -> Schedule:
+    """The arguments of the compiled refinement for a spec (host arrays)."""
+    widths = np.stack([np.asarray(spec.sign_widths, float), np.asarray(spec.abs_widths, float)], axis=-1)
+    pad = capacity(spec.stages) - spec.stages
+    widths = np.concatenate([widths, np.repeat(widths[-1:], pad, axis=0)])
+    return Schedule(
+        widths=widths,
+        stages=np.asarray(spec.stages, np.int32),
+        iterations=np.asarray(spec.iterations, np.int32),
+        tolerance=np.asarray(spec.tolerance, float),
+        al_rounds=np.asarray(spec.al_rounds, np.int32),
+        penalty=np.asarray(spec.penalty, float),
+        penalty_growth=np.asarray(spec.penalty_growth, float),
+        learning_rate=np.asarray(spec.learning_rate, float),
+    )
+
+
+def engine_settings(spec: RefineSpec) -> tuple[str, int]:
+    """What of a spec the compiled program depends on: the optimizer, and L-BFGS's memory
+    (the shape of its buffers; Adam has none)."""
+    return spec.optimizer, spec.memory if spec.optimizer == "lbfgs" else 0
+
+
+@pytree_dataclass
 class RefineResult:
     """best: (dim,) the best decision vector (the lowest exact energy, within the limits
     when there are limits); best_energy: its energy, J; best_violation: its worst excess
     over an enforced bound (0 without limits); stage_energy, stage_violation: (stages + 1,)
-    at the start and after each stage; evaluations: energy-and-gradient evaluations
-    (line-search trials included)."""
+    at the start and after each stage (padded to the program's capacity inside it);
+    evaluations: model evaluations (value and gradient, line-search trials and the exact
+    checks included); mismatch: the largest difference between the step size evaluated
+    for a line-search trial and the one optax's step took (0: the same algorithm as
+    optax's own loop)."""
 
     best: jax.Array
     best_energy: jax.Array
@@ -98,56 +178,51 @@ class RefineResult:
     stage_energy: jax.Array
     stage_violation: jax.Array
     evaluations: jax.Array
+    mismatch: jax.Array
 
 
-@dataclasses.dataclass(frozen=True)
-class Minimiser:
-    """An optimizer as the refinement uses it, built once from a :class:`RefineSpec`:
-    an optax transformation (taking the extra arguments ``value``, ``grad``, ``value_fn``
-    that a line search needs) and how to get an iterate's value and gradient (L-BFGS's
-    line search has already computed them: they come from its state)."""
+class Mode(enum.IntEnum):
+    """What the refinement's loop does with the evaluation of its current iteration."""
 
-    transform: optax.GradientTransformationExtraArgs
-    value_and_grad: Callable[[Callable[[jax.Array], jax.Array]], Callable[..., tuple[jax.Array, jax.Array]]]
-
-
-def _plain_value_and_grad(f: Callable[[jax.Array], jax.Array]) -> Callable[..., tuple[jax.Array, jax.Array]]:
-    grad_f = jax.value_and_grad(f)
-    return lambda z, state: grad_f(z)
-
-
-MINIMISERS: dict[str, Callable[[RefineSpec], Minimiser]] = {
-    "lbfgs": lambda spec: Minimiser(optax.lbfgs(memory_size=spec.memory), optax.value_and_grad_from_state),
-    "adam": lambda spec: Minimiser(optax.with_extra_args_support(optax.adam(spec.learning_rate)), _plain_value_and_grad),
-}
-"""``RefineSpec.optimizer`` → how to build its :class:`Minimiser`."""
+    FRESH = 0  # start a minimisation at x (a new stage or round: new widths or multipliers)
+    STEP = 1  # a trial of the line search (L-BFGS), or an optimizer step at x (Adam)
+    ROUND_END = 2  # the smoothed constraints at x: the multiplier update of an AL round
+    EXACT = 3  # the exact energy and violation at x: the end of a stage (or the start)
+    DONE = 4
 
 
 @pytree_dataclass
-class Step:
-    """The loop state of one stage's optimizer: iterate, optimizer state, steps taken,
-    last gradient norm, energy evaluations used (line-search trials included)."""
+class Evaluation:
+    """The merit (energy, or the augmented Lagrangian under limits) and its gradient at a
+    point, the energy there, J, and the constraint values (g (4, 3, N), g_rms (3,); ratio −
+    1, zeros without limits) at the widths it was evaluated with."""
 
-    z: jax.Array
-    opt_state: Any
-    iteration: jax.Array
-    grad_norm: jax.Array
-    evaluations: jax.Array
+    merit: jax.Array
+    grad: jax.Array
+    energy: jax.Array
+    g: jax.Array
+    g_rms: jax.Array
 
 
-@pytree_dataclass
-class Stage:
-    """The loop state across stages: the current iterate, the best exact iterate, its
-    energy and violation, the multipliers and penalty (under limits), and the evaluations
-    used so far."""
+def _phr(g: jax.Array, lam: jax.Array, rho: jax.Array) -> jax.Array:
+    """The PHR augmented-Lagrangian term for g <= 0: Σ [max(0, λ + ρ g)² − λ²] / (2ρ)."""
+    return jnp.sum(jnp.maximum(lam + rho * g, 0.0) ** 2 - lam**2) / (2.0 * rho)
 
-    z: jax.Array
-    best_z: jax.Array
-    best_energy: jax.Array
-    best_violation: jax.Array
-    multipliers: tuple[jax.Array, jax.Array]
-    penalty: jax.Array
-    evaluations: jax.Array
+
+def _evaluate(problem: Problem, x: jax.Array, w: jax.Array, lam: tuple, rho: jax.Array, scale: jax.Array) -> Evaluation:
+    """The one place the refinement evaluates the model: the merit at ``x`` with widths
+    ``w`` = (sgn, |·|) (0: the exact model), its gradient and what it is made of."""
+    smoothing = Smoothing(sign_width=w[0], abs_width=w[1])
+
+    def merit(z):
+        if not problem.constrained:
+            e = objective(problem, z, smoothing)
+            return e / scale, (e, jnp.zeros(()), jnp.zeros(()))
+        e, g, g_rms = limit_terms(problem, z, smoothing)
+        return e / scale + _phr(g, lam[0], rho) + _phr(g_rms, lam[1], rho), (e, g, g_rms)
+
+    (m, (e, g, g_rms)), grad = jax.value_and_grad(merit, has_aux=True)(x)
+    return Evaluation(merit=m, grad=grad, energy=e, g=g, g_rms=g_rms)
 
 
 def _better(e: jax.Array, v: jax.Array, best_e: jax.Array, best_v: jax.Array, slack: jax.Array) -> jax.Array:
@@ -157,124 +232,260 @@ def _better(e: jax.Array, v: jax.Array, best_e: jax.Array, best_v: jax.Array, sl
     return jnp.where(ok == best_ok, jnp.where(ok, e < best_e, v < best_v), ok)
 
 
-def _phr(g: jax.Array, lam: jax.Array, rho: jax.Array) -> jax.Array:
-    """The PHR augmented-Lagrangian term for g <= 0: Σ [max(0, λ + ρ g)² − λ²] / (2ρ)."""
-    return jnp.sum(jnp.maximum(lam + rho * g, 0.0) ** 2 - lam**2) / (2.0 * rho)
+# ----------------------------------------------------------------------------- optimizers
 
 
-def _minimise_stage(
-    spec: RefineSpec, minimiser: Minimiser, f: Callable[[jax.Array], jax.Array], z: jax.Array, iterations: int
-) -> tuple[jax.Array, jax.Array]:
-    """Up to ``iterations`` optimizer steps on f from z; returns (z, evaluations)."""
-    value_and_grad = minimiser.value_and_grad(f)
+@dataclasses.dataclass(frozen=True)
+class Stepper:
+    """An optimizer as the refinement's loop drives it, one evaluation at a time:
 
-    def step(s: Step) -> Step:
-        value, grad = value_and_grad(s.z, state=s.opt_state)
-        updates, opt_state = minimiser.transform.update(grad, s.opt_state, s.z, value=value, grad=grad, value_fn=f)
-        trials = optax.tree_utils.tree_get(opt_state, "num_linesearch_steps", 0)  # none without a line search
-        z_new = optax.apply_updates(s.z, updates)
-        ok = jnp.all(jnp.isfinite(z_new))
-        return Step(
-            z=jnp.where(ok, z_new, s.z),
-            opt_state=opt_state,
-            iteration=s.iteration + 1,
-            grad_norm=jnp.where(ok, optax.tree_utils.tree_norm(grad), 0.0),
-            evaluations=s.evaluations + 1 + trials,
+    - ``init(x) -> state``: a fresh optimizer state at x (a new minimisation);
+    - ``begin(state, x, value, grad, sched) -> state``: start a step from x, whose merit
+      and gradient are known;
+    - ``point(state, x) -> point``: where the step's next evaluation is;
+    - ``advance(state, evaluation, x) -> (state, finished, x_new, value_new, grad_new,
+      grad_start)``: take the evaluation; when the step is finished, the new iterate, its
+      merit and gradient (a non-finite merit: unknown, to be evaluated at x_new) and the
+      gradient at the step's start (its norm is the stopping test)."""
+
+    init: Callable
+    begin: Callable
+    point: Callable
+    advance: Callable
+
+
+def _next_stepsize(ls: Any, increase_factor: float = 2.0) -> jax.Array:
+    """The step size optax's zoom line search tries next from state ``ls``: the same
+    formulas as its ``_search_interval`` (the first guess, then doubling) and
+    ``_zoom_into_interval`` (cubic, else quadratic, else bisection, with its safeguards)."""
+    search = jnp.where(ls.count == 0, ls.stepsize_guess, increase_factor * ls.stepsize)
+    low, high = ls.low, ls.high
+    delta = jnp.abs(high - low)
+    left, right = jnp.minimum(high, low), jnp.maximum(high, low)
+    cubic = _optax_linesearch._cubicmin(low, ls.value_low, ls.slope_low, high, ls.value_high, ls.cubic_ref, ls.value_cubic_ref)
+    use_cubic = (cubic > left + 0.2 * delta) & (cubic < right - 0.2 * delta)
+    quad = _optax_linesearch._quadmin(low, ls.value_low, ls.slope_low, high, ls.value_high)
+    use_quad = ~use_cubic & (quad > left + 0.1 * delta) & (quad < right - 0.1 * delta)
+    middle = jnp.where(use_cubic, cubic, ls.cubic_ref)
+    middle = jnp.where(use_quad, quad, middle)
+    middle = jnp.where(~use_cubic & ~use_quad, (low + high) / 2.0, middle)
+    return jnp.where(ls.interval_found, middle, search)
+
+
+@pytree_dataclass
+class LbfgsState:
+    """L-BFGS inside the loop: optax's preconditioner state, the line search's state, the
+    direction of the current step, the merit's gradient at the step's start, and the
+    largest trial-point mismatch seen."""
+
+    lbfgs: Any
+    ls: Any
+    direction: jax.Array
+    grad_start: jax.Array
+    mismatch: jax.Array
+
+
+def _lbfgs(memory: int) -> Stepper:
+    """optax's L-BFGS (``optax.lbfgs`` with its defaults: the scaled-identity start, the
+    zoom line search of 20 trials from the step size 1), one evaluation per loop turn."""
+    precondition = optax.scale_by_lbfgs(memory_size=memory)
+    init_ls, step_ls, continue_ls = _optax_linesearch.zoom_linesearch(max_linesearch_steps=MAX_LINESEARCH_STEPS)
+
+    def init(x):
+        ls = init_ls(x, x, value=jnp.zeros((), x.dtype), grad=x, initial_guess_strategy="one")
+        return LbfgsState(precondition.init(x), ls, jnp.zeros_like(x), jnp.zeros_like(x), jnp.zeros((), x.dtype))
+
+    def begin(s, x, value, grad, sched):
+        direction, lbfgs = precondition.update(grad, s.lbfgs, x)
+        d = -direction
+        ls = init_ls(d, x, value=value, grad=grad, initial_guess_strategy="one")
+        return s.replace(lbfgs=lbfgs, ls=ls, direction=d, grad_start=grad)
+
+    def point(s, x):
+        return s.ls.params + _next_stepsize(s.ls) * s.ls.updates
+
+    def advance(s, ev: Evaluation, x):
+        tried = _next_stepsize(s.ls)
+        ls = step_ls(s.ls, value_and_grad_fn=lambda step: (ev.merit, ev.grad), fn_kwargs={})
+        # the step size optax's step took (unless it fell back on its safe step) is the one evaluated
+        gap = jnp.where(ls.failed, 0.0, jnp.abs(ls.stepsize - tried))
+        x_new = s.ls.params + ls.stepsize * s.direction
+        s = s.replace(ls=ls, mismatch=jnp.maximum(s.mismatch, gap))
+        return s, ~continue_ls(ls), x_new, ls.value, ls.grad, s.grad_start
+
+    return Stepper(init, begin, point, advance)
+
+
+def _adam() -> Stepper:
+    """optax's Adam, its learning rate an argument (``optax.inject_hyperparams``): one
+    evaluation, at the iterate, per step."""
+    transform = optax.inject_hyperparams(optax.adam)(learning_rate=1.0)
+
+    def begin(s, x, value, grad, sched):
+        hyper = dict(s.hyperparams, learning_rate=jnp.asarray(sched.learning_rate, x.dtype))
+        return s._replace(hyperparams=hyper)
+
+    def advance(s, ev: Evaluation, x):
+        updates, s = transform.update(ev.grad, s, x)
+        return s, jnp.asarray(True), x + updates, ev.merit, ev.grad, ev.grad
+
+    return Stepper(transform.init, begin, lambda s, x: x, advance)
+
+
+STEPPERS: dict[str, Callable[[int], Stepper]] = {"lbfgs": _lbfgs, "adam": lambda memory: _adam()}
+"""``RefineSpec.optimizer`` → its :class:`Stepper` (of an L-BFGS memory)."""
+
+
+# ----------------------------------------------------------------------------- the loop
+
+
+@pytree_dataclass
+class Loop:
+    """The refinement's loop state (see :class:`Mode`)."""
+
+    mode: jax.Array
+    x: jax.Array  # the iterate
+    opt: Any  # the optimizer's state
+    iteration: jax.Array  # steps taken in the current minimisation
+    stage: jax.Array  # -1 before the start's exact check
+    round: jax.Array
+    lam: tuple[jax.Array, jax.Array]
+    rho: jax.Array
+    worst: jax.Array  # the last round's violation (inf at a stage's start)
+    scale: jax.Array  # the AL's energy unit: the start's exact energy
+    best_x: jax.Array
+    best_energy: jax.Array
+    best_violation: jax.Array
+    stage_energy: jax.Array
+    stage_violation: jax.Array
+    evaluations: jax.Array
+
+
+def _transitions(stepper: Stepper, problem: Problem, sched: Schedule) -> tuple[Callable, ...]:
+    """What each :class:`Mode` does with its evaluation: ``(loop, evaluation) -> loop``."""
+    constrained = problem.constrained
+    steps = jnp.maximum(1, sched.iterations // sched.al_rounds) if constrained else sched.iterations
+    end_mode = Mode.ROUND_END if constrained else Mode.EXACT
+
+    def fresh(c: Loop, ev: Evaluation) -> Loop:
+        # a new minimisation starts with a fresh optimizer; a re-evaluation inside one
+        # (the line search ended on a non-finite merit) keeps its memory
+        opt = jax.lax.cond(c.iteration > 0, lambda: c.opt, lambda: stepper.init(c.x))
+        opt = stepper.begin(opt, c.x, ev.merit, ev.grad, sched)
+        return c.replace(mode=jnp.asarray(Mode.STEP), opt=opt)
+
+    def step(c: Loop, ev: Evaluation) -> Loop:
+        opt, finished, x_new, v_new, g_new, g_start = stepper.advance(c.opt, ev, c.x)
+
+        def finish(c: Loop) -> Loop:
+            ok = jnp.all(jnp.isfinite(x_new))
+            iteration = c.iteration + 1
+            going = (iteration < steps) & (jnp.where(ok, optax.tree_utils.tree_norm(g_start), 0.0) > sched.tolerance)
+            known = jnp.isfinite(v_new)  # else evaluate afresh at the new iterate
+            c = c.replace(x=jnp.where(ok, x_new, c.x), iteration=iteration)
+            on = lambda c: c.replace(opt=stepper.begin(c.opt, c.x, v_new, g_new, sched))
+            again = lambda c: jax.lax.cond(known, on, lambda c: c.replace(mode=jnp.asarray(Mode.FRESH)), c)
+            return jax.lax.cond(going, again, lambda c: c.replace(mode=jnp.asarray(end_mode)), c)
+
+        return jax.lax.cond(finished, finish, lambda c: c, c.replace(opt=opt))
+
+    def round_end(c: Loop, ev: Evaluation) -> Loop:
+        lam = (jnp.maximum(c.lam[0] + c.rho * ev.g, 0.0), jnp.maximum(c.lam[1] + c.rho * ev.g_rms, 0.0))
+        v = jnp.maximum(jnp.max(ev.g), jnp.max(ev.g_rms))
+        rho = jnp.where(v > 0.25 * c.worst, jnp.minimum(c.rho * sched.penalty_growth, 1e8), c.rho)
+        r = c.round + 1
+        mode = jnp.where(r < sched.al_rounds, Mode.FRESH, Mode.EXACT)
+        return c.replace(mode=mode, lam=lam, rho=rho, worst=jnp.maximum(v, 0.0), round=r, iteration=jnp.asarray(0))
+
+    def exact(c: Loop, ev: Evaluation) -> Loop:
+        e = jnp.where(jnp.isfinite(ev.energy), ev.energy, jnp.inf)
+        v = jnp.maximum(jnp.maximum(jnp.max(ev.g), jnp.max(ev.g_rms)), 0.0) if constrained else jnp.zeros_like(e)
+        first = c.stage < 0
+        better = first | _better(e, v, c.best_energy, c.best_violation, problem.slack)
+        stage = c.stage + 1
+        return c.replace(
+            mode=jnp.where(stage < sched.stages, Mode.FRESH, Mode.DONE),
+            best_x=jnp.where(better, c.x, c.best_x),
+            best_energy=jnp.where(better, e, c.best_energy),
+            best_violation=jnp.where(better, v, c.best_violation),
+            scale=jnp.where(first, jnp.maximum(e, 1.0), c.scale),
+            stage_energy=c.stage_energy.at[stage].set(e),
+            stage_violation=c.stage_violation.at[stage].set(v),
+            stage=stage,
+            round=jnp.asarray(0),
+            worst=jnp.asarray(jnp.inf),
+            iteration=jnp.asarray(0),
         )
 
-    def cond(s: Step):
-        return (s.iteration < iterations) & (s.grad_norm > spec.tolerance)
-
-    start = Step(
-        z=z, opt_state=minimiser.transform.init(z), iteration=jnp.asarray(0), grad_norm=jnp.asarray(jnp.inf), evaluations=jnp.asarray(0)
-    )
-    end = jax.lax.while_loop(cond, step, start)
-    return end.z, end.evaluations
+    return fresh, step, round_end, exact
 
 
-def _stage_body(spec: RefineSpec, problem: Problem, scale: jax.Array) -> Callable[[Stage, jax.Array], tuple[Stage, tuple]]:
-    """One continuation stage at smoothing widths ``w`` = (sgn, |·|): a plain minimisation
-    of the smoothed objective, or under limits ``al_rounds`` augmented-Lagrangian rounds;
-    then the exact energy and violation of the iterate decide whether it is the best."""
-    minimiser = MINIMISERS[spec.optimizer](spec)
-    constrained = problem.constrained
-    steps = max(1, spec.iterations // spec.al_rounds) if constrained else spec.iterations
+def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array, Schedule], RefineResult]:
+    """The refinement ``(problem, z0, schedule) -> RefineResult`` for an optimizer (and
+    L-BFGS memory), to compile (:func:`jaxpallet.search.programs.compiled`): one program
+    for every schedule (:class:`Schedule`) and problem of one shape."""
+    stepper = STEPPERS[optimizer](memory)
 
-    def minimise(z, smoothing, lam, rho):
-        energy = lambda x: objective(problem, x, smoothing)
-        if not constrained:
-            return _minimise_stage(spec, minimiser, energy, z, steps)
-
-        def lagrangian(x):
-            g, g_rms = constraint_values(problem, x, smoothing)
-            return energy(x) / scale + _phr(g, lam[0], rho) + _phr(g_rms, lam[1], rho)
-
-        return _minimise_stage(spec, minimiser, lagrangian, z, steps)
-
-    def al_round(carry, _):
-        z, lam, rho, smoothing, evaluations, worst = carry
-        z, evals = minimise(z, smoothing, lam, rho)
-        g, g_rms = constraint_values(problem, z, smoothing)
-        lam = (jnp.maximum(lam[0] + rho * g, 0.0), jnp.maximum(lam[1] + rho * g_rms, 0.0))
-        v = jnp.maximum(jnp.max(g), jnp.max(g_rms))
-        rho = jnp.where(v > 0.25 * worst, jnp.minimum(rho * spec.penalty_growth, 1e8), rho)
-        return (z, lam, rho, smoothing, evaluations + evals + 1, jnp.maximum(v, 0.0)), None
-
-    def stage(c: Stage, w):
-        smoothing = Smoothing(sign_width=w[0], abs_width=w[1])
-        if constrained:
-            start = (c.z, c.multipliers, c.penalty, smoothing, jnp.asarray(0), jnp.asarray(jnp.inf))
-            (z, lam, rho, _, evals, _), _ = jax.lax.scan(al_round, start, None, length=spec.al_rounds)
+    def refine(problem: Problem, z0: jax.Array, sched: Schedule) -> RefineResult:
+        x0 = jnp.asarray(z0)
+        cap = sched.widths.shape[0]
+        if problem.constrained:  # the multipliers take the constraints' shapes
+            lam0 = tuple(jnp.zeros(s.shape, s.dtype) for s in jax.eval_shape(lambda z: limit_terms(problem, z, None)[1:], x0))
         else:
-            z, evals = minimise(c.z, smoothing, c.multipliers, c.penalty)
-            lam, rho = c.multipliers, c.penalty
-        e, v = _exact(problem, z)
-        better = _better(e, v, c.best_energy, c.best_violation, problem.slack)
-        pick = lambda new, old: jnp.where(better, new, old)
-        best = Stage(z, pick(z, c.best_z), pick(e, c.best_energy), pick(v, c.best_violation), lam, rho, c.evaluations + evals + 1)
-        return best, (e, v)
+            lam0 = (jnp.zeros(()), jnp.zeros(()))
+        transitions = _transitions(stepper, problem, sched)
 
-    return stage
+        def body(c: Loop) -> Loop:
+            w = jnp.where(c.mode == Mode.EXACT, 0.0, sched.widths[jnp.clip(c.stage, 0, cap - 1)])
+            at = jnp.where(c.mode == Mode.STEP, stepper.point(c.opt, c.x), c.x)
+            ev = _evaluate(problem, at, w, c.lam, c.rho, c.scale)
+            return jax.lax.switch(c.mode, transitions, c.replace(evaluations=c.evaluations + 1), ev)
 
-
-def _exact(problem: Problem, z: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """The exact (unsmoothed) objective of z (inf when not finite) and its worst violation
-    of an enforced bound (0 without limits)."""
-    e = safe_fitness(objective(problem, z))[0]
-    return e, violation(problem, z) if problem.constrained else jnp.zeros(())
-
-
-def refine_program(spec: RefineSpec) -> Callable[[Problem, jax.Array], RefineResult]:
-    """The refinement ``(problem, z0) -> RefineResult`` for a schedule, to compile
-    (:func:`jaxpallet.search.programs.compiled`).
-
-    The stages are one ``lax.scan`` over the widths, so one stage body is compiled
-    whatever the number of stages.
-    """
-    widths = jnp.stack([jnp.asarray(spec.sign_widths), jnp.asarray(spec.abs_widths)], axis=-1)
-
-    def refine(problem: Problem, z0: jax.Array) -> RefineResult:
-        e0, v0 = _exact(problem, z0)
-        scale = jnp.maximum(e0, 1.0)  # the AL's energy unit (finite and positive)
-        zeros = jnp.zeros(())
-        lam0 = jax.tree_util.tree_map(jnp.zeros_like, constraint_values(problem, z0)) if problem.constrained else (zeros, zeros)
-        start = Stage(z0, z0, e0, v0, lam0, jnp.asarray(spec.penalty), jnp.asarray(1))
-        end, (energies, violations) = jax.lax.scan(_stage_body(spec, problem, scale), start, widths)
+        inf, unset = jnp.asarray(jnp.inf, x0.dtype), jnp.full((cap + 1,), jnp.nan, x0.dtype)
+        start = Loop(
+            mode=jnp.asarray(Mode.EXACT),
+            x=x0,
+            opt=stepper.init(x0),
+            iteration=jnp.asarray(0),
+            stage=jnp.asarray(-1),
+            round=jnp.asarray(0),
+            lam=lam0,
+            rho=jnp.asarray(sched.penalty, x0.dtype),
+            worst=inf,
+            scale=jnp.ones((), x0.dtype),
+            best_x=x0,
+            best_energy=inf,
+            best_violation=inf,
+            stage_energy=unset,
+            stage_violation=unset,
+            evaluations=jnp.asarray(0),
+        )
+        end = jax.lax.while_loop(lambda c: c.mode != Mode.DONE, body, start)
         return RefineResult(
-            best=end.best_z,
+            best=end.best_x,
             best_energy=end.best_energy,
             best_violation=end.best_violation,
-            stage_energy=jnp.concatenate([e0[None], energies]),
-            stage_violation=jnp.concatenate([v0[None], violations]),
+            stage_energy=end.stage_energy,
+            stage_violation=end.stage_violation,
             evaluations=end.evaluations,
+            mismatch=getattr(end.opt, "mismatch", jnp.zeros((), x0.dtype)),
         )
 
     return refine
 
 
+def trimmed(result: RefineResult, spec: RefineSpec) -> RefineResult:
+    """A result's stage arrays cut to the spec's stages + 1 (host arrays)."""
+    n = spec.stages + 1
+    return result.replace(
+        stage_energy=np.asarray(result.stage_energy)[..., :n], stage_violation=np.asarray(result.stage_violation)[..., :n]
+    )
+
+
 def run_refine(spec: RefineSpec, problem: Problem, z0: jax.Array) -> tuple[RefineResult, Timing]:
     """Refine ``z0``; returns the result (host arrays) and its timing."""
-    return run_program(refine_program, (spec,), problem, jnp.asarray(z0))
+    result, timing = run_program(refine_program, engine_settings(spec), problem, jnp.asarray(z0), schedule(spec))
+    return trimmed(result, spec), timing
 
 
-__all__ = ["MINIMISERS", "Minimiser", "RefineResult", "RefineSpec", "refine_program", "run_refine"]
+__all__ = ["RefineResult", "RefineSpec", "Schedule", "engine_settings", "refine_program", "run_refine", "schedule", "trimmed"]
