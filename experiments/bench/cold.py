@@ -149,10 +149,8 @@ def main() -> None:
         energy = "" if e is None else f"{e:.2f}"
         gap = "" if g is None else f"{g:+.3f}"
         status = "" if r["returncode"] == 0 else f" (exit {r['returncode']})"
-        print(
-            f"| {name}{status} | {r['wall_s']:.1f} | {r['compile_s']:.1f} | {r['programs']} | {r['cache_hits']} | {r['processes']} | {energy} | {gap} |",
-            flush=True,
-        )
+        counts = f"{r['compile_s']:.1f} | {r['programs']} | {r['cache_hits']} | {r['processes']}"
+        print(f"| {name}{status} | {r['wall_s']:.1f} | {counts} | {energy} | {gap} |", flush=True)
         if args.out is not None:
             args.out.write_text(json.dumps(rows, indent=1))
 
