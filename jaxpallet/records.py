@@ -44,7 +44,11 @@ DRIVE_FIELDS = ("paper", "shared_bus", "regenerative", "brake", "peak_bus")
 """The fields of :class:`DriveEnergy` that reports list."""
 
 LIMITS = ("speed", "motor_torque", "rms_torque", "reducer_torque", "jerk")
-"""Every limit a motion is checked against, in the order of reports."""
+"""Every rating a motion is checked against, in the order of reports."""
+
+CELL_LIMITS = ("joint_range", "clearance")
+"""The cell's limits a motion is checked against too: the joints' ranges (always) and the
+clearance to the cell's obstacles (with a cell)."""
 
 
 # ----------------------------------------------------------------------------- energies
@@ -97,15 +101,22 @@ class JerkSummary:
 
 @dataclasses.dataclass(frozen=True)
 class LimitCheck:
-    """One limit over a motion, per joint (waist, shoulder, elbow): the peak of the limited
-    quantity, its bound (None: no bound) and their ratio (0 where there is no bound), the
-    unit of peak and bound, and whether the search enforced it."""
+    """One limit over a motion, per joint (waist, shoulder, elbow), or per entry of
+    ``labels`` (the joints' ranges: θ1 … θ4; the clearance: the closest obstacle): the peak
+    of the limited quantity, its bound (None: no bound) and their ratio (0 where there is
+    no bound; feasible up to 1 + tolerance), the unit of peak and bound, and whether the
+    search enforced it."""
 
     peak: tuple[float, ...]
     bound: tuple[float | None, ...]
     ratio: tuple[float, ...]
     unit: str
     enforced: bool
+    labels: tuple[str, ...] | None = field_added("0.3.0")
+
+    def label(self, i: int) -> str:
+        """What entry i is: a joint (waist, shoulder, elbow), or this check's own label."""
+        return self.labels[i] if self.labels else JOINT_NAMES[i]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -146,13 +157,13 @@ class Feasibility:
     def worst(self) -> WorstLimit:
         """The largest ratio over every limit and joint."""
         worst = WorstLimit("", "", 0.0)
-        for name in LIMITS:
+        for name in LIMITS + CELL_LIMITS:
             if name not in self.limits:
                 continue
-            ratios = self.limits[name].ratio
-            j = int(np.argmax(ratios))
-            if ratios[j] > worst.ratio:
-                worst = WorstLimit(name, JOINT_NAMES[j], float(ratios[j]))
+            check = self.limits[name]
+            j = int(np.argmax(check.ratio))
+            if check.ratio[j] > worst.ratio:
+                worst = WorstLimit(name, check.label(j), float(check.ratio[j]))
         return worst
 
     @property

@@ -87,3 +87,11 @@ limits:
   # No absolute jerk rating (MODEL.md §9): .inf is none. Bounds for a run are set in the
   # root config (limits.jerk, limits.jerk_vs_345).
   jerk:                {value: [.inf, .inf, .inf], unit: rad/s^3, source: "none (MODEL.md §9)"}
+
+ranges:
+  # The joints' ranges in this model's angles (MODEL.md §1, §11): θ1 waist, θ2 big-arm
+  # elevation, θ3 absolute forearm angle, θ3 - θ2 the parallelogram's relative angle (past
+  # its range the links meet), θ4 the tool's yaw relative to the waist. Every pose of the
+  # paper's task and of the default pallet lies inside (θ2 40-101°, θ3 115-198°, θ3 - θ2 47-144°).
+  low:  {value: [-3.141592653589793, 0.2617993877991494, 1.3089969389957472, 0.3490658503988659, -6.283185307179586], unit: rad, source: assumed, note: "-180°, 15°, 75°, 20°, -360°"}
+  high: {value: [3.141592653589793, 2.443460952792061, 4.101523742186674, 2.8797932657906435, 6.283185307179586], unit: rad, source: assumed, note: "180°, 140°, 235°, 165°, 360°"}

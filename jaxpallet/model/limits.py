@@ -29,6 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet._pytree import array_module, pytree_dataclass
+from jaxpallet.model.cell import RANGE_NAMES, Cell, CellArrays, clearances, range_angles
 from jaxpallet.model.dynamics import joint_torques
 from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.joints import Joints
@@ -226,7 +227,7 @@ def motion_peaks(robot: Robot, t: jax.Array, m: Motion, payload: jax.Array | flo
     q, qd, qdd, jerk = (x[:, :3] for x in (m.q, m.qd, m.qdd, m.jerk))
     moving = moving_joints(qd)
     tau = jax.vmap(lambda a, b, c: joint_torques(robot, a, b, c, payload=payload, moving=moving)["total"])(q, qd, qdd)
-    return peaks_of(robot, qd, tau, jerk, trapezoid_weights(t), t[-1] - t[0])
+    return {**peaks_of(robot, qd, tau, jerk, trapezoid_weights(t), t[-1] - t[0]), **range_peaks(m.q)}
 
 
 def trapezoid_weights(t: jax.Array) -> jax.Array:
@@ -239,13 +240,66 @@ def trapezoid_weights(t: jax.Array) -> jax.Array:
 motion_peaks_jit = jax.jit(motion_peaks)
 
 
+def range_peaks(q: jax.Array) -> dict[str, jax.Array]:
+    """The lowest and highest value (5,) each of the ranged angles (θ1, θ2, θ3, θ3 − θ2,
+    θ4) over a sampled motion, q (K, 4)."""
+    x = jnp.stack(range_angles(tuple(q[:, j] for j in range(4))), axis=-1)
+    return {"range_low": jnp.min(x, axis=0), "range_high": jnp.max(x, axis=0)}
+
+
+def clearance_peaks(cell: CellArrays, q: jax.Array, tool: jax.Array) -> dict[str, jax.Array]:
+    """The least clearance (K + 1,) of the carried box to each obstacle (and the floor)
+    over a sampled motion, m, exact (:func:`~jaxpallet.model.cell.box_distance`): q (K', 4)
+    joint angles, tool (K', 3) the tool point."""
+    yaw = q[:, 0] + q[:, 3]
+    each = jax.vmap(lambda p, y: clearances(cell, (p[0], p[1], p[2]), y, exact=True))(tool, yaw)
+    return {"clearance": jnp.min(each, axis=0)}
+
+
+def _range_check(robot: Robot, peaks: dict[str, Any]) -> LimitCheck:
+    """The joints' ranges: per ranged angle, its value nearest an end (rad), that end, and
+    ratio 1 + excess / half the span (0 at the range's middle, 1 at its end)."""
+    low, high = np.asarray(peaks["range_low"], dtype=float), np.asarray(peaks["range_high"], dtype=float)
+    lo, hi = np.asarray(robot.ranges.low), np.asarray(robot.ranges.high)
+    under, over = lo - low, high - hi
+    nearer_high = over >= under
+    excess = np.maximum(under, over)
+    return LimitCheck(
+        peak=tuple(np.where(nearer_high, high, low).tolist()),
+        bound=tuple(np.where(nearer_high, hi, lo).tolist()),
+        ratio=tuple(np.maximum(0.0, 1.0 + excess / (0.5 * (hi - lo))).tolist()),
+        unit="rad",
+        enforced=True,
+        labels=RANGE_NAMES,
+    )
+
+
+def _clearance_check(cell: Cell, peaks: dict[str, Any]) -> LimitCheck:
+    """The clearance: the least distance to any obstacle (m), the closest one named, the
+    margin, and ratio max(0, 2 − clearance / margin) (1 at the margin, 2 touching, 0 at
+    twice the margin or more)."""
+    each = np.asarray(peaks["clearance"], dtype=float)
+    i = int(np.argmin(each))
+    c, m = float(each[i]), max(float(cell.margin), 1e-6)
+    ratio = max(0.0, 2.0 - c / m)
+    return LimitCheck(peak=(c,), bound=(float(cell.margin),), ratio=(ratio,), unit="m", enforced=cell.enforce, labels=(cell.names()[i],))
+
+
 def check_peaks(
-    robot: Robot, spec: LimitsSpec, q0: jax.Array, qf: jax.Array, duration: float, peaks: dict[str, Any], grid: int
+    robot: Robot,
+    spec: LimitsSpec,
+    q0: jax.Array,
+    qf: jax.Array,
+    duration: float,
+    peaks: dict[str, Any],
+    grid: int,
+    cell: Cell | None = None,
 ) -> Feasibility:
     """The :class:`~jaxpallet.records.Feasibility` of a motion from its peaks
     (:func:`motion_peaks`, taken on a dense grid of ``grid`` samples): per limit the peak,
-    the bound and their ratio per joint, and whether the spec enforces it. The speed is
-    reported on the motor shaft."""
+    the bound and their ratio per joint, and whether the spec enforces it; the joints'
+    ranges where the peaks have them (:func:`range_peaks`), and with a ``cell`` the
+    clearance (:func:`clearance_peaks`). The speed is reported on the motor shaft."""
     b = bounds(robot, spec, q0, qf, duration, enforced=False)
     in_force = bounds(robot, spec, q0, qf, duration, enforced=True).active()
     n = np.asarray(robot.drive.gear_ratio)
@@ -261,6 +315,10 @@ def check_peaks(
             unit=UNITS[k],
             enforced=k in in_force,
         )
+    if "range_low" in peaks:
+        checks["joint_range"] = _range_check(robot, peaks)
+    if cell is not None and "clearance" in peaks:
+        checks["clearance"] = _clearance_check(cell, peaks)
     ref = PEAK_JERK_345 * np.abs(np.asarray(qf)[:3] - np.asarray(q0)[:3]) / float(duration) ** 3
     jerk = np.asarray(peaks["jerk"], dtype=float)
     return Feasibility(

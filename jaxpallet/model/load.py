@@ -20,6 +20,7 @@ import numpy as np
 
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.configs import CONFIG_DIR, group_file, read_yaml
+from jaxpallet.model.cell import RANGE_NAMES, JointRanges
 from jaxpallet.model.robot import JOINT_NAMES, SECTIONS, Drive, Robot, validate_robot
 from jaxpallet.spec import plain
 
@@ -79,8 +80,25 @@ def robot_from_config(cfg: Mapping, config_dir: Path = CONFIG_DIR) -> Robot:
         torque_constant=_value(cfg, "drive", "torque_constant", fitted),
         winding_resistance=_value(cfg, "drive", "winding_resistance", fitted),
     )
-    robot = Robot(gravity=_value(cfg, "", "gravity", fitted), drive=drive, name=str(cfg.get("name", "robot")), **sections)
+    robot = Robot(
+        gravity=_value(cfg, "", "gravity", fitted), drive=drive, name=str(cfg.get("name", "robot")), ranges=_ranges(cfg), **sections
+    )
     return validate_robot(robot)
+
+
+def _ranges(cfg: Mapping) -> JointRanges:
+    """The joints' ranges of a robot config (``ranges.low``, ``ranges.high``, rad, five
+    each: θ1, θ2, θ3, θ3 − θ2, θ4); the defaults of :class:`JointRanges` without them."""
+    node = cfg.get("ranges")
+    if not node:
+        return JointRanges()
+    low, high = (np.asarray(_value(cfg, "ranges", key, {}), dtype=float).reshape(-1) for key in ("low", "high"))
+    if low.shape != (5,) or high.shape != (5,):
+        raise ConfigError(f"robot.ranges: low and high need 5 angles each ({', '.join(RANGE_NAMES)}), rad")
+    for name, lo, hi in zip(RANGE_NAMES, low, high, strict=True):
+        if not lo < hi:
+            raise ConfigError(f"robot.ranges: the range of {name}, [{lo:g}, {hi:g}] rad, is empty")
+    return JointRanges(low=tuple(low.tolist()), high=tuple(high.tolist()))
 
 
 def _apply_override_file(cfg: dict, path: Path) -> dict:
@@ -166,6 +184,7 @@ def robot_parameters(robot: Robot) -> dict[str, Any]:
     for j, stages, signs in zip(JOINT_NAMES, d.stages, d.stage_signs, strict=True):
         out[f"drive.{j}_stages"] = np.asarray(stages).tolist()
         out[f"drive.{j}_stage_signs"] = np.asarray(signs).tolist()
+    out["ranges.low"], out["ranges.high"] = list(robot.ranges.low), list(robot.ranges.high)
     return out
 
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
+from jaxpallet.model.cell import JointRanges
 from jaxpallet.records import JOINT_NAMES
 from jaxpallet.spec import Array, check_value, field
 
@@ -118,7 +119,8 @@ class Limits:
 
 @pytree_dataclass
 class Robot:
-    """All parameters of the MD1200-YJ model. Leaves are float64 arrays."""
+    """All parameters of the MD1200-YJ model. Leaves are float64 arrays; the joints'
+    ranges (:class:`~jaxpallet.model.cell.JointRanges`) are static data."""
 
     gravity: jax.Array = field(rule=POSITIVE, unit="m/s^2")
     geometry: Geometry = field()
@@ -128,6 +130,7 @@ class Robot:
     spring: Spring = field()
     limits: Limits = field()
     name: str = field(static=True, default="robot")
+    ranges: JointRanges = field(static=True, default=JointRanges())  # static: constants of every program, not parameters
 
     def replace(self, **changes: Any) -> Robot:
         """A copy with top-level fields replaced (``robot.replace(spring=...)``)."""

@@ -11,10 +11,13 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import jax
+import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
+from jaxpallet.errors import UnreachablePoseError
 from jaxpallet.io.configs import CONFIG_DIR, group_file, read_yaml
-from jaxpallet.model.kinematics import inverse_kinematics
+from jaxpallet.model.cell import Cell, check_ranges, clearances
+from jaxpallet.model.kinematics import forward_kinematics, inverse_kinematics
 from jaxpallet.model.robot import Robot
 from jaxpallet.spec import Array, Text, field, from_config
 
@@ -65,9 +68,30 @@ def load_task(name: str = "paper", config_dir: Path = CONFIG_DIR) -> Task:
 
 
 def joint_boundary(robot: Robot, task: Task) -> Boundary:
-    """Joint angles (4,) at the start and end of the task, by inverse kinematics.
+    """Joint angles (4,) at the start and end of the task, by inverse kinematics, each
+    within the robot's joint ranges.
 
     Raises:
-      UnreachablePoseError: S0 or Sf is out of reach.
+      UnreachablePoseError: S0 or Sf is out of reach, or needs a joint outside its range
+        (one line naming the pose).
     """
-    return inverse_kinematics(robot, task.start), inverse_kinematics(robot, task.end)
+    q0, qf = inverse_kinematics(robot, task.start), inverse_kinematics(robot, task.end)
+    if not isinstance(q0, jax.core.Tracer):
+        check_ranges(robot.ranges, np.asarray(q0), np.asarray(task.start), "the start")
+        check_ranges(robot.ranges, np.asarray(qf), np.asarray(task.end), "the end")
+    return q0, qf
+
+
+def check_ends_clear(robot: Robot, task: Task, cell: Cell, boundary: Boundary | None = None) -> None:
+    """Raise a one-line :class:`~jaxpallet.errors.UnreachablePoseError` naming the pose and
+    the obstacle when the box the tool carries is inside an obstacle (or below the floor)
+    at the task's start or end."""
+    q0, qf = joint_boundary(robot, task) if boundary is None else boundary
+    arrays, names = cell.arrays(), cell.names()
+    for q, pose, what in ((q0, task.start, "the start"), (qf, task.end, "the end")):
+        tool = np.asarray(forward_kinematics(robot, q))
+        d = np.asarray(clearances(arrays, tuple(tool[:3]), tool[3], exact=True))
+        i = int(np.argmin(d))
+        if d[i] < -1e-9:
+            shown = ", ".join(f"{v:.4g}" for v in np.asarray(pose, dtype=float))
+            raise UnreachablePoseError(f"{what} pose (X, Y, Z, Φ) = ({shown}) puts the carried box {-d[i]:.3f} m inside the {names[i]}")

@@ -59,6 +59,32 @@ def polynomial(law: str, q0: jax.Array, qf: jax.Array, duration: jax.Array | flo
     return Motion(q=q0 + delta * p, qd=delta * dp / duration, qdd=delta * ddp / duration**2, jerk=delta * dddp / duration**3)
 
 
+def bump_profile(s: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+    """b(s) = 64 s³ (1 − s)³, 1 at s = 1/2, with zero value, slope and curvature at both ends
+    (a detour added to a rest-to-rest law keeps it rest to rest), and its first three
+    s-derivatives."""
+    u = s * (1.0 - s)
+    return (
+        64.0 * u**3,
+        192.0 * u**2 * (1.0 - 2.0 * s),
+        384.0 * u * (1.0 - 5.0 * s + 5.0 * s**2),
+        384.0 * (1.0 - 2.0 * s) * (1.0 - 10.0 * u),
+    )
+
+
+def detoured(law: str, q0: jax.Array, qf: jax.Array, duration: jax.Array | float, t: jax.Array, bump: jax.Array) -> Motion:
+    """The polynomial law ``law`` plus a detour: θ(t) = θ0 + Δ p(s) + b(s) β, with the bump
+    profile b (:func:`bump_profile`) and its size β (J,), rad (β = 0: the law itself). Rest
+    to rest like the law; a β that lifts the tool at the middle carries it over obstacles."""
+    m = polynomial(law, q0, qf, duration, t)
+    s = (jnp.asarray(t) / duration)[:, None]
+    b, db, ddb, dddb = bump_profile(s)
+    beta = bump[None, :]
+    return Motion(
+        q=m.q + b * beta, qd=m.qd + db * beta / duration, qdd=m.qdd + ddb * beta / duration**2, jerk=m.jerk + dddb * beta / duration**3
+    )
+
+
 def poly345(q0: jax.Array, qf: jax.Array, duration: jax.Array | float, t: jax.Array) -> Motion:
     """The 3-4-5 law θ(t) = θ0 + Δ (10s³ − 15s⁴ + 6s⁵), s = t/T (eq 59): zero velocity
     and acceleration at t = 0 and t = T. q0, qf (J,), t (N,) → :class:`Motion` (N, J)."""

@@ -28,13 +28,14 @@ from jaxpallet.errors import ConfigError, DataFileError
 from jaxpallet.io.files import atomic_write
 from jaxpallet.io.record_json import results_document
 from jaxpallet.io.records import RunStore
+from jaxpallet.model.cell import Cell
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.energy import power
 from jaxpallet.model.kinematics import forward_kinematics
 from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.load import load_robot, robot_config, robot_from_config, robot_from_parameters, robot_parameters
 from jaxpallet.model.robot import Robot
-from jaxpallet.model.task import Task, joint_boundary, task_from_config
+from jaxpallet.model.task import Task, check_ends_clear, joint_boundary, task_from_config
 from jaxpallet.motion.fourier import FourierFamily, coefficients, make_family
 from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.polynomial import poly345_coefficients, poly4567_coefficients, polynomial
@@ -240,9 +241,10 @@ def optimize(
     label: str = "",
     folder: str | Path | None = None,
     resume: bool = True,
+    cell: Cell | None = None,
 ) -> Result:
     """Plan a motion of ``task``: a polynomial law, or the minimum-energy Fourier motion of
-    order ``M`` found by ``search``, under ``limits``.
+    order ``M`` found by ``search``, under ``limits`` (and clear of ``cell``'s obstacles).
 
     Args:
       robot, task: e.g. ``jaxpallet.load_robot()``, ``jaxpallet.load_task("paper")``.
@@ -264,6 +266,9 @@ def optimize(
       folder: an ``optimize`` output folder: a finished run of the same settings there is
         read back instead of planned again (unless ``resume`` is false), and a new result
         is saved there.
+      cell: the obstacles the motion must clear and the box the tool carries
+        (:class:`~jaxpallet.model.cell.Cell`; None: none). Its clearance is a limit like the
+        others: enforced by the search (``cell.enforce``) and checked on the dense grid.
 
     Returns:
       a :class:`Result`.
@@ -273,7 +278,7 @@ def optimize(
     """
     plan = run_plan(
         law=law, M=M, search=search, limits=limits, seed=seed, samples=samples, name=name, energy=energy, synthesis=synthesis,
-        scale_power=scale_power,
+        scale_power=scale_power, cell=cell,
     )  # fmt: skip
     return optimize_plan(robot, task, plan, progress=progress, layout=layout, label=label, folder=folder, resume=resume)
 
@@ -294,6 +299,8 @@ def optimize_plan(
     if not isinstance(robot, Robot) or not isinstance(task, Task):
         raise ConfigError("optimize(robot, task, ...) needs a jaxpallet Robot and Task (load_robot(), load_task())")
     boundary = joint_boundary(robot, task)  # once per task (an unreachable pose fails here, before any work)
+    if plan.cell is not None:
+        check_ends_clear(robot, task, plan.cell, boundary)
     if folder is not None and resume:
         found = RunStore(Path(folder)).load(plan.name, plan_fingerprint(plan, robot, task), with_z=not plan.polynomial)
         if found is not None:

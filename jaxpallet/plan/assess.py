@@ -18,18 +18,21 @@ from time import perf_counter
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
+from jaxpallet.model.cell import CellArrays
 from jaxpallet.model.drive import drive_energy
 from jaxpallet.model.dynamics import torque_terms
 from jaxpallet.model.energy import Power, energy, energy_from_power, power, power_terms
 from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.joints import as_joints, stack_joints
-from jaxpallet.model.limits import LimitsSpec, check_peaks, motion_peaks, peaks_of, trapezoid_weights
+from jaxpallet.model.kinematics import forward_kinematics, inverse_kinematics
+from jaxpallet.model.limits import LimitsSpec, check_peaks, clearance_peaks, motion_peaks, peaks_of, range_peaks, trapezoid_weights
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary
 from jaxpallet.motion.grid import TimeGrid
-from jaxpallet.motion.polynomial import polynomial
+from jaxpallet.motion.polynomial import detoured, polynomial
 from jaxpallet.motion.sampled import jerk_measures, summary_of
 from jaxpallet.motion.synthesis import EMPTY_BASIS, synthesize, with_wrist
 from jaxpallet.motion.synthesis import boundary_error as family_boundary_error
@@ -109,6 +112,11 @@ def fourier_measures(problem: Problem, z: jax.Array, dense: int) -> Measures:
     all_samples = TimeGrid(t=jnp.zeros_like(w_report), weights=w_report)
     peak, rms = jerk_measures(report[3], problem.grid.weights)
     del on_twice_grid
+    wrist = polynomial(problem.wrist, problem.q0[3:], problem.qf[3:], fam.duration, t_dense).q
+    q_dense = jnp.concatenate([on_dense[0], wrist], axis=-1)
+    peaks = {**peaks_of(problem.robot, qd, tau, jerk, w_dense, fam.duration, mask=on_dense_grid), **range_peaks(q_dense)}
+    if problem.cell is not None:
+        peaks = {**peaks, **clearance_peaks(problem.cell, q_dense, forward_kinematics(problem.robot, q_dense)[:, :3])}
     return Measures(
         energy=energy_from_power(all_samples, p),
         total_2n=jnp.sum(energy_from_power(all_samples.replace(weights=w_twice), p).total),
@@ -116,7 +124,7 @@ def fourier_measures(problem: Problem, z: jax.Array, dense: int) -> Measures:
         jerk_peak=peak,
         jerk_rms=rms,
         boundary_error=family_boundary_error(fam, z.reshape(3, -1), problem.q0[:3], problem.qf[:3]),
-        peaks=peaks_of(problem.robot, qd, tau, jerk, w_dense, fam.duration, mask=on_dense_grid),
+        peaks=peaks,
     )
 
 
@@ -131,20 +139,29 @@ def polynomial_measures(
     law: str,
     samples: int,
     dense: int,
+    bump: jax.Array | None = None,
+    cell: CellArrays | None = None,
 ) -> Measures:
-    """The :class:`Measures` of a polynomial law (3-4-5 or 4-5-6-7) of a task."""
+    """The :class:`Measures` of a polynomial law (3-4-5 or 4-5-6-7) of a task, with a
+    detour ``bump`` (4,) rad (None: none, :func:`~jaxpallet.motion.polynomial.detoured`),
+    and with a ``cell`` the clearance on the dense grid."""
+    beta = jnp.zeros_like(q0) if bump is None else bump
 
     def on(grid: TimeGrid):
-        m = polynomial(law, q0, qf, duration, grid.t)
+        m = detoured(law, q0, qf, duration, grid.t, beta)
         return m, energy(robot, grid, m.q, m.qd, m.qdd, payload=payload)
 
     grid = TimeGrid.midpoint(duration, samples)
     m, e = on(grid)
     p = power(robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3], payload=payload)
     peak, rms = jerk_measures(m.jerk, grid.weights)
-    ends = polynomial(law, q0, qf, duration, jnp.stack([jnp.zeros(()), duration]))
+    ends = detoured(law, q0, qf, duration, jnp.stack([jnp.zeros(()), duration]), beta)
     boundary = jnp.max(jnp.stack([jnp.max(jnp.abs(ends.q - jnp.stack([q0, qf]))), jnp.max(jnp.abs(ends.qd)), jnp.max(jnp.abs(ends.qdd))]))
     t = jnp.linspace(0.0, duration, dense + 1)
+    on_dense = detoured(law, q0, qf, duration, t, beta)
+    peaks = motion_peaks(robot, t, on_dense, payload)
+    if cell is not None:
+        peaks = {**peaks, **clearance_peaks(cell, on_dense.q, forward_kinematics(robot, on_dense.q)[:, :3])}
     return Measures(
         energy=e,
         total_2n=jnp.sum(on(TimeGrid.midpoint(duration, 2 * samples))[1].total),
@@ -152,8 +169,17 @@ def polynomial_measures(
         jerk_peak=peak,
         jerk_rms=rms,
         boundary_error=boundary,
-        peaks=motion_peaks(robot, t, polynomial(law, q0, qf, duration, t), payload),
+        peaks=peaks,
     )
+
+
+def detour_bump(robot: Robot, law: str, q0: jax.Array, qf: jax.Array, duration: float, height: float) -> np.ndarray:
+    """The detour (4,) rad that lifts a polynomial law's tool by ``height`` m at the middle
+    of the move (the same waist and yaw: only the arm joints change)."""
+    q_mid = polynomial(law, q0, qf, duration, jnp.asarray([0.5 * float(duration)])).q[0]
+    pose = np.asarray(forward_kinematics(robot, q_mid))
+    q_up = inverse_kinematics(robot, jnp.asarray(pose + np.array([0.0, 0.0, float(height), 0.0])))
+    return np.asarray(q_up - q_mid)
 
 
 def measures_program(dense: int):
@@ -182,15 +208,17 @@ def measure(
     boundary: tuple[jax.Array, jax.Array] | None = None,
 ) -> tuple[Measures, int]:
     """The :class:`Measures` (host arrays) of a plan's motion (a polynomial law of the
-    task, or decision vector ``z`` of ``problem``, the Fourier family on the run's grid)
-    and the dense grid's size; ``boundary``: the task's joint angles at S0 and Sf (None:
-    by inverse kinematics)."""
+    task, with its detour if the plan has one, or decision vector ``z`` of ``problem``, the
+    Fourier family on the run's grid) and the dense grid's size; ``boundary``: the task's
+    joint angles at S0 and Sf (None: by inverse kinematics)."""
     spec = plan.limits
     if plan.polynomial:
         q0, qf = joint_boundary(robot, task) if boundary is None else boundary
         dense = spec.dense_factor * plan.samples
         args = (task.duration, task.payload, jnp.asarray(plan.energy.efficiency))
-        m = polynomial_measures(robot, q0, qf, *args, law=plan.law, samples=plan.samples, dense=dense)
+        bump = jnp.asarray(detour_bump(robot, plan.law, q0, qf, float(task.duration), plan.detour)) if plan.detour else None
+        cell = None if plan.cell is None else plan.cell.arrays()
+        m = polynomial_measures(robot, q0, qf, *args, law=plan.law, samples=plan.samples, dense=dense, bump=bump, cell=cell)
         return jax.device_get(m), dense + 1
     dense = dense_cells(plan, problem)
     program = compiled(measures_program, (dense,), problem, jnp.asarray(z))
@@ -214,7 +242,7 @@ def record_of(
     did (``info``) and the time it took; ``boundary``: the task's joint angles at S0 and Sf
     (None: by inverse kinematics)."""
     q0, qf = joint_boundary(robot, task) if boundary is None else boundary
-    feasibility: Feasibility = check_peaks(robot, plan.limits, q0, qf, float(task.duration), measures.peaks, grid)
+    feasibility: Feasibility = check_peaks(robot, plan.limits, q0, qf, float(task.duration), measures.peaks, grid, plan.cell)
     total = float(measures.energy.total.sum())
     return RunRecord(
         name=plan.name,

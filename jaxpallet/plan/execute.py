@@ -27,7 +27,7 @@ from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Boundary, Task
 from jaxpallet.plan.assess import Measures, assess, measure, record_of
 from jaxpallet.plan.runs import RunPlan
-from jaxpallet.records import Fallback, Feasibility, RunRecord, Timing
+from jaxpallet.records import LIMITS, Fallback, Feasibility, RunRecord, Timing
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.method import Searched, prefetch_method, refine_info, run_method
@@ -43,7 +43,7 @@ def problem_of(
 ) -> Problem:
     """The search problem of a Fourier plan: its order, grid, limits and objective;
     ``boundary``: the task's joint angles at S0 and Sf (None: by inverse kinematics)."""
-    settings = {"samples": plan.samples, "synthesis": plan.synthesis, "scale_power": plan.scale_power}
+    settings = {"samples": plan.samples, "synthesis": plan.synthesis, "scale_power": plan.scale_power, "cell": plan.cell}
     return make_problem(robot, task, plan.M, layout=layout, limits=plan.limits, energy=plan.energy, boundary=boundary, **settings)
 
 
@@ -82,15 +82,22 @@ def start_point(robot: Robot, task: Task, problem: Problem, spec: SearchSpec, pl
 
 def tighten(problem: Problem, checked: Feasibility, spec: LimitsSpec) -> Problem | None:
     """The problem with each enforced bound that the dense check found broken (beyond the
-    tolerance) cut by its excess; None when nothing enforced is broken."""
+    tolerance) cut by its excess, and the cell's margin raised by the clearance it lacked;
+    None when nothing enforced is broken."""
     changed, new = False, {}
-    for k in checked.limits:
+    for k in LIMITS:
         ratio = np.asarray(checked.limits[k].ratio)
         bound = np.asarray(getattr(problem.bounds, k))
         broken = (ratio > 1.0 + spec.tolerance) & np.isfinite(bound)  # finite: enforced
         changed |= bool(np.any(broken))
         new[k] = jnp.asarray(np.where(broken, bound * (1.0 + 0.25 * spec.tolerance) / np.maximum(ratio, 1.0), bound))
-    return problem.replace(bounds=Bounds(**new)) if changed else None
+    problem = problem.replace(bounds=Bounds(**new))
+    clear = checked.limits.get("clearance")
+    if clear is not None and problem.clearance and clear.ratio[0] > 1.0 + spec.tolerance:
+        lacking = float(clear.bound[0]) - float(clear.peak[0])
+        margin = np.asarray(problem.cell.margin) + lacking * (1.0 + 0.25 * spec.tolerance)
+        problem, changed = problem.replace(cell=problem.cell.replace(margin=margin)), True
+    return problem if changed else None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -113,7 +120,8 @@ def checked(plan: RunPlan, problem: Problem, z: np.ndarray) -> Checked:
     """Measure a decision vector once (:func:`~jaxpallet.plan.assess.measure`): what its
     record reports and its feasibility on the dense grid."""
     measures, grid = measure(plan, z=z, problem=problem)
-    peaks = check_peaks(problem.robot, plan.limits, problem.q0, problem.qf, float(problem.family.duration), measures.peaks, grid)
+    T = float(problem.family.duration)
+    peaks = check_peaks(problem.robot, plan.limits, problem.q0, problem.qf, T, measures.peaks, grid, plan.cell)
     return Checked(np.asarray(z), measures, grid, peaks)
 
 

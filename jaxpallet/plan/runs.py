@@ -16,6 +16,7 @@ from typing import Any
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.configs import load_preset
 from jaxpallet.io.records import fingerprint
+from jaxpallet.model.cell import Cell
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
 from jaxpallet.motion.fourier import ORDER, check_order, samples_for_order
@@ -75,6 +76,8 @@ class RunPlan:
     seed: int | None = None  # None for a polynomial law: nothing random about it
     limits: LimitsSpec = DEFAULT
     energy: EnergySpec = PAPER
+    cell: Cell | None = field(None, added="0.3.0")  # the obstacles the motion must clear (None: none)
+    detour: float = field(0.0, added="0.3.0")  # m: a polynomial law's path lifted by this at its middle (0: the law)
 
     @property
     def polynomial(self) -> bool:
@@ -138,6 +141,8 @@ def run_plan(
     energy: EnergySpec | Mapping | None = None,
     synthesis: str = "auto",
     scale_power: float = 2.0,
+    cell: Cell | None = None,
+    detour: float = 0.0,
 ) -> RunPlan:
     """The one way to make a :class:`RunPlan`, every value checked (each once: a spec
     object is taken as it is, a name or mapping is read and checked).
@@ -146,15 +151,19 @@ def run_plan(
     max(1000, 8 M) for a Fourier law; the name is the law's, or ``M0=<M> <search>``; a
     Fourier law needs ``M`` (and a ``search`` to be searched: without one, a plan only
     assesses a given motion, as a sweep's orders are); a polynomial law has no search and
-    no seed.
+    no seed. ``cell``: what the motion must clear (:class:`~jaxpallet.model.cell.Cell`);
+    ``detour``: a polynomial law's path lifted by this many metres at its middle.
     """
+    if not isinstance(cell, Cell | None):
+        raise ConfigError(f"cell = {cell!r} must be a jaxpallet Cell (or None)")
+    detour = check_value("detour", detour, Real(min=0.0, max=5.0))
     check_value("law", law, Choice(LAWS))
     check_value("trajectory.synthesis", synthesis, Choice(SYNTHESES))
     if law in POLYNOMIAL_LAWS:
         n = 1000 if samples is None else check_value("samples", samples, SAMPLES)
         return RunPlan(
             name=name or law, law=law, M=None, samples=n, synthesis=synthesis, scale_power=float(scale_power),
-            limits=limits_spec(limits), energy=energy_spec(energy),
+            limits=limits_spec(limits), energy=energy_spec(energy), cell=cell, detour=float(detour),
         )  # fmt: skip
     spec = None if search is None else search_spec(search)
     order = check_order(M)
@@ -162,6 +171,7 @@ def run_plan(
     return RunPlan(
         name=name or f"M0={order} {spec.name if spec else 'fourier'}", law=law, M=order, samples=n, synthesis=synthesis,
         scale_power=float(scale_power), search=spec, seed=check_seed(seed), limits=limits_spec(limits), energy=energy_spec(energy),
+        cell=cell,
     )  # fmt: skip
 
 

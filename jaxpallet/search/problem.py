@@ -38,11 +38,13 @@ from jax.sharding import NamedSharding, PartitionSpec
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
+from jaxpallet.model.cell import CLEARANCE_UNIT, Cell, CellArrays, clearances, range_excess
 from jaxpallet.model.drive import PAPER, DriveEnergy, EnergySpec, drive_energy, objective_power
 from jaxpallet.model.dynamics import torque_terms
 from jaxpallet.model.energy import Energy, Power, energy_from_power, power_terms
 from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.joints import stack_joints
+from jaxpallet.model.kinematics import arm_plane_points
 from jaxpallet.model.limits import NONE as NO_LIMITS
 from jaxpallet.model.limits import Bounds, LimitsSpec, sample_ratios
 from jaxpallet.model.limits import bounds as limit_bounds
@@ -84,11 +86,13 @@ class Problem:
     bounds: Bounds  # what the search must respect: the enforced bounds x (1 - margin); inf elsewhere
     slack: jax.Array  # a violation up to this counts as within the limits on the grid
     efficiency: jax.Array  # η of a regenerative supply (the regenerative accounting)
+    cell: CellArrays | None = None  # obstacles to clear (None: none, the paper's task)
     synthesis: str = field(static=True, default="matmul")
     layout: PopulationLayout = field(static=True, default=DEFAULT_LAYOUT)
     constrained: bool = field(static=True, default=False)  # some limit is enforced (one program serves any of them)
     wrist: str = field(static=True, default="poly345")  # the wrist's law (4-5-6-7 with zero boundary jerk)
     objective: str = field(static=True, default="paper")  # the accounting a search minimises (model.drive)
+    clearance: bool = field(static=True, default=False)  # the search keeps the cell's clearance (then constrained)
 
     @property
     def dim(self) -> int:
@@ -118,6 +122,7 @@ def make_problem(
     limits: LimitsSpec = NO_LIMITS,
     energy: EnergySpec = PAPER,
     boundary: tuple[jax.Array, jax.Array] | None = None,
+    cell: Cell | None = None,
 ) -> Problem:
     """Build the :class:`Problem` for order M of a task.
 
@@ -132,6 +137,8 @@ def make_problem(
         the paper's) and the regenerative supply's efficiency.
       boundary: the task's joint angles (4,) at S0 and Sf, if known (None: by inverse
         kinematics, :func:`~jaxpallet.model.task.joint_boundary`).
+      cell: the obstacles to clear and the box the tool carries (None: none); with
+        ``cell.enforce`` the search keeps its clearance (and is then constrained).
     """
     q0, qf = joint_boundary(robot, task) if boundary is None else boundary
     family = make_family(M, float(task.duration), bucket=bucket, scale_power=scale_power, zero_jerk=limits.zero_jerk)
@@ -150,11 +157,13 @@ def make_problem(
         bounds=enforced.scaled(1.0 - limits.margin),
         slack=jnp.asarray(limits.grid_slack),
         efficiency=jnp.asarray(energy.efficiency),
+        cell=None if cell is None else cell.arrays(),
         synthesis=method,
         layout=layout,
-        constrained=bool(enforced.active()),
+        constrained=bool(enforced.active()) or (cell is not None and cell.enforce),
         wrist=limits.wrist_law,
         objective=energy.minimised,
+        clearance=cell is not None and cell.enforce,
     )
 
 
@@ -215,7 +224,7 @@ def _widths(smoothing: Smoothing | None) -> tuple[jax.Array | None, jax.Array | 
 
 
 def _samples(problem: Problem, z: jax.Array, smoothing: Smoothing | None, derivatives: int = 3):
-    """One fused pass of the model over the grid: (torques, powers, q̇, jerk) of the
+    """One fused pass of the model over the grid: (torques, powers, q, q̇, jerk) of the
     trajectory a decision vector encodes, each Joints of (N,) arrays (jerk None unless
     ``derivatives`` is 4).
 
@@ -234,12 +243,12 @@ def _samples(problem: Problem, z: jax.Array, smoothing: Smoothing | None, deriva
         return tau, power_terms(problem.robot, tau["total"], tau["friction"], b, aw)
 
     tau, p = jax.vmap(sample)(q, qd, qdd)
-    return tau, p, qd, (rest[0] if rest else None)
+    return tau, p, q, qd, (rest[0] if rest else None)
 
 
 def _power(problem: Problem, z: jax.Array, smoothing: Smoothing | None) -> Power:
     """The power series (N, 3) of the trajectory a decision vector encodes."""
-    _, p, _, _ = _samples(problem, z, smoothing)
+    _, p, _, _, _ = _samples(problem, z, smoothing)
     return Power(**{k: stack_joints(v) for k, v in p.items()})
 
 
@@ -267,11 +276,38 @@ def _integral(problem: Problem, p: dict, smoothing: Smoothing | None, accounting
     return problem.grid.integrate(objective_power(accounting, p, problem.efficiency, _widths(smoothing)[1]))
 
 
+RANGE_PENALTY = 1e3
+"""The weight of the joints' ranges in an unconstrained search's objective: the energy (in
+units of its start's) plus this times the mean square excess (rad²) of θ1, θ2, θ3 and
+θ3 − θ2 past their ranges. Exactly 0 while the motion stays inside them, as the paper's
+motions do; a constrained search enforces them by its augmented Lagrangian instead."""
+
+
+def _range_rows(problem: Problem, q) -> tuple[jax.Array, ...]:
+    """How far θ1, θ2, θ3 and θ3 − θ2 are past their ranges at each sample, rad (negative:
+    inside). θ4 follows a polynomial law between its ends, which are checked: it is never
+    past its range between them."""
+    return range_excess(problem.robot.ranges, (*q, q[0]))[:4]
+
+
+def range_penalty(problem: Problem, q) -> jax.Array:
+    """:data:`RANGE_PENALTY` times the mean square excess past the ranges (0 inside them)."""
+    rows = _range_rows(problem, q)
+    return RANGE_PENALTY * sum(jnp.mean(jnp.square(jnp.maximum(r, 0.0))) for r in rows)
+
+
 def _objective_value(problem: Problem, z: jax.Array, smoothing: Smoothing | None, accounting: str) -> jax.Array:
     # under limits with the jerk row too, so that XLA computes the synthesis and the model
     # once for the objective and the constraints of an augmented Lagrangian (the same ops)
-    _, p, _, _ = _samples(problem, z, smoothing, derivatives=4 if problem.constrained else 3)
+    _, p, _, _, _ = _samples(problem, z, smoothing, derivatives=4 if problem.constrained else 3)
     return _integral(problem, p, smoothing, accounting)
+
+
+def penalised_objective(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> tuple[jax.Array, jax.Array]:
+    """An unconstrained search's objective: (the energy, J; the joints' range penalty,
+    :func:`range_penalty`, 0 inside the ranges), from one pass of the model."""
+    _, p, q, _, _ = _samples(problem, z, smoothing)
+    return _integral(problem, p, smoothing, problem.objective), range_penalty(problem, q)
 
 
 @jax.jit
@@ -286,38 +322,62 @@ INFEASIBLE = 1e9
 cost ~1e3 J here), so that every feasible motion ranks before every infeasible one."""
 
 
+def tool_path(problem: Problem, q) -> tuple[tuple[jax.Array, jax.Array, jax.Array], jax.Array]:
+    """The tool point (X, Y, Z) and its yaw Φ = θ1 + θ4 at each sample of the grid, from
+    joints 1-3 (N,) each; the wrist follows its polynomial law."""
+    r, z = arm_plane_points(problem.robot, q[1], q[2])["tool"]
+    wrist = polynomial(problem.wrist, problem.q0[3:], problem.qf[3:], problem.family.duration, problem.grid.t).q[:, 0]
+    return (r * jnp.cos(q[0]), r * jnp.sin(q[0]), z), q[0] + wrist
+
+
+def _cell_rows(problem: Problem, q) -> jax.Array:
+    """The cell's constraints at each sample as g <= 0, (R, N): the ranges' excess of θ1,
+    θ2, θ3, θ3 − θ2 (rad), and with a cell to clear (margin − clearance) /
+    :data:`~jaxpallet.model.cell.CLEARANCE_UNIT`."""
+    rows = list(_range_rows(problem, q))
+    if problem.clearance:
+        (x, y, z), yaw = tool_path(problem, q)
+        cell = problem.cell
+        nearest = jax.vmap(lambda a, b, c, d: jnp.min(clearances(cell, (a, b, c), d)))(x, y, z, yaw)
+        rows.append((cell.margin - nearest) * (1.0 / CLEARANCE_UNIT))
+    return jnp.stack(rows)
+
+
 def _limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None):
     """The objective (J), the peak-limit ratios per sample (each a Joints of (N,) arrays, in
-    the order of :data:`jaxpallet.model.limits.PEAK_LIMITS`) and the RMS-torque ratios
-    (Joints of scalars) of a decision vector, from one pass of the dynamics."""
-    tau, p, qd, jerk = _samples(problem, z, smoothing, derivatives=4)
+    the order of :data:`jaxpallet.model.limits.PEAK_LIMITS`), the RMS-torque ratios (Joints
+    of scalars) and the cell's constraints (:func:`_cell_rows`) of a decision vector, from
+    one pass of the dynamics."""
+    tau, p, q, qd, jerk = _samples(problem, z, smoothing, derivatives=4)
     robot, bounds, grid = problem.robot, problem.bounds, problem.grid
     value = _integral(problem, p, smoothing, problem.objective)
     ratios = sample_ratios(robot, bounds, qd, tau["total"], jerk)
     n = robot.drive.gear_ratio
     mean_square = (grid.integrate(jnp.square(t * (1.0 / n[j]))) / problem.family.duration for j, t in enumerate(tau["total"]))
     rms = tuple(jnp.sqrt(m) / bounds.rms_torque[j] for j, m in enumerate(mean_square))
-    return value, ratios, rms
+    return value, ratios, rms, _cell_rows(problem, q)
 
 
-def _worst(ratios, rms) -> jax.Array:
+def _worst(ratios, rms, cell_rows) -> jax.Array:
     """The worst excess over an enforced bound (0 when every limit holds)."""
     peak = functools.reduce(jnp.maximum, (r for limit in ratios for r in limit))
-    return jnp.maximum(functools.reduce(jnp.maximum, rms, jnp.max(peak)) - 1.0, 0.0)
+    worst = jnp.maximum(functools.reduce(jnp.maximum, rms, jnp.max(peak)) - 1.0, jnp.max(cell_rows))
+    return jnp.maximum(worst, 0.0)
 
 
-def limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> tuple[jax.Array, jax.Array, jax.Array]:
+def limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> tuple[jax.Array, ...]:
     """The objective (J) and the enforced limits as g <= 0, from one pass of the model:
     (4, 3, N), ratio − 1 of each peak limit (:data:`jaxpallet.model.limits.PEAK_LIMITS`)
-    per joint and sample (−1 where not enforced), and (3,) for the RMS torque. With
+    per joint and sample (−1 where not enforced), (3,) for the RMS torque, and (R, N) the
+    cell's (:func:`_cell_rows`: the joints' ranges, and the clearance with a cell). With
     ``smoothing``, from the smoothed model (the refinement's; widths of 0 are the exact
     model). Samples are the minor axis (each limit's row is contiguous)."""
-    value, ratios, rms = _limit_terms(problem, z, smoothing)
-    return value, jnp.stack([jnp.stack(r) for r in ratios]) - 1.0, jnp.stack(rms) - 1.0
+    value, ratios, rms, cell_rows = _limit_terms(problem, z, smoothing)
+    return value, jnp.stack([jnp.stack(r) for r in ratios]) - 1.0, jnp.stack(rms) - 1.0, cell_rows
 
 
 @jax.jit
-def constraint_values(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> tuple[jax.Array, jax.Array]:
+def constraint_values(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> tuple[jax.Array, ...]:
     """The enforced limits as g <= 0 (:func:`limit_terms` without the objective)."""
     return limit_terms(problem, z, smoothing)[1:]
 
@@ -325,8 +385,8 @@ def constraint_values(problem: Problem, z: jax.Array, smoothing: Smoothing | Non
 @jax.jit
 def violation(problem: Problem, z: jax.Array) -> jax.Array:
     """The worst excess over an enforced bound on the grid (0 when every limit holds), exact model."""
-    _, ratios, rms = _limit_terms(problem, z, None)
-    return _worst(ratios, rms)
+    _, ratios, rms, cell_rows = _limit_terms(problem, z, None)
+    return _worst(ratios, rms, cell_rows)
 
 
 def safe_fitness(value: jax.Array) -> tuple[jax.Array, jax.Array]:
@@ -341,9 +401,10 @@ def fitness(problem: Problem, z: jax.Array) -> jax.Array:
     enforced; under limits, the objective of a motion within them (violation <=
     ``problem.slack``), else :data:`INFEASIBLE` x (1 + violation)."""
     if not problem.constrained:
-        return objective(problem, z)
-    value, ratios, rms = _limit_terms(problem, z, None)
-    v = _worst(ratios, rms)
+        value, penalty = penalised_objective(problem, z)
+        return value * (1.0 + penalty)
+    value, ratios, rms, cell_rows = _limit_terms(problem, z, None)
+    v = _worst(ratios, rms, cell_rows)
     return jnp.where(v <= problem.slack, value, INFEASIBLE * (1.0 + v))
 
 

@@ -14,8 +14,11 @@ refinement returns the decision vector with the lowest exact energy among the st
 all stages. So refinement never makes a result worse, and the energy it reports is always
 the exact model's.
 
-Under limits (a problem with enforced bounds), each stage is a few rounds of an augmented
-Lagrangian (Powell-Hestenes-Rockafellar, for inequalities): L-BFGS minimises
+Without limits the joints' ranges add a penalty that is 0 inside them
+(:func:`~jaxpallet.search.problem.range_penalty`). Under limits (a problem with enforced
+bounds, or a cell to clear), each stage is a few rounds of an augmented Lagrangian
+(Powell-Hestenes-Rockafellar, for inequalities; the joints' ranges and the clearance are
+constraints like the ratings): L-BFGS minimises
 
     E(z) / E0 + 1/(2ρ) Σ_k [max(0, λ_k + ρ g_k(z))² − λ_k²]
 
@@ -56,7 +59,7 @@ from optax._src import linesearch as _optax_linesearch
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.records import Timing
-from jaxpallet.search.problem import Problem, Smoothing, limit_terms, objective
+from jaxpallet.search.problem import Problem, Smoothing, limit_terms, penalised_objective
 from jaxpallet.search.programs import run_program
 from jaxpallet.spec import Choice, Real, Reals, Whole, field, invalid
 
@@ -193,15 +196,22 @@ class Mode(enum.IntEnum):
 
 @pytree_dataclass
 class Evaluation:
-    """The merit (energy, or the augmented Lagrangian under limits) and its gradient at a
-    point, the energy there, J, and the constraint values (g (4, 3, N), g_rms (3,); ratio −
-    1, zeros without limits) at the widths it was evaluated with."""
+    """The merit (the energy in units of the start's, plus the joints' range penalty; or
+    the augmented Lagrangian under limits) and its gradient at a point, the energy there,
+    J, and the constraint values (g (4, 3, N), g_rms (3,), g_cell (R, N), as
+    :func:`~jaxpallet.search.problem.limit_terms` gives them; zeros without limits) at the
+    widths it was evaluated with."""
 
     merit: jax.Array
     grad: jax.Array
     energy: jax.Array
     g: jax.Array
     g_rms: jax.Array
+    g_cell: jax.Array
+
+    def violation(self) -> jax.Array:
+        """The worst excess over a constraint (0 when every one holds)."""
+        return jnp.maximum(jnp.maximum(jnp.max(self.g), jnp.maximum(jnp.max(self.g_rms), jnp.max(self.g_cell))), 0.0)
 
 
 def _phr(g: jax.Array, lam: jax.Array, rho: jax.Array) -> jax.Array:
@@ -216,13 +226,14 @@ def _evaluate(problem: Problem, x: jax.Array, w: jax.Array, lam: tuple, rho: jax
 
     def merit(z):
         if not problem.constrained:
-            e = objective(problem, z, smoothing)
-            return e / scale, (e, jnp.zeros(()), jnp.zeros(()))
-        e, g, g_rms = limit_terms(problem, z, smoothing)
-        return e / scale + _phr(g, lam[0], rho) + _phr(g_rms, lam[1], rho), (e, g, g_rms)
+            e, penalty = penalised_objective(problem, z, smoothing)
+            zero = jnp.zeros(())
+            return e / scale + penalty, (e, zero, zero, zero)
+        e, g, g_rms, g_cell = limit_terms(problem, z, smoothing)
+        return e / scale + _phr(g, lam[0], rho) + _phr(g_rms, lam[1], rho) + _phr(g_cell, lam[2], rho), (e, g, g_rms, g_cell)
 
-    (m, (e, g, g_rms)), grad = jax.value_and_grad(merit, has_aux=True)(x)
-    return Evaluation(merit=m, grad=grad, energy=e, g=g, g_rms=g_rms)
+    (m, (e, g, g_rms, g_cell)), grad = jax.value_and_grad(merit, has_aux=True)(x)
+    return Evaluation(merit=m, grad=grad, energy=e, g=g, g_rms=g_rms, g_cell=g_cell)
 
 
 def _better(e: jax.Array, v: jax.Array, best_e: jax.Array, best_v: jax.Array, slack: jax.Array) -> jax.Array:
@@ -349,7 +360,7 @@ class Loop:
     iteration: jax.Array  # steps taken in the current minimisation
     stage: jax.Array  # -1 before the start's exact check
     round: jax.Array
-    lam: tuple[jax.Array, jax.Array]
+    lam: tuple[jax.Array, jax.Array, jax.Array]
     rho: jax.Array
     worst: jax.Array  # the last round's violation (inf at a stage's start)
     scale: jax.Array  # the AL's energy unit: the start's exact energy
@@ -390,8 +401,8 @@ def _transitions(stepper: Stepper, problem: Problem, sched: Schedule) -> tuple[C
         return jax.lax.cond(finished, finish, lambda c: c, c.replace(opt=opt))
 
     def round_end(c: Loop, ev: Evaluation) -> Loop:
-        lam = (jnp.maximum(c.lam[0] + c.rho * ev.g, 0.0), jnp.maximum(c.lam[1] + c.rho * ev.g_rms, 0.0))
-        v = jnp.maximum(jnp.max(ev.g), jnp.max(ev.g_rms))
+        lam = tuple(jnp.maximum(m + c.rho * g, 0.0) for m, g in zip(c.lam, (ev.g, ev.g_rms, ev.g_cell), strict=True))
+        v = ev.violation()
         rho = jnp.where(v > 0.25 * c.worst, jnp.minimum(c.rho * sched.penalty_growth, 1e8), c.rho)
         r = c.round + 1
         mode = jnp.where(r < sched.al_rounds, Mode.FRESH, Mode.EXACT)
@@ -399,7 +410,7 @@ def _transitions(stepper: Stepper, problem: Problem, sched: Schedule) -> tuple[C
 
     def exact(c: Loop, ev: Evaluation) -> Loop:
         e = jnp.where(jnp.isfinite(ev.energy), ev.energy, jnp.inf)
-        v = jnp.maximum(jnp.maximum(jnp.max(ev.g), jnp.max(ev.g_rms)), 0.0) if constrained else jnp.zeros_like(e)
+        v = ev.violation() if constrained else jnp.zeros_like(e)
         first = c.stage < 0
         better = first | _better(e, v, c.best_energy, c.best_violation, problem.slack)
         stage = c.stage + 1
@@ -432,7 +443,7 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
         if problem.constrained:  # the multipliers take the constraints' shapes
             lam0 = tuple(jnp.zeros(s.shape, s.dtype) for s in jax.eval_shape(lambda z: limit_terms(problem, z, None)[1:], x0))
         else:
-            lam0 = (jnp.zeros(()), jnp.zeros(()))
+            lam0 = (jnp.zeros(()),) * 3
         transitions = _transitions(stepper, problem, sched)
 
         def body(c: Loop) -> Loop:
