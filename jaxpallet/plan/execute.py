@@ -5,9 +5,10 @@ A Fourier run starts from the better of the polynomial paths (3-4-5, 4-5-6-7; wi
 limits first), searches, then measures its answer once (:func:`checked`): on its report
 grid and against every limit on a grid ``limits.dense_factor`` times denser. Where a peak
 between the search's samples breaks an enforced bound, that bound is tightened by the
-excess and the answer refined again on the search's own grid (twice at most). A run whose
-answer is still outside the limits says so (its search info's ``fallback``), and reports
-the start instead when the start is within them. The record is built from the reported
+excess and the answer refined again on the search's own grid (twice at most). A run that
+enforced limits and whose answer is still outside them says so (its search info's
+``fallback``), and reports the start instead when the start is within them; a run that
+enforced none reports its answer, checked (it may break a rating it was not asked to keep). The record is built from the reported
 answer's measures (:func:`jaxpallet.plan.assess.record_of`); its timing counts what the
 run compiled (:mod:`jaxpallet._compiles`).
 """
@@ -128,8 +129,8 @@ def checked(plan: RunPlan, problem: Problem, z: np.ndarray) -> Checked:
 def within_limits(problem: Problem, z0: jax.Array, searched: Searched, plan: RunPlan) -> tuple[Searched, Checked]:
     """A search's answer checked on the dense grid: where an enforced bound breaks between
     the search's samples, tightened and refined again on the search's own grid (up to
-    :data:`TIGHTENINGS` times); an answer still outside the limits is replaced by the start
-    when the start is within them. Returns the search (its info says how many tightenings
+    :data:`TIGHTENINGS` times); an answer of a search that enforced limits and is still
+    outside them is replaced by the start when the start is within them. Returns the search (its info says how many tightenings
     ran and what was reported) and the reported answer's measures."""
     spec, search = plan.limits, plan.search
     info, timing = searched.info, searched.time
@@ -148,7 +149,7 @@ def within_limits(problem: Problem, z0: jax.Array, searched: Searched, plan: Run
         candidate = checked(plan, problem, np.asarray(result.best))
         if candidate.feasibility.worst.ratio < best.feasibility.worst.ratio or candidate.feasibility.feasible:
             best = candidate
-    if not best.feasibility.feasible:
+    if not best.feasibility.feasible and problem.constrained:  # (a search that enforced nothing reports its answer)
         start = checked(plan, problem, np.asarray(z0))
         if start.feasibility.feasible:
             return Searched(start.z, dataclasses.replace(info, fallback=Fallback.START), timing), start
