@@ -2,7 +2,8 @@
 #
 # Groups: robot/, task/, trajectory/ (poly345, fourier), search/ (best, gradient, ga_paper, cma, ...),
 # sweep/ (default, best, cold, fast), limits/ (default, none), pallet/ (default), atlas/ (default: the online
-# planner's region), experiment/ (files that list only what they change).
+# planner's region), cell/ (default: the obstacles a pallet's transfers clear), experiment/ (files that list
+# only what they change).
 # Override on the command line:
 #   python -m jaxpallet trajectory.M=20 search=ga_paper task=paper
 #   python -m jaxpallet experiment=paper
@@ -15,6 +16,7 @@ defaults:
   - limits: default
   - pallet: default
   - atlas: default
+  - cell: null          # no cell (the paper's task); experiment=pallet selects cell/default
   - _self_
   - experiment: null
 

@@ -1,7 +1,9 @@
 # @package _global_
 # A whole pallet: every transfer of the pattern optimised under the robot's default limits
-# (M = 8), each warm-started from the nearest transfer planned before (or an atlas), the
-# best preset as the fallback; moves.csv, pallet.json, pallet_top.png, pallet_layers.png.
+# (M = 8) and clear of the stack as it stands (cell/default: board, conveyor, the cases
+# placed before, 5 cm margin), each warm-started from the nearest transfer planned before
+# (or an atlas), the best preset as the fallback; moves.csv, pallet.json, pallet_top.png,
+# pallet_layers.png, pallet_3d.png.
 #   python -m jaxpallet experiment=pallet
 #   python -m jaxpallet experiment=pallet planning.atlas=/path/to/atlas.npz
 #   python -m jaxpallet experiment=pallet pallet.retime=energy_per_cycle_time
@@ -9,6 +11,7 @@
 job: pallet
 defaults:
   - override /search: best
+  - override /cell: default
 trajectory:
   law: fourier
   M: 8
@@ -19,3 +22,4 @@ planning:
   accept: 0.003   # the largest excess over the atlas's prediction before the full search runs
   chunk: 16       # warm: false: transfers per compiled program
   vmap: 1         # ... of them side by side under vmap (1: one after another, fastest on a CPU)
+  free_reference: true  # also plan every move without the cell: the price of clearance

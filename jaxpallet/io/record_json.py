@@ -63,6 +63,23 @@ def drive_from_json(d: Mapping[str, Any] | None) -> DriveEnergy | None:
     return DriveEnergy(**{k: np.asarray(float(d[k])) for k in DRIVE_FIELDS}, efficiency=np.asarray(float(d.get("efficiency", 0.9))))
 
 
+def limit_check_to_json(c: LimitCheck) -> dict[str, Any]:
+    """Every field of a :class:`~jaxpallet.records.LimitCheck` that is set (tuples as lists)."""
+    out = {}
+    for f in dataclasses.fields(LimitCheck):
+        value = getattr(c, f.name)
+        if value is not None:
+            out[f.name] = list(value) if isinstance(value, tuple) else value
+    return out
+
+
+def limit_check_from_json(d: Mapping[str, Any]) -> LimitCheck:
+    tuples = ("peak", "bound", "ratio", "labels")
+    return LimitCheck(
+        **{f.name: (tuple(d[f.name]) if f.name in tuples else d[f.name]) for f in dataclasses.fields(LimitCheck) if f.name in d}
+    )
+
+
 def feasibility_to_json(f: Feasibility) -> dict[str, Any]:
     """The ``limits`` block: feasible, tolerance, grid, worst, jerk_vs_345, reducer_ratio,
     per limit {peak, bound, ratio, unit, enforced}, spec."""
@@ -74,10 +91,7 @@ def feasibility_to_json(f: Feasibility) -> dict[str, Any]:
         "worst": {"limit": worst.limit, "joint": worst.joint, "ratio": worst.ratio},
         "jerk_vs_345": list(f.jerk_vs_345),
         "reducer_ratio": f.reducer_ratio,
-        "limits": {
-            k: {"peak": list(c.peak), "bound": list(c.bound), "ratio": list(c.ratio), "unit": c.unit, "enforced": c.enforced}
-            for k, c in f.limits.items()
-        },
+        "limits": {k: limit_check_to_json(c) for k, c in f.limits.items()},
         "spec": dict(f.spec),
     }
 
@@ -85,10 +99,7 @@ def feasibility_to_json(f: Feasibility) -> dict[str, Any]:
 def feasibility_from_json(d: Mapping[str, Any] | None) -> Feasibility | None:
     if not isinstance(d, Mapping) or "limits" not in d:
         return None
-    checks = {
-        k: LimitCheck(peak=tuple(c["peak"]), bound=tuple(c["bound"]), ratio=tuple(c["ratio"]), unit=c["unit"], enforced=bool(c["enforced"]))
-        for k, c in d["limits"].items()
-    }
+    checks = {k: limit_check_from_json(c) for k, c in d["limits"].items()}
     return Feasibility(
         limits=checks, tolerance=float(d["tolerance"]), grid=int(d["grid"]), jerk_vs_345=tuple(d["jerk_vs_345"]), spec=d.get("spec") or {}
     )

@@ -8,6 +8,7 @@ from typing import Any
 
 from jaxpallet.errors import ConfigError
 from jaxpallet.jobs.common import output_directory, say
+from jaxpallet.model.cell import CellSpec
 from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.model.load import robot_from_config
@@ -25,24 +26,27 @@ def run(cfg: Any) -> PalletPlan:
     spec = from_config(PalletSpec, cfg.get("pallet"), "pallet")
     planning = from_config(PlanningSpec, cfg.get("planning"), "planning")
     energy = from_config(EnergySpec, cfg.get("energy"), "energy")
+    cell = None if cfg.get("cell") is None else from_config(CellSpec, cfg.get("cell"), "cell")
     plan = make_plan("pallet", plain(cfg.trajectory), plain(cfg.search), cfg.get("seed", 0), limits_from_config(cfg.get("limits")), energy)
     if plan.polynomial:
         raise ConfigError("experiment=pallet plans Fourier transfers: trajectory.law must be fourier")
     out = output_directory(cfg)
     out.mkdir(parents=True, exist_ok=True)
     say(f"jaxpallet pallet: {spec.name}, search {plan.search.name}, output in {out}")
-    result = plan_pallet(plan, robot, spec, out, planning=planning, progress=say)
+    result = plan_pallet(plan, robot, spec, out, planning=planning, progress=say, cell=cell)
+    as_data = lambda spec_: {k: plain(v) if not hasattr(v, "tolist") else v.tolist() for k, v in dataclasses.asdict(spec_).items()}
     meta = {
-        "pallet": {k: plain(v) if not hasattr(v, "tolist") else v.tolist() for k, v in dataclasses.asdict(spec).items()},
+        "pallet": as_data(spec),
         "M": plan.M,
         "search": plan.search.name,
         "planning": dataclasses.asdict(planning),
         "limits": dataclasses.asdict(plan.limits),
+        "cell": None if cell is None else as_data(cell),
         "robot": robot.name,
     }
     rows, t, files = report.write(out, result, meta)
     if cfg.get("figures", True):
-        files += report.figures(out, rows, spec)
+        files += report.figures(out, rows, spec, result, robot)
     say("")
     say(report.summary(t))
     broken = f"{len(t['infeasible'])} transfers break a limit: " + "; ".join(t["infeasible"])

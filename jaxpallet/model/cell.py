@@ -178,6 +178,8 @@ class Cell:
         the empty gripper); it turns with the tool's yaw.
       margin: the clearance to keep, m; floor: the floor's height (None: none), m.
       enforce: searches keep the clearance (else it is only checked).
+      capacity: the obstacles a search's arrays hold (None: the next multiple of 8): cells
+        of one capacity share compiled programs (a pallet's transfers, a planner's moves).
     """
 
     obstacles: tuple[Box, ...]
@@ -185,6 +187,7 @@ class Cell:
     margin: float = 0.05
     floor: float | None = 0.0
     enforce: bool = True
+    capacity: int | None = None
 
     def with_obstacles(self, obstacles: Sequence[Box]) -> Cell:
         return dataclasses.replace(self, obstacles=tuple(obstacles))
@@ -194,10 +197,10 @@ class Cell:
         return (*(b.name for b in self.obstacles), "floor")
 
     def arrays(self, capacity: int | None = None) -> CellArrays:
-        """The cell as arrays, its obstacles padded to ``capacity`` (None: the next
-        multiple of 8) with inactive boxes."""
+        """The cell as arrays, its obstacles padded to ``capacity`` (None: its own, else the
+        next multiple of 8) with inactive boxes."""
         n = len(self.obstacles)
-        cap = capacity if capacity is not None else 8 * max(1, -(-n // 8))
+        cap = capacity or self.capacity or 8 * max(1, -(-n // 8))
         if n > cap:
             raise ValueError(f"a cell of {n} obstacles does not fit a capacity of {cap}")
         rows = np.zeros((cap, 7))

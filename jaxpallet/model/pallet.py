@@ -29,6 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.errors import ConfigError, UnreachablePoseError
+from jaxpallet.model.cell import Box, Cell, CellSpec
 from jaxpallet.model.kinematics import check_reachable
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import RATED_PAYLOAD, Task
@@ -88,6 +89,8 @@ class PalletSpec:
       transfer_time: the pallet's total transfer time for ``retime``, s (null: the number
         of transfers × ``cycle.transfer``).
       cycle: the cycle's geometry and timing (:class:`CycleSpec`).
+      board: (length along the pallet's x, width) of the pallet's board, m: a box from the
+        floor to the pallet's top (``origin``'s z), an obstacle of every transfer.
     """
 
     SETTING = "pallet setting"
@@ -110,6 +113,9 @@ class PalletSpec:
     retime: str = field("none", rule=Choice(("none", "energy_per_cycle_time")))
     transfer_time: float | None = field(None, rule=Maybe(Real(above=0.0)), unit="s")
     cycle: CycleSpec = field(CycleSpec(), rule=Nested(CycleSpec))
+    board: tuple[float, ...] = field(
+        (1.2, 0.8), rule=Array(shape=(2,), sign="positive", what="(length, width) of 2 numbers"), unit="m", added="0.3.0"
+    )
 
     def check(self, prefix: str) -> None:
         cases = None if self.cases is None else np.asarray(self.cases)
@@ -174,11 +180,13 @@ def approach(pose: np.ndarray, height: float) -> np.ndarray:
 
 @dataclasses.dataclass(frozen=True)
 class Transfer:
-    """One optimised move of a pallet: a placement's loaded or return transfer."""
+    """One optimised move of a pallet: a placement's loaded or return transfer, and what it
+    must clear (None: nothing is checked)."""
 
     placement: Placement
     leg: str
     task: Task
+    cell: Cell | None = None
 
     @property
     def key(self) -> str:
@@ -195,9 +203,84 @@ def _reachable(robot: Robot, pose: np.ndarray, where: str) -> str | None:
     return None
 
 
-def transfers(robot: Robot, spec: PalletSpec) -> tuple[list[Transfer], list[str]]:
+def case_box(spec: PalletSpec, p: Placement) -> Box:
+    """A placed case as an obstacle: the case's size, its top face at the place pose."""
+    return Box.standing(p.pose[:2], spec.case, top=float(p.pose[2]), yaw=float(p.pose[3]), name=f"case L{p.layer:02d}-C{p.case:02d}")
+
+
+def fixed_obstacles(spec: PalletSpec, cell: CellSpec) -> list[Box]:
+    """The obstacles every transfer sees: the pallet's board (from the floor to its top),
+    the pick conveyor (the case stands on it at the pick pose) and the cell's own boxes."""
+    floor = 0.0 if cell.floor is None else float(cell.floor)
+    top = float(spec.origin[2])
+    out = [Box.standing(spec.origin[:2], (*spec.board, top - floor), top=top, yaw=math.radians(spec.yaw), name="pallet board")]
+    if cell.conveyor is not None:
+        belt = float(spec.pick[2]) - float(spec.case[2])
+        out.append(Box.standing(spec.pick[:2], (*cell.conveyor, belt - floor), top=belt, name="conveyor"))
+    return out + cell.user_boxes()
+
+
+def _layer_block(spec: PalletSpec, layer: list[Placement]) -> Box | None:
+    """A whole layer as one box, when its cases tile their bounding box in the pallet's
+    frame exactly (then the box is the same obstacle as the cases); else None."""
+    yaw0 = math.radians(spec.yaw)
+    c, s = math.cos(-yaw0), math.sin(-yaw0)
+    corners, area = [], 0.0
+    for p in layer:
+        box = case_box(spec, p)
+        xy = box.corners()[:4, :2] - np.asarray(spec.origin[:2])
+        corners.append(np.column_stack([c * xy[:, 0] - s * xy[:, 1], s * xy[:, 0] + c * xy[:, 1]]))
+        area += float(spec.case[0]) * float(spec.case[1])
+    pts = np.concatenate(corners)
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    size = hi - lo
+    if abs(area - size[0] * size[1]) > 1e-6 * max(area, 1e-12):
+        return None
+    mid = 0.5 * (lo + hi)
+    centre = np.asarray(spec.origin[:2]) + np.array(
+        [math.cos(yaw0) * mid[0] - math.sin(yaw0) * mid[1], math.sin(yaw0) * mid[0] + math.cos(yaw0) * mid[1]]
+    )
+    top = float(layer[0].pose[2])
+    return Box.standing(centre, (float(size[0]), float(size[1]), float(spec.case[2])), top=top, yaw=yaw0, name=f"layer {layer[0].layer}")
+
+
+def stack_obstacles(spec: PalletSpec, placed: list[Placement]) -> list[Box]:
+    """The cases placed so far as obstacles: each complete layer as one box where its
+    cases tile it (the stack is then a few boxes, not dozens), complete layers on one
+    footprint merged into one, the cases of an incomplete layer one by one."""
+    by_layer: dict[int, list[Placement]] = {}
+    for p in placed:
+        by_layer.setdefault(p.layer, []).append(p)
+    full = len(spec.layer_cases())
+    out: list[Box] = []
+    merged: tuple[int, int] | None = None  # the layers the last box of ``out`` holds, if it is a block
+    for k in sorted(by_layer):
+        block = _layer_block(spec, by_layer[k]) if len(by_layer[k]) == full else None
+        if block is None:
+            out.extend(case_box(spec, p) for p in by_layer[k])
+            merged = None
+            continue
+        last = out[-1] if merged is not None else None
+        if last is not None and np.allclose(last.size[:2], block.size[:2]) and np.allclose(last.centre[:2], block.centre[:2]):
+            bottom = last.centre[2] - 0.5 * last.size[2]
+            height = block.centre[2] + 0.5 * block.size[2] - bottom
+            merged = (merged[0], k)
+            centre = (last.centre[0], last.centre[1], bottom + 0.5 * height)
+            out[-1] = Box(centre, (last.size[0], last.size[1], height), last.yaw, f"layers {merged[0]}-{k}")
+        else:
+            out.append(block)
+            merged = (k, k)
+    return out
+
+
+def transfers(robot: Robot, spec: PalletSpec, cell: CellSpec | None = None) -> tuple[list[Transfer], list[str]]:
     """The pallet's transfers (loaded and return per case, bottom layer first) and the
     cases skipped as out of reach (with ``skip_unreachable``; else the first one raises).
+
+    With a ``cell`` each transfer gets what it must clear (MODEL.md §11): the board, the
+    conveyor, the cell's boxes and the cases placed before its own (the loaded transfer to
+    case k does not see case k, the return after it does), the loaded one carrying the
+    case, the return the empty gripper.
 
     Raises:
       UnreachablePoseError: the pick pose, or (without ``skip_unreachable``) a place or
@@ -209,7 +292,9 @@ def transfers(robot: Robot, spec: PalletSpec) -> tuple[list[Transfer], list[str]
         reason = _reachable(robot, pose, what)
         if reason:
             raise UnreachablePoseError(reason)
-    out, skipped = [], []
+    out, skipped, placed = [], [], []
+    fixed = [] if cell is None else fixed_obstacles(spec, cell)
+    capacity = 8 * (-(-(len(fixed) + len(spec.layer_cases()) + 2) // 8))  # every transfer's cell in one shape
     for p in placements(spec):
         reason = _reachable(robot, p.pose, f"pallet {p.label}: place") or _reachable(
             robot, approach(p.pose, h), f"pallet {p.label}: approach"
@@ -220,14 +305,34 @@ def transfers(robot: Robot, spec: PalletSpec) -> tuple[list[Transfer], list[str]
             skipped.append(reason)
             continue
         above_pick, above_place = jnp.asarray(approach(pick, h)), jnp.asarray(approach(p.pose, h))
-        for leg, (a, b, mass) in zip(LEGS, ((above_pick, above_place, spec.case_mass), (above_place, above_pick, 0.0)), strict=True):
+        legs = ((above_pick, above_place, spec.case_mass, spec.case), (above_place, above_pick, 0.0, None))
+        for leg, (a, b, mass, carried) in zip(LEGS, legs, strict=True):
             task = Task(
                 start=a, end=b, duration=jnp.asarray(float(T)), payload=jnp.asarray(float(mass)), name=f"{spec.name} {p.label} {leg}"
             )
-            out.append(Transfer(placement=p, leg=leg, task=task))
+            if leg == "return":
+                placed.append(p)
+            seen = None
+            if cell is not None:
+                box = tuple(float(x) for x in (carried if carried is not None else cell.gripper))
+                obstacles = tuple(fixed + stack_obstacles(spec, placed))
+                seen = Cell(obstacles=obstacles, carried=box, margin=cell.margin, floor=cell.floor, enforce=cell.enforce, capacity=capacity)
+            out.append(Transfer(placement=p, leg=leg, task=task, cell=seen))
     if not out:
         raise ConfigError(f"pallet {spec.name!r}: no case can be reached ({len(skipped)} skipped)")
     return out, skipped
 
 
-__all__ = ["LEGS", "CycleSpec", "PalletSpec", "Placement", "Transfer", "approach", "placements", "transfers"]
+__all__ = [
+    "LEGS",
+    "CycleSpec",
+    "PalletSpec",
+    "Placement",
+    "Transfer",
+    "approach",
+    "case_box",
+    "fixed_obstacles",
+    "placements",
+    "stack_obstacles",
+    "transfers",
+]

@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from jaxpallet.model.cell import Cell
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
 from jaxpallet.plan.execute import Start, execute_fourier, problem_of, start_point
@@ -32,6 +33,7 @@ def plan_batch(
     batch_size: int = 1,
     layout: PopulationLayout = DEFAULT_LAYOUT,
     starts: list[np.ndarray | None] | None = None,
+    cells: list[Cell | None] | None = None,
 ) -> list[tuple[RunRecord, np.ndarray]]:
     """Optimise every task of ``tasks`` with the Fourier ``plan``, batched.
 
@@ -41,6 +43,7 @@ def plan_batch(
         program whatever its value.
       starts: per task a warm start (a decision vector of the plan's family) or None for
         the polynomial start.
+      cells: per task what it must clear (cells of one capacity), or None: the plan's.
 
     Returns:
       per task, its record and decision vector, as :func:`~jaxpallet.plan.execute.execute`
@@ -50,7 +53,8 @@ def plan_batch(
     if plan.polynomial:
         raise ValueError("plan_batch plans Fourier runs; a polynomial law has nothing to search")
     t0 = time.perf_counter()
-    problems = [problem_of(plan, robot, task, layout) for task in tasks]
+    plans = [plan if cells is None else dataclasses.replace(plan, cell=c) for c in (cells or [None] * len(tasks))]
+    problems = [problem_of(p, robot, task, layout) for p, task in zip(plans, tasks, strict=True)]
     starts = starts or [None] * len(tasks)
     named = [
         start_point(robot, task, p, plan.search) if s is None else Start(np.asarray(s), "warm start")
@@ -59,8 +63,8 @@ def plan_batch(
     z0 = [np.asarray(b.z) for b in named]
     searched = run_method_batched(plan.search, stack(problems), stack(z0), plan.seed, batch_size=batch_size)
     out = []
-    for task, p, b, found in zip(tasks, problems, named, searched, strict=True):
+    for one, task, p, b, found in zip(plans, tasks, problems, named, searched, strict=True):
         boundary = (p.q0, p.qf)
-        out.append(execute_fourier(plan, robot, task, boundary=boundary, start=b.z, started_from=b.name, searched=found, layout=layout))
+        out.append(execute_fourier(one, robot, task, boundary=boundary, start=b.z, started_from=b.name, searched=found, layout=layout))
     share = (time.perf_counter() - t0) / len(tasks)
     return [(dataclasses.replace(r, time=dataclasses.replace(r.time, batch_wall_s=share)), z) for r, z in out]

@@ -28,8 +28,9 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet.errors import ConfigError
+from jaxpallet.errors import ConfigError, UnreachablePoseError
 from jaxpallet.io.records import RunStore
+from jaxpallet.model.cell import CellSpec
 from jaxpallet.model.cycle import line_energy
 from jaxpallet.model.drive import drive_energy
 from jaxpallet.model.energy import power
@@ -60,12 +61,24 @@ class Segment:
 @dataclasses.dataclass(frozen=True)
 class Move:
     """One planned transfer: the transfer, its optimum's record and those of the 3-4-5 and
-    4-5-6-7 laws of the same move."""
+    4-5-6-7 laws of the same move; with a cell, each law's collision-free version where the
+    law itself does not clear the cell (its path lifted at the middle until it does: a
+    detour, :func:`clear_polynomial`; None: the law clears it, or none was found), and the
+    optimum of the same move planned without the cell (the price of clearance)."""
 
     transfer: Transfer
     optimum: RunRecord
     poly345: RunRecord
     poly4567: RunRecord
+    poly345_clear: RunRecord | None = None
+    poly4567_clear: RunRecord | None = None
+    free: RunRecord | None = None
+    z: np.ndarray | None = None  # the optimum's decision vector (for figures)
+
+    def clear_baseline(self, law: str) -> RunRecord:
+        """A polynomial law that clears the cell: the law, or its detour."""
+        plain, detour = (self.poly345, self.poly345_clear) if law == "poly345" else (self.poly4567, self.poly4567_clear)
+        return detour if detour is not None else plain
 
     @property
     def peak_jerk_ratio(self) -> float:
@@ -120,9 +133,39 @@ def vertical_segments(robot: Robot, spec: PalletSpec, place: Placement, efficien
     }
 
 
-def baseline(plan: RunPlan, robot: Robot, transfer: Transfer, law: str) -> RunRecord:
-    """A polynomial law of a transfer, with the plan's limits and accounting."""
-    return execute_polynomial(dataclasses.replace(plan, name=law, law=law, M=None, search=None, seed=None), robot, transfer.task)
+DETOURS = tuple(0.05 * k for k in range(1, 41))
+"""Heights (m) a polynomial law's path is lifted by at its middle, tried in turn until it
+clears the cell (:func:`clear_polynomial`): 5 cm to 2 m."""
+
+
+def baseline(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, detour: float = 0.0) -> RunRecord:
+    """A polynomial law of a transfer (lifted by ``detour`` m at its middle), with the
+    plan's limits and accounting, checked against the transfer's cell."""
+    name = law if not detour else f"{law} +{detour:.2f} m"
+    one = dataclasses.replace(plan, name=name, law=law, M=None, search=None, seed=None, cell=transfer.cell, detour=float(detour))
+    return execute_polynomial(one, robot, transfer.task)
+
+
+def clears(record: RunRecord) -> bool:
+    """Whether a motion keeps its cell's clearance (True without a cell)."""
+    check = record.limits.limits.get("clearance")
+    return check is None or check.ratio[0] <= 1.0 + record.limits.tolerance
+
+
+def clear_polynomial(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, record: RunRecord) -> RunRecord | None:
+    """A polynomial law made collision-free: where the law itself does not clear the
+    transfer's cell, its path lifted at the middle by the lowest of :data:`DETOURS` that
+    clears it (None: the law clears the cell, or no detour does)."""
+    if transfer.cell is None or clears(record):
+        return None
+    for height in DETOURS:
+        try:
+            lifted = baseline(plan, robot, transfer, law, height)
+        except UnreachablePoseError:  # lifted out of reach: no higher detour is within it
+            return None
+        if clears(lifted):
+            return lifted
+    return None
 
 
 def _with_duration(transfer: Transfer, T: float) -> Transfer:
@@ -203,10 +246,17 @@ def plan_pallet(
     *,
     planning: PlanningSpec = DEFAULT_PLANNING,
     progress: Callable[[str], None] = lambda line: None,
+    cell: CellSpec | None = None,
 ) -> PalletPlan:
     """Plan a pallet (see the module docstring): every move beside its polynomial laws,
-    the segments of every case. Resumes from ``folder/moves/``."""
-    moves, skipped = transfers(robot, spec)
+    the segments of every case. Resumes from ``folder/moves/``.
+
+    With a ``cell`` every transfer clears the stack as it stands when its case is placed,
+    the board, the conveyor and the cell's boxes (:func:`~jaxpallet.model.pallet.transfers`);
+    the polynomial laws are checked against the same obstacles and, where they collide,
+    made collision-free by a detour; and (``planning.free_reference``) every move is planned
+    again without the cell, for the price of clearance."""
+    moves, skipped = transfers(robot, spec, cell)
     for reason in skipped:
         progress(f"[pallet] skipped: {reason}")
     store = RunStore(Path(folder) / "moves")
@@ -216,13 +266,23 @@ def plan_pallet(
         return plan_transfers(plan, robot, timed, store, planning, progress=progress, tag=tag)
 
     records, planning_s = plan_at(moves)
+    free: dict[str, RunRecord] = {}
+    if cell is not None and planning.free_reference:
+        free_moves = [dataclasses.replace(m, cell=None) for m in moves]
+        found, _ = plan_at(free_moves, "@free")
+        free = {m.key: found[m.key + "@free"] for m in moves}
     chosen, retiming = {m.key: m for m in moves}, None
     if spec.retime == "energy_per_cycle_time":
         chosen, records, retiming, seconds = retimed_transfers(plan, robot, spec, moves, records, plan_at)
         planning_s += seconds
-    planned = [
-        Move(chosen[m.key], records[m.key], *(baseline(plan, robot, chosen[m.key], law) for law in ("poly345", "poly4567"))) for m in moves
-    ]
+    planned = []
+    for m in moves:
+        t = chosen[m.key]
+        p345, p4567 = (baseline(plan, robot, t, law) for law in ("poly345", "poly4567"))
+        clear = [clear_polynomial(plan, robot, t, law, r) for law, r in (("poly345", p345), ("poly4567", p4567))]
+        found = None if retiming is not None else store.load(m.key)
+        z = None if found is None else found[1]
+        planned.append(Move(t, records[m.key], p345, p4567, *clear, free=free.get(m.key), z=z))
     efficiency = float(plan.energy.efficiency)
     segments: dict[str, dict[str, Segment]] = {}
     for m in moves:
@@ -232,4 +292,16 @@ def plan_pallet(
     return PalletPlan(moves=planned, segments=segments, skipped=skipped, planning_s=planning_s, retime=retiming)
 
 
-__all__ = ["RETIME_FACTORS", "Move", "PalletPlan", "Retiming", "Segment", "plan_pallet", "retime", "vertical_segments"]
+__all__ = [
+    "DETOURS",
+    "RETIME_FACTORS",
+    "Move",
+    "PalletPlan",
+    "Retiming",
+    "Segment",
+    "clear_polynomial",
+    "clears",
+    "plan_pallet",
+    "retime",
+    "vertical_segments",
+]

@@ -56,6 +56,7 @@ class PlanningSpec:
       accept: the largest excess over the atlas's prediction a warm answer may have before
         the full search runs (relative).
       chunk, vmap: the batches of ``warm: false``.
+      free_reference: with a cell, also plan every move without it (the price of clearance).
     """
 
     SETTING = "pallet planning setting"
@@ -66,6 +67,7 @@ class PlanningSpec:
     accept: float = field(0.003, rule=Real(min=0.0, max=1.0))
     chunk: int = field(16, rule=Whole(min=1))
     vmap: int = field(1, rule=Whole(min=1))
+    free_reference: bool = field(True, rule=Flag(), added="0.3.0")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -108,9 +110,15 @@ def candidates(
     return starts, sources, predicted
 
 
+def move_plan(plan: RunPlan, move) -> RunPlan:
+    """The plan of one move: the plan with the move's cell (what it must clear)."""
+    return dataclasses.replace(plan, cell=move.cell)
+
+
 def warm_move(plan: RunPlan, robot: Robot, move, planned: list[Planned], planner: Planner | None, planning: PlanningSpec):
     """One move: the better candidate refined, or the full search where there is none or
     the warm answer is not good enough. Returns (record, z)."""
+    plan = move_plan(plan, move)
     search = SearchSpec(name=f"{plan.search.name} warm", strategy="none", min_samples=300, refine=planning.refine or WARM)
     warm_plan = dataclasses.replace(plan, search=search)
     problem = problem_of(warm_plan, robot, move.task)
@@ -129,7 +137,7 @@ def warm_move(plan: RunPlan, robot: Robot, move, planned: list[Planned], planner
 
 def full_move(plan: RunPlan, robot: Robot, move, reason: str):
     """A move by the plan's full search, its record saying why."""
-    record, z = execute_fourier(plan, robot, move.task)
+    record, z = execute_fourier(move_plan(plan, move), robot, move.task)
     info = record.search_info
     return dataclasses.replace(
         record, search_info=dataclasses.replace(info, started_from=f"{info.started_from}: full search ({reason})")
@@ -149,7 +157,7 @@ def plan_transfers(
     """The optimum of every move (key → record), each saved as it is planned; moves
     already in ``store`` with the same settings are read back. Returns the records and the
     seconds spent planning now."""
-    fps = {m.key + tag: plan_fingerprint(plan, robot, m.task) + ("warm" if planning.warm else "") for m in moves}
+    fps = {m.key + tag: plan_fingerprint(move_plan(plan, m), robot, m.task) + ("warm" if planning.warm else "") for m in moves}
     records, planned, todo = {}, [], []
     for m in moves:
         found = store.load(m.key + tag, fps[m.key + tag])
@@ -186,7 +194,9 @@ def _batched_plan(plan, robot, todo, planned, planning, progress, tag):
     t0 = time.perf_counter()
     for i in range(0, len(todo), planning.chunk):
         part = todo[i : i + planning.chunk]
-        answers = plan_batch(dataclasses.replace(plan, name="pallet"), robot, [m.task for m in part], batch_size=planning.vmap)
+        answers = plan_batch(
+            dataclasses.replace(plan, name="pallet"), robot, [m.task for m in part], batch_size=planning.vmap, cells=[m.cell for m in part]
+        )
         for m, (record, z) in zip(part, answers, strict=True):
             yield m.key + tag, record, z
         done = i + len(part)
