@@ -51,8 +51,12 @@ def test_dense_check_finds_a_planted_violation(robot, task, boundary):
 def test_every_result_reports_its_limits(robot, task):
     rec = _dense_345(robot, task, jp.LimitsSpec())
     assert rec.feasible and rec.grid == 8001
-    assert tuple(rec.limits) == ("speed", "motor_torque", "rms_torque", "reducer_torque", "jerk")
+    assert tuple(rec.limits) == ("speed", "motor_torque", "rms_torque", "reducer_torque", "jerk", "joint_range")
     assert rec.jerk_vs_345 == pytest.approx([1.0, 1.0, 1.0], rel=1e-9)
+    # The joints' ranges: the 3-4-5 law moves monotonically, so its extremes are the task's ends.
+    ranges = rec.limits["joint_range"]
+    assert ranges.labels == ("θ1", "θ2", "θ3", "θ3 − θ2", "θ4") and ranges.unit == "rad" and max(ranges.ratio) < 1.0
+    assert ranges.peak[1] == pytest.approx(1.15185386, abs=1e-6)  # θ2 nearest its upper end: at Sf (MODEL.md §1)
     # The 3-4-5 law of the paper's task: far inside every rating (MODEL.md §9).
     assert rec.limits["reducer_torque"].peak[1] == pytest.approx(858.0, rel=2e-3)  # N·m, shoulder
     assert rec.limits["speed"].bound == pytest.approx([209.44] * 3)
