@@ -29,10 +29,14 @@ from jaxpallet._compiles import report_at_exit  # noqa: E402
 report_at_exit()  # JAXPALLET_COMPILE_REPORT=<file>: this process's compiles, appended at exit
 
 from jaxpallet._version import __version__  # noqa: E402
+from jaxpallet.cell.atlas import Atlas, AtlasSpec, load_atlas  # noqa: E402
+from jaxpallet.cell.online import Planner, PlanTiming, build_atlas  # noqa: E402
+from jaxpallet.cell.pallet import PalletPlan, plan_pallet  # noqa: E402
 from jaxpallet.errors import ConfigError, DataFileError, JaxpalletError, UnreachablePoseError  # noqa: E402
 from jaxpallet.model.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402
 from jaxpallet.model.drive import ACCOUNTINGS, EnergySpec  # noqa: E402
 from jaxpallet.model.energy import Power, energy, power  # noqa: E402
+from jaxpallet.model.geometry import Box, Cell, CellSpec, JointRanges, box_distance, box_separation  # noqa: E402
 from jaxpallet.model.kinematics import forward_kinematics, inverse_kinematics  # noqa: E402
 from jaxpallet.model.limits import LimitsSpec  # noqa: E402
 from jaxpallet.model.load import load_robot, robot_from_config  # noqa: E402
@@ -44,13 +48,8 @@ from jaxpallet.motion.polynomial import poly345, poly345_coefficients, poly4567,
 from jaxpallet.motion.sampled import Motion  # noqa: E402
 from jaxpallet.plan.api import FourierCoefficients, MotionSeries, Result, load_result, optimize  # noqa: E402
 from jaxpallet.plan.assess import feasibility  # noqa: E402
-from jaxpallet.plan.atlas import Atlas, AtlasSpec, load_atlas  # noqa: E402
 from jaxpallet.plan.best_known import read_table as best_known  # noqa: E402
-from jaxpallet.plan.online import Planner, PlanTiming, build_atlas  # noqa: E402
-from jaxpallet.plan.pallet import PalletPlan, plan_pallet  # noqa: E402
 from jaxpallet.plan.runs import RunPlan, limits_spec, load_search, run_plan, search_spec  # noqa: E402
-from jaxpallet.plan.sweep import SweepSpec  # noqa: E402
-from jaxpallet.plan.time_energy import TimeEnergySpec, time_energy  # noqa: E402
 from jaxpallet.records import (  # noqa: E402
     ENERGY_FIELDS,
     DriveEnergy,
@@ -81,7 +80,9 @@ from jaxpallet.search.problem import (  # noqa: E402
     total_energy,
     trajectory_energy,
 )
-from jaxpallet.search.refine import RefineSpec, run_refine  # noqa: E402
+from jaxpallet.search.refine import RefineSpec, load_refine, run_refine  # noqa: E402
+from jaxpallet.studies.sweep import SweepSpec  # noqa: E402
+from jaxpallet.studies.time_energy import TimeEnergySpec, time_energy  # noqa: E402
 
 __all__ = [
     "ACCOUNTINGS",
@@ -89,6 +90,9 @@ __all__ = [
     "JOINT_NAMES",
     "Atlas",
     "AtlasSpec",
+    "Box",
+    "Cell",
+    "CellSpec",
     "ConfigError",
     "CycleSpec",
     "DataFileError",
@@ -101,6 +105,7 @@ __all__ = [
     "Gap",
     "JaxpalletError",
     "JerkSummary",
+    "JointRanges",
     "LimitCheck",
     "LimitsSpec",
     "Motion",
@@ -133,6 +138,8 @@ __all__ = [
     "WorstLimit",
     "__version__",
     "best_known",
+    "box_distance",
+    "box_separation",
     "build_atlas",
     "compilation_cache_dir",
     "energy",
@@ -144,6 +151,7 @@ __all__ = [
     "joint_boundary",
     "limits_spec",
     "load_atlas",
+    "load_refine",
     "load_result",
     "load_robot",
     "load_search",

@@ -207,11 +207,13 @@ class StopReason(enum.Enum):
 class Fallback(enum.Enum):
     """What a run reports when its answer breaks a limit on the dense check (after the
     tightenings): nothing to say (the answer is within the limits, or no limit was
-    enforced), the start (which is within them), or the answer, flagged infeasible."""
+    enforced), the start (which is within them), the answer, flagged infeasible, or (the
+    online planner, out of time) a polynomial path within the limits."""
 
     NONE = "none"
     START = "start"
     INFEASIBLE = "infeasible"
+    POLYNOMIAL = "polynomial"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -273,8 +275,10 @@ class SearchInfo:
     stopped, the best energy per generation (None while nothing within the limits was
     found), the exact energy at the start and after each refinement stage (and the worst
     violation, under limits), the bounds tightened after the dense check, what was
-    reported when the answer broke a limit, the start's energy and where it started, and
-    (a portfolio search) the member whose answer was kept."""
+    reported when the answer broke a limit, the start's energy and where it started,
+    (a portfolio search) the member whose answer was kept, and (an online plan) how it was
+    served (the warm-start rule's verdict, :class:`jaxpallet.cell.warm.Verdict`) and how far
+    above the optimum it expects to be (its excess over the atlas's prediction, %)."""
 
     strategy: str = ""
     evaluations: int = 0
@@ -289,6 +293,8 @@ class SearchInfo:
     start_energy: float | None = None
     started_from: str = ""
     portfolio_choice: str = ""
+    served: str = field_added("0.3.0", "")
+    expected_gap_pct: float | None = field_added("0.3.0")
 
     def then(self, later: SearchInfo) -> SearchInfo:
         """This stage followed by ``later``: evaluations added, the first stage's stop
@@ -316,6 +322,8 @@ class SearchInfo:
             return f"{text}; the answer broke a limit: the start, within the limits, is reported"
         if self.fallback is Fallback.INFEASIBLE:
             return f"{text}; infeasible: {feasibility.worst.describe()}"
+        if self.fallback is Fallback.POLYNOMIAL:
+            return f"{text}; the warm answers broke a limit: a polynomial path within them is reported"
         return text
 
 

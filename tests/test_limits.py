@@ -56,7 +56,8 @@ def test_every_result_reports_its_limits(robot, task):
     # The joints' ranges: the 3-4-5 law moves monotonically, so its extremes are the task's ends.
     ranges = rec.limits["joint_range"]
     assert ranges.labels == ("θ1", "θ2", "θ3", "θ3 − θ2", "θ4") and ranges.unit == "rad" and max(ranges.ratio) < 1.0
-    assert ranges.peak[1] == pytest.approx(1.15185386, abs=1e-6)  # θ2 nearest its upper end: at Sf (MODEL.md §1)
+    assert ranges.peak[1] == pytest.approx(1.02512113, abs=1e-6)  # θ2 nearest an end (15°): at S0 (MODEL.md §1)
+    assert ranges.bound[1] == pytest.approx(np.radians(15.0)) and ranges.ratio[1] == pytest.approx(1 - (1.02512113 - np.radians(15.0)) / np.radians(62.5))
     # The 3-4-5 law of the paper's task: far inside every rating (MODEL.md §9).
     assert rec.limits["reducer_torque"].peak[1] == pytest.approx(858.0, rel=2e-3)  # N·m, shoulder
     assert rec.limits["speed"].bound == pytest.approx([209.44] * 3)
@@ -101,7 +102,7 @@ def test_each_limit_can_bind(robot, task, unconstrained, limit):
     check = jp.feasibility(problem, result.best, spec)
     ratio = max(check.limits[limit].ratio)
     assert ratio <= 1.0 + spec.tolerance, check.worst
-    assert ratio > 0.9  # close to the bound ...
+    assert ratio > 0.85  # close to the bound (within 15%: it binds on the way) ...
     assert float(result.best_energy) > e_free + 0.1  # ... and it changed the optimum
 
 

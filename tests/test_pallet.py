@@ -14,14 +14,14 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
+from jaxpallet.cell.pallet import Move, retime, vertical_segments
+from jaxpallet.cell.transfers import PlanningSpec
 from jaxpallet.model.cycle import line_motion
 from jaxpallet.model.pallet import approach
 from jaxpallet.plan.batch import plan_batch
-from jaxpallet.plan.pallet import Move, retime, vertical_segments
-from jaxpallet.plan.time_energy import speed_bound
-from jaxpallet.plan.transfers import PlanningSpec
 from jaxpallet.report.pallet import move_row, totals
 from jaxpallet.spec import from_config
+from jaxpallet.studies.time_energy import speed_bound
 
 
 def pallet(**settings) -> jp.PalletSpec:
@@ -231,10 +231,15 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
     first = subprocess.run(args, capture_output=True, text=True, timeout=600)
     assert first.returncode == 0, first.stderr[-2000:]
     assert "4/4 transfers planned" in first.stdout and "| paper |" in first.stdout
-    for name in ("moves.csv", "pallet.json", "pallet_top.png", "pallet_layers.png"):
+    for name in ("moves.csv", "pallet.json", "pallet_top.png", "pallet_layers.png", "pallet_3d.png"):
         assert (tmp_path / name).stat().st_size > 0, name
     lines = (tmp_path / "moves.csv").read_text().splitlines()
-    assert lines[0].startswith("layer,case,leg,X0_m") and lines[0].endswith("started_from,planning_s") and len(lines) == 5
+    assert lines[0].startswith("layer,case,leg,X0_m") and "started_from,planning_s,clearance_opt_m" in lines[0] and len(lines) == 5
+    # experiment=pallet has a cell: every transfer keeps the margin from the board, the conveyor and the cases placed before
+    rows = list(csv.DictReader(lines))
+    assert all(float(r["clearance_opt_m"]) >= 0.05 * (1 - 1e-3) and r["collides_opt"] == "false" for r in rows)
+    assert [r["closest_opt"] for r in rows if r["leg"] == "return"][1] in ("case L01-C01", "case L01-C02", "conveyor")
+    assert all(r["energy_free_J"] and float(r["price_of_clearance_pct"]) > -1.0 for r in rows)
     # every move says how it started: the atlas (run backwards for a return leg), a move planned before, or why the full search ran
     started = [row["started_from"] for row in csv.DictReader(lines)]
     assert all(s.startswith("atlas") or "the nearest move planned before" in s or "full search" in s for s in started), started
@@ -242,7 +247,8 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
     import json
 
     doc = json.loads((tmp_path / "pallet.json").read_text())
-    assert set(doc["totals"]) >= {"paper", "shared_bus", "regenerative", "per_layer_J"} and len(doc["moves"]) == 4
+    assert set(doc["totals"]) >= {"paper", "shared_bus", "regenerative", "per_layer_J", "collisions", "worst_clearance_m"}
+    assert len(doc["moves"]) == 4 and doc["cell"]["margin"] == 0.05 and doc["totals"]["collisions"]["opt"] == []
     again = subprocess.run(args, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0 and "4 of 4 transfers read back" in again.stdout
 

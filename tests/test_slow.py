@@ -8,7 +8,7 @@ import pytest
 import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
 from jaxpallet.plan import best_known
-from jaxpallet.plan.sweep import RESULTS_FILE
+from jaxpallet.studies.sweep import RESULTS_FILE
 
 
 @pytest.mark.slow
@@ -29,7 +29,7 @@ def test_default_sweep_reaches_the_targets_up_to_m20(tmp_path, robot, task):
 def test_batched_pallet_side_by_side(robot, tmp_path):
     """planning.warm = false with vmap 2: every transfer by the full search, two side by
     side in one program; the same energies as one after another, to 0.5%."""
-    from jaxpallet.plan.transfers import PlanningSpec
+    from jaxpallet.cell.transfers import PlanningSpec
     from jaxpallet.spec import from_config
 
     spec = from_config(jp.PalletSpec, {"layers": 1, "rows": 1, "columns": 2}, "pallet")

@@ -14,8 +14,8 @@ import pytest
 
 import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
-from jaxpallet.io.records import SweepStore
-from jaxpallet.plan.sweep import RESULTS_FILE
+from jaxpallet.io.stores import SweepStore
+from jaxpallet.studies.sweep import RESULTS_FILE
 
 # A fast sweep: gradient refinement only, few iterations, two buckets, a small report grid,
 # no limits enforced (each order is still checked against them).

@@ -29,7 +29,7 @@ import numpy as np
 from common import machine
 
 import jaxpallet as jp
-from jaxpallet.io.records import RunStore
+from jaxpallet.io.stores import RunStore
 
 PICK = np.array([0.0, 1.9, 1.1, 0.0])
 VOLUME = (np.array([1.45, -0.25, 0.7]), np.array([2.35, 0.25, 1.7]))  # approach points above the case centres of the pallet's volume

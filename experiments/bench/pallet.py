@@ -25,7 +25,7 @@ from common import machine
 
 import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
-from jaxpallet.io.records import RunStore
+from jaxpallet.io.stores import RunStore
 from jaxpallet.spec import from_config
 
 

@@ -47,7 +47,7 @@ import jaxpallet as jp
 from jaxpallet._compiles import compile_log
 from jaxpallet.cli import compose_config
 from jaxpallet.io.configs import load_preset
-from jaxpallet.io.records import SweepStore
+from jaxpallet.io.stores import SweepStore
 from jaxpallet.reference import numpy_model as RN
 from jaxpallet.report.sweep import summarise
 from jaxpallet.search import problem as ev

@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.errors import ConfigError, DataFileError
-from jaxpallet.io.records import RunStore
+from jaxpallet.io.stores import RunStore
 from jaxpallet.model.dynamics import joint_torques
 from jaxpallet.model.energy import energy, motor_torque, power
 from jaxpallet.model.limits import LimitsSpec

@@ -125,46 +125,41 @@ def _stop_from_text(text: str | None) -> tuple[StopReason, Fallback]:
     return stop, Fallback.INFEASIBLE if "infeasible:" in text else fallback
 
 
+ENUMS = {"stop": StopReason, "fallback": Fallback}
+"""The :class:`~jaxpallet.records.SearchInfo` fields that are enums: stored by their keys
+(``REFINED``, ``START``), beside the ``stop_reason`` text results.json has always held."""
+
+
 def search_info_to_json(info: SearchInfo, f: Feasibility) -> dict[str, Any]:
-    """The search's keys of a run record (at its top level, as they always were)."""
-    out: dict[str, Any] = {
-        "strategy": info.strategy,
-        "evaluations": info.evaluations,
-        "generations": info.generations,
-        "invalid": info.invalid,
-        "stop_reason": info.stop_text(f),
-        "start_energy": info.start_energy,
-        "started_from": info.started_from,
-        "tightenings": info.tightenings,
-    }
-    if info.portfolio_choice:
-        out["portfolio_choice"] = info.portfolio_choice
-    for key in ("history", "refine_stage_energy", "refine_stage_violation"):
-        if getattr(info, key) is not None:
-            out[key] = list(getattr(info, key))
+    """The search's keys of a run record (at its top level, as they always were): every
+    field of :class:`~jaxpallet.records.SearchInfo` that is set (enums by their keys), and
+    the stop reason in words."""
+    out: dict[str, Any] = {}
+    for field in dataclasses.fields(SearchInfo):
+        value = getattr(info, field.name)
+        if field.name in ENUMS:
+            out[field.name] = value.name
+        elif value is not None:
+            out[field.name] = list(value) if isinstance(value, tuple) else value
+    out["stop_reason"] = info.stop_text(f)
     return out
 
 
 def search_info_from_json(d: Mapping[str, Any]) -> SearchInfo | None:
+    """The search info of a run record of this or an earlier version (which stored the
+    stop reason and fallback only in words)."""
     if "stop_reason" not in d and "refine_stage_energy" not in d and "history" not in d:
         return None
     stop, fallback = _stop_from_text(d.get("stop_reason"))
-    opt = lambda k: None if d.get(k) is None else tuple(d[k])
-    return SearchInfo(
-        strategy=str(d.get("strategy", "")),
-        evaluations=int(d.get("evaluations", 0)),
-        generations=int(d.get("generations", 0)),
-        invalid=int(d.get("invalid", 0)),
-        stop=stop,
-        history=opt("history"),
-        refine_stage_energy=opt("refine_stage_energy"),
-        refine_stage_violation=opt("refine_stage_violation"),
-        tightenings=int(d.get("tightenings", 0)),
-        fallback=fallback,
-        start_energy=d.get("start_energy"),
-        started_from=str(d.get("started_from", "")),
-        portfolio_choice=str(d.get("portfolio_choice", "")),
-    )
+    enums = {"stop": StopReason[d["stop"]] if "stop" in d else stop, "fallback": Fallback[d["fallback"]] if "fallback" in d else fallback}
+    values = {}
+    for field in dataclasses.fields(SearchInfo):
+        if field.name in enums:
+            values[field.name] = enums[field.name]
+        elif d.get(field.name) is not None:
+            value = d[field.name]
+            values[field.name] = tuple(value) if isinstance(value, list) else value
+    return SearchInfo(**values)
 
 
 # ----------------------------------------------------------------------------- runs

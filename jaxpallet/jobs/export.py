@@ -7,7 +7,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from jaxpallet.io.records import run_slug
+from jaxpallet.io.stores import run_slug
 from jaxpallet.jobs.common import say
 from jaxpallet.plan.api import load_result
 from jaxpallet.plan.export import FORMATS, PERIOD

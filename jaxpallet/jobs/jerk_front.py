@@ -6,15 +6,15 @@ import dataclasses
 import sys
 from typing import Any
 
-from jaxpallet.io.records import RunStore
+from jaxpallet.io.stores import RunStore
 from jaxpallet.jobs.common import load_setup, output_directory, say
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.plan.execute import execute
-from jaxpallet.plan.front import FrontSpec, front_plans, run_front
 from jaxpallet.plan.runs import check_seed, run_plan
 from jaxpallet.report import front as report
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import from_config
+from jaxpallet.studies.front import FrontSpec, front_plans, run_front
 
 
 def run(cfg: Any) -> dict[str, Any]:

@@ -6,16 +6,16 @@ import dataclasses
 import sys
 from typing import Any
 
+from jaxpallet.cell.pallet import PalletPlan, plan_pallet
+from jaxpallet.cell.transfers import PlanningSpec
 from jaxpallet.errors import ConfigError
 from jaxpallet.jobs.common import output_directory, say
-from jaxpallet.model.cell import CellSpec
 from jaxpallet.model.drive import EnergySpec
+from jaxpallet.model.geometry import CellSpec
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.model.load import robot_from_config
 from jaxpallet.model.pallet import PalletSpec
-from jaxpallet.plan.pallet import PalletPlan, plan_pallet
 from jaxpallet.plan.runs import make_plan
-from jaxpallet.plan.transfers import PlanningSpec
 from jaxpallet.report import pallet as report
 from jaxpallet.spec import from_config, plain
 

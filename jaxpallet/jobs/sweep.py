@@ -9,18 +9,18 @@ from pathlib import Path
 from typing import Any
 
 from jaxpallet.errors import ConfigError
-from jaxpallet.io.records import SweepStore
+from jaxpallet.io.stores import SweepStore
 from jaxpallet.jobs.common import Setup, layout_from_config, load_setup, output_directory, say
 from jaxpallet.model.baseline import polynomial_baseline
 from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import LimitsSpec, limits_from_config
 from jaxpallet.motion.fourier import ORDER
 from jaxpallet.plan.runs import check_seed
-from jaxpallet.plan.sweep import RESULTS_FILE, SweepSpec, propose_records, regap, run_chain, sweep_fingerprint, sweep_order
 from jaxpallet.records import SweepRecord
 from jaxpallet.report import sweep as report
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import check_value, from_config, plain
+from jaxpallet.studies.sweep import RESULTS_FILE, SweepSpec, propose_records, regap, run_chain, sweep_fingerprint, sweep_order
 
 
 def _specs(cfg: Any, order: int | None = None) -> tuple[Setup, SearchSpec, SweepSpec, int, LimitsSpec, EnergySpec]:

@@ -10,9 +10,9 @@ from jaxpallet.jobs.common import load_setup, output_directory, say
 from jaxpallet.model.drive import EnergySpec
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.plan.runs import make_plan
-from jaxpallet.plan.time_energy import TimeEnergy, TimeEnergySpec, time_energy
 from jaxpallet.report import time_energy as report
 from jaxpallet.spec import from_config, plain
+from jaxpallet.studies.time_energy import TimeEnergy, TimeEnergySpec, time_energy
 
 
 def run(cfg: Any) -> TimeEnergy:

@@ -29,9 +29,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet._pytree import array_module, pytree_dataclass
-from jaxpallet.model.cell import RANGE_NAMES, Cell, CellArrays, clearances, range_angles
 from jaxpallet.model.dynamics import joint_torques
 from jaxpallet.model.friction import moving_joints
+from jaxpallet.model.geometry import RANGE_NAMES, Cell, CellArrays, clearances, range_angles
 from jaxpallet.model.joints import Joints
 from jaxpallet.model.robot import Robot
 from jaxpallet.motion.polynomial import PEAK_JERK_345
@@ -249,7 +249,7 @@ def range_peaks(q: jax.Array) -> dict[str, jax.Array]:
 
 def clearance_peaks(cell: CellArrays, q: jax.Array, tool: jax.Array) -> dict[str, jax.Array]:
     """The least clearance (K + 1,) of the carried box to each obstacle (and the floor)
-    over a sampled motion, m, exact (:func:`~jaxpallet.model.cell.box_distance`): q (K', 4)
+    over a sampled motion, m, exact (:func:`~jaxpallet.model.geometry.box_distance`): q (K', 4)
     joint angles, tool (K', 3) the tool point."""
     yaw = q[:, 0] + q[:, 3]
     each = jax.vmap(lambda p, y: clearances(cell, (p[0], p[1], p[2]), y, exact=True))(tool, yaw)

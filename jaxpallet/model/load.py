@@ -20,7 +20,7 @@ import numpy as np
 
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.configs import CONFIG_DIR, group_file, read_yaml
-from jaxpallet.model.cell import RANGE_NAMES, JointRanges
+from jaxpallet.model.geometry import RANGE_NAMES, JointRanges
 from jaxpallet.model.robot import JOINT_NAMES, SECTIONS, Drive, Robot, validate_robot
 from jaxpallet.spec import plain
 

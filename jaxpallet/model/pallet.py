@@ -29,7 +29,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.errors import ConfigError, UnreachablePoseError
-from jaxpallet.model.cell import Box, Cell, CellSpec
+from jaxpallet.model.geometry import Box, Cell, CellSpec
 from jaxpallet.model.kinematics import check_reachable
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import RATED_PAYLOAD, Task
@@ -85,7 +85,7 @@ class PalletSpec:
       retime: ``none`` (every transfer takes ``cycle.transfer``) or
         ``energy_per_cycle_time``: durations per move that minimise the pallet's transfer
         energy with the same total transfer time (or ``cycle_time``), see
-        :mod:`jaxpallet.plan.pallet`.
+        :mod:`jaxpallet.cell.pallet`.
       transfer_time: the pallet's total transfer time for ``retime``, s (null: the number
         of transfers × ``cycle.transfer``).
       cycle: the cycle's geometry and timing (:class:`CycleSpec`).

@@ -20,7 +20,7 @@ import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
-from jaxpallet.model.cell import JointRanges
+from jaxpallet.model.geometry import JointRanges
 from jaxpallet.records import JOINT_NAMES
 from jaxpallet.spec import Array, check_value, field
 
@@ -120,7 +120,7 @@ class Limits:
 @pytree_dataclass
 class Robot:
     """All parameters of the MD1200-YJ model. Leaves are float64 arrays; the joints'
-    ranges (:class:`~jaxpallet.model.cell.JointRanges`) are static data."""
+    ranges (:class:`~jaxpallet.model.geometry.JointRanges`) are static data."""
 
     gravity: jax.Array = field(rule=POSITIVE, unit="m/s^2")
     geometry: Geometry = field()

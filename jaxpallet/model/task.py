@@ -16,7 +16,7 @@ import numpy as np
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import UnreachablePoseError
 from jaxpallet.io.configs import CONFIG_DIR, group_file, read_yaml
-from jaxpallet.model.cell import Cell, check_ranges, clearances
+from jaxpallet.model.geometry import Cell, check_ranges, clearances
 from jaxpallet.model.kinematics import forward_kinematics, inverse_kinematics
 from jaxpallet.model.robot import Robot
 from jaxpallet.spec import Array, Text, field, from_config
@@ -89,9 +89,14 @@ def check_ends_clear(robot: Robot, task: Task, cell: Cell, boundary: Boundary | 
     q0, qf = joint_boundary(robot, task) if boundary is None else boundary
     arrays, names = cell.arrays(), cell.names()
     for q, pose, what in ((q0, task.start, "the start"), (qf, task.end, "the end")):
-        tool = np.asarray(forward_kinematics(robot, q))
-        d = np.asarray(clearances(arrays, tuple(tool[:3]), tool[3], exact=True))
+        d = np.asarray(_end_clearances(robot, arrays, q))
         i = int(np.argmin(d))
         if d[i] < -1e-9:
             shown = ", ".join(f"{v:.4g}" for v in np.asarray(pose, dtype=float))
             raise UnreachablePoseError(f"{what} pose (X, Y, Z, Φ) = ({shown}) puts the carried box {-d[i]:.3f} m inside the {names[i]}")
+
+
+@jax.jit
+def _end_clearances(robot: Robot, cell, q: jax.Array) -> jax.Array:
+    tool = forward_kinematics(robot, q)
+    return clearances(cell, (tool[0], tool[1], tool[2]), tool[3], exact=True)

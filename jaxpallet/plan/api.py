@@ -16,7 +16,6 @@ every run this way, so the two never differ).
 from __future__ import annotations
 
 import dataclasses
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -25,12 +24,12 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.errors import ConfigError, DataFileError
-from jaxpallet.io.files import atomic_write
 from jaxpallet.io.record_json import results_document
-from jaxpallet.io.records import RunStore
-from jaxpallet.model.cell import Cell
+from jaxpallet.io.results import read_results_file, write_results_file
+from jaxpallet.io.stores import RunStore
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.energy import power
+from jaxpallet.model.geometry import Cell
 from jaxpallet.model.kinematics import forward_kinematics
 from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.load import load_robot, robot_config, robot_from_config, robot_from_parameters, robot_parameters
@@ -267,7 +266,7 @@ def optimize(
         read back instead of planned again (unless ``resume`` is false), and a new result
         is saved there.
       cell: the obstacles the motion must clear and the box the tool carries
-        (:class:`~jaxpallet.model.cell.Cell`; None: none). Its clearance is a limit like the
+        (:class:`~jaxpallet.model.geometry.Cell`; None: none). Its clearance is a limit like the
         others: enforced by the search (``cell.enforce``) and checked on the dense grid.
 
     Returns:
@@ -327,23 +326,11 @@ def task_document(task: Task) -> dict[str, Any]:
 
 
 def write_results(folder: Path, robot: Robot, task: Task, records: list[RunRecord], **kwargs: Any) -> dict:
-    """Write results.json (:func:`jaxpallet.io.record_json.results_document`); returns the document."""
+    """Write results.json (:func:`jaxpallet.io.record_json.results_document`, by
+    :mod:`jaxpallet.io.results`); returns the document."""
     doc = results_document(robot.name, task_document(task), robot_parameters(robot), records, **kwargs)
-    atomic_write(Path(folder) / "results.json", json.dumps(doc, indent=1, default=float))
+    write_results_file(Path(folder), doc)
     return doc
-
-
-def _read_results(folder: Path) -> dict:
-    path = Path(folder) / "results.json"
-    if not path.is_file():
-        raise DataFileError(f"{folder}: not an optimize output folder (no results.json)")
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (UnicodeDecodeError, json.JSONDecodeError):
-        raise DataFileError(f"{path}: not a results.json of jaxpallet (not JSON)") from None
-    if not isinstance(doc, Mapping) or "task" not in doc or "trajectories" not in doc:
-        raise DataFileError(f"{path}: not a results.json of jaxpallet (no task or trajectories)")
-    return dict(doc)
 
 
 def _robot_of(doc: Mapping[str, Any]) -> Robot:
@@ -382,7 +369,7 @@ def load_result(folder: str | Path, run: str | None = None) -> Result:
       DataFileError: the folder is not an optimize output, or has no such run.
     """
     folder = Path(folder)
-    doc = _read_results(folder)
+    doc = read_results_file(folder)
     store = RunStore(folder)
     names = store.names() if store.folder.is_dir() else []
     if not names:

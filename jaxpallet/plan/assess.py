@@ -21,11 +21,11 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
-from jaxpallet.model.cell import CellArrays
 from jaxpallet.model.drive import drive_energy
 from jaxpallet.model.dynamics import torque_terms
 from jaxpallet.model.energy import Power, energy, energy_from_power, power, power_terms
 from jaxpallet.model.friction import moving_joints
+from jaxpallet.model.geometry import CellArrays
 from jaxpallet.model.joints import as_joints, stack_joints
 from jaxpallet.model.kinematics import forward_kinematics, inverse_kinematics
 from jaxpallet.model.limits import LimitsSpec, check_peaks, clearance_peaks, motion_peaks, peaks_of, range_peaks, trapezoid_weights

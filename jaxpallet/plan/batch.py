@@ -15,7 +15,7 @@ import time
 
 import numpy as np
 
-from jaxpallet.model.cell import Cell
+from jaxpallet.model.geometry import Cell
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
 from jaxpallet.plan.execute import Start, execute_fourier, problem_of, start_point

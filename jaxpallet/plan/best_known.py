@@ -30,7 +30,7 @@ import numpy as np
 
 from jaxpallet.errors import DataFileError
 from jaxpallet.io.files import atomic_savez, atomic_write
-from jaxpallet.io.records import fingerprint
+from jaxpallet.io.stores import fingerprint
 from jaxpallet.model.limits import DEFAULT, NONE, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task

@@ -27,7 +27,7 @@ from jaxpallet._version import __version__
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.files import atomic_write
 from jaxpallet.io.measured import write_columns
-from jaxpallet.io.records import run_slug
+from jaxpallet.io.stores import run_slug
 from jaxpallet.model.drive import bus_power
 from jaxpallet.model.dynamics import joint_torques
 from jaxpallet.model.energy import motor_torque, power

@@ -15,9 +15,9 @@ from typing import Any
 
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.configs import load_preset
-from jaxpallet.io.records import fingerprint
-from jaxpallet.model.cell import Cell
+from jaxpallet.io.stores import fingerprint
 from jaxpallet.model.drive import PAPER, EnergySpec
+from jaxpallet.model.geometry import Cell
 from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
 from jaxpallet.motion.fourier import ORDER, check_order, samples_for_order
 from jaxpallet.motion.synthesis import SYNTHESES
@@ -151,7 +151,7 @@ def run_plan(
     max(1000, 8 M) for a Fourier law; the name is the law's, or ``M0=<M> <search>``; a
     Fourier law needs ``M`` (and a ``search`` to be searched: without one, a plan only
     assesses a given motion, as a sweep's orders are); a polynomial law has no search and
-    no seed. ``cell``: what the motion must clear (:class:`~jaxpallet.model.cell.Cell`);
+    no seed. ``cell``: what the motion must clear (:class:`~jaxpallet.model.geometry.Cell`);
     ``detour``: a polynomial law's path lifted by this many metres at its middle.
     """
     if not isinstance(cell, Cell | None):

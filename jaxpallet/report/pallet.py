@@ -15,11 +15,11 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 
+from jaxpallet.cell.pallet import Move, PalletPlan, Segment, clears
 from jaxpallet.io.files import atomic_write
 from jaxpallet.io.record_json import drive_to_json
 from jaxpallet.model.drive import ACCOUNTINGS
-from jaxpallet.plan.pallet import Move, PalletPlan, Segment, clears
-from jaxpallet.report.cell import paths_figure
+from jaxpallet.report.geometry import paths_figure
 from jaxpallet.report.plotting import pyplot, save_figure
 
 COLUMNS = (

@@ -11,11 +11,11 @@ import numpy as np
 
 from jaxpallet.errors import DataFileError
 from jaxpallet.io.files import atomic_write
-from jaxpallet.io.records import SweepStore
-from jaxpallet.plan.sweep import RESULTS_FILE, clock
+from jaxpallet.io.stores import SweepStore
 from jaxpallet.records import SweepRecord
 from jaxpallet.report.paper import FIGURE_18_MINIMUM
 from jaxpallet.report.plotting import pyplot, save_figure
+from jaxpallet.studies.sweep import RESULTS_FILE, clock
 
 
 def series_name(record: SweepRecord) -> str:

@@ -11,8 +11,8 @@ from pathlib import Path
 from typing import Any
 
 from jaxpallet.io.files import atomic_write
-from jaxpallet.plan.time_energy import TimeEnergy
 from jaxpallet.report.plotting import pyplot, save_figure
+from jaxpallet.studies.time_energy import TimeEnergy
 
 COLUMNS = ("T_s", "energy_opt_J", "energy_345_J", "energy_4567_J", "bus_opt_J", "feasible_opt", "feasible_345", "feasible_4567")
 

@@ -38,11 +38,11 @@ from jax.sharding import NamedSharding, PartitionSpec
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.errors import ConfigError
-from jaxpallet.model.cell import CLEARANCE_UNIT, Cell, CellArrays, clearances, range_excess
 from jaxpallet.model.drive import PAPER, DriveEnergy, EnergySpec, drive_energy, objective_power
 from jaxpallet.model.dynamics import torque_terms
 from jaxpallet.model.energy import Energy, Power, energy_from_power, power_terms
 from jaxpallet.model.friction import moving_joints
+from jaxpallet.model.geometry import CLEARANCE_UNIT, Cell, CellArrays, clearances, range_excess
 from jaxpallet.model.joints import stack_joints
 from jaxpallet.model.kinematics import arm_plane_points
 from jaxpallet.model.limits import NONE as NO_LIMITS
@@ -177,14 +177,23 @@ def resampled(problem: Problem, samples: int) -> Problem:
 
 
 def retarget(
-    problem: Problem, robot: Robot, task: Task, limits: LimitsSpec, boundary: tuple[jax.Array, jax.Array] | None = None
+    problem: Problem,
+    robot: Robot,
+    task: Task,
+    limits: LimitsSpec,
+    boundary: tuple[jax.Array, jax.Array] | None = None,
+    cell: Cell | None = None,
 ) -> Problem:
     """The same problem (family, grid, settings: the same compiled programs) for another
     task of the same duration: its joint angles at S0 and Sf (``boundary``; None: by
-    inverse kinematics), payload and bounds."""
+    inverse kinematics), payload and bounds, and (a problem with a cell) the ``cell`` it
+    must clear (of the same capacity)."""
     q0, qf = joint_boundary(robot, task) if boundary is None else boundary
     enforced = limit_bounds(robot, limits, q0, qf, float(task.duration), enforced=True)
-    return problem.replace(q0=q0, qf=qf, payload=jnp.asarray(task.payload, dtype=float), bounds=enforced.scaled(1.0 - limits.margin))
+    out = problem.replace(q0=q0, qf=qf, payload=jnp.asarray(task.payload, dtype=float), bounds=enforced.scaled(1.0 - limits.margin))
+    if problem.cell is not None and cell is not None:
+        out = out.replace(cell=cell.arrays(problem.cell.boxes.shape[0]))
+    return out
 
 
 def at_order(problem: Problem, M: int) -> Problem:
@@ -330,17 +339,24 @@ def tool_path(problem: Problem, q) -> tuple[tuple[jax.Array, jax.Array, jax.Arra
     return (r * jnp.cos(q[0]), r * jnp.sin(q[0]), z), q[0] + wrist
 
 
+CLEARANCE_STRIDE = 3
+"""A search checks the clearance at every third sample of its grid (the motion is smooth
+at that scale; the dense check of every answer sees between them, and a clearance it finds
+broken raises the margin and refines again): a third of the cost of the cell's constraints."""
+
+
 def _cell_rows(problem: Problem, q) -> jax.Array:
-    """The cell's constraints at each sample as g <= 0, (R, N): the ranges' excess of θ1,
-    θ2, θ3, θ3 − θ2 (rad), and with a cell to clear (margin − clearance) /
-    :data:`~jaxpallet.model.cell.CLEARANCE_UNIT`."""
-    rows = list(_range_rows(problem, q))
+    """The cell's constraints as g <= 0, one flat vector: the ranges' excess of θ1, θ2,
+    θ3, θ3 − θ2 at each sample (rad), and with a cell to clear (margin − clearance) /
+    :data:`~jaxpallet.model.geometry.CLEARANCE_UNIT` at every :data:`CLEARANCE_STRIDE`-th
+    sample."""
+    rows = [r.reshape(-1) for r in _range_rows(problem, q)]
     if problem.clearance:
         (x, y, z), yaw = tool_path(problem, q)
-        cell = problem.cell
-        nearest = jax.vmap(lambda a, b, c, d: jnp.min(clearances(cell, (a, b, c), d)))(x, y, z, yaw)
+        cell, k = problem.cell, CLEARANCE_STRIDE
+        nearest = jax.vmap(lambda a, b, c, d: jnp.min(clearances(cell, (a, b, c), d)))(x[::k], y[::k], z[::k], yaw[::k])
         rows.append((cell.margin - nearest) * (1.0 / CLEARANCE_UNIT))
-    return jnp.stack(rows)
+    return jnp.concatenate(rows)
 
 
 def _limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None):
@@ -368,7 +384,7 @@ def _worst(ratios, rms, cell_rows) -> jax.Array:
 def limit_terms(problem: Problem, z: jax.Array, smoothing: Smoothing | None = None) -> tuple[jax.Array, ...]:
     """The objective (J) and the enforced limits as g <= 0, from one pass of the model:
     (4, 3, N), ratio − 1 of each peak limit (:data:`jaxpallet.model.limits.PEAK_LIMITS`)
-    per joint and sample (−1 where not enforced), (3,) for the RMS torque, and (R, N) the
+    per joint and sample (−1 where not enforced), (3,) for the RMS torque, and (R,) the
     cell's (:func:`_cell_rows`: the joints' ranges, and the clearance with a cell). With
     ``smoothing``, from the smoothed model (the refinement's; widths of 0 are the exact
     model). Samples are the minor axis (each limit's row is contiguous)."""

@@ -58,10 +58,11 @@ import optax
 from optax._src import linesearch as _optax_linesearch
 
 from jaxpallet._pytree import pytree_dataclass
+from jaxpallet.io.configs import load_preset
 from jaxpallet.records import Timing
 from jaxpallet.search.problem import Problem, Smoothing, limit_terms, penalised_objective
 from jaxpallet.search.programs import run_program
-from jaxpallet.spec import Choice, Real, Reals, Whole, field, invalid
+from jaxpallet.spec import Choice, Real, Reals, Whole, field, from_config, invalid
 
 STAGE_CAPACITY = 16
 """Stages a compiled refinement holds (a schedule of more stages gets a program with room
@@ -198,7 +199,7 @@ class Mode(enum.IntEnum):
 class Evaluation:
     """The merit (the energy in units of the start's, plus the joints' range penalty; or
     the augmented Lagrangian under limits) and its gradient at a point, the energy there,
-    J, and the constraint values (g (4, 3, N), g_rms (3,), g_cell (R, N), as
+    J, and the constraint values (g (4, 3, N), g_rms (3,), g_cell (R,), as
     :func:`~jaxpallet.search.problem.limit_terms` gives them; zeros without limits) at the
     widths it was evaluated with."""
 
@@ -485,6 +486,13 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
     return refine
 
 
+def load_refine(name: str) -> RefineSpec:
+    """The refinement schedule ``configs/refine/<name>.yaml`` (``online``: the online
+    planner's; ``atlas``: an atlas node's from its neighbour; ``pallet``: a pallet's warm
+    transfer)."""
+    return from_config(RefineSpec, load_preset("refine", name), "refine")
+
+
 def trimmed(result: RefineResult, spec: RefineSpec) -> RefineResult:
     """A result's stage arrays cut to the spec's stages + 1 (host arrays)."""
     n = spec.stages + 1
@@ -499,4 +507,14 @@ def run_refine(spec: RefineSpec, problem: Problem, z0: jax.Array) -> tuple[Refin
     return trimmed(result, spec), timing
 
 
-__all__ = ["RefineResult", "RefineSpec", "Schedule", "engine_settings", "refine_program", "run_refine", "schedule", "trimmed"]
+__all__ = [
+    "RefineResult",
+    "RefineSpec",
+    "Schedule",
+    "engine_settings",
+    "load_refine",
+    "refine_program",
+    "run_refine",
+    "schedule",
+    "trimmed",
+]

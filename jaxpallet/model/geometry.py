@@ -28,6 +28,7 @@ margin has at least that clearance.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Sequence
 
@@ -291,13 +292,32 @@ def carried_box(cell: CellArrays, tool: Sequence[jax.Array], yaw: jax.Array) -> 
     return jnp.stack([tool[0], tool[1], tool[2] - h[2], h[0], h[1], h[2], yaw])
 
 
+def separations(boxes: jax.Array, box: jax.Array) -> jax.Array:
+    """:func:`box_separation` of one box (row of 7) against many (K, 7), (K,), vectorised:
+    the gaps along the four edge normals need only the boxes' own cosines and sines and
+    |cos|, |sin| of their relative yaw, no trigonometry per pair."""
+    cb, sb = jnp.cos(boxes[:, 6]), jnp.sin(boxes[:, 6])  # the obstacles' axes (sample-independent)
+    ca, sa = jnp.cos(box[6]), jnp.sin(box[6])
+    c = jnp.abs(ca * cb + sa * sb)  # |cos(yaw_a − yaw_b)|
+    s = jnp.abs(sa * cb - ca * sb)  # |sin(yaw_a − yaw_b)|
+    dx, dy = boxes[:, 0] - box[0], boxes[:, 1] - box[1]
+    ha, hb = box[3:6], boxes[:, 3:6]
+    gaps = (
+        jnp.abs(dx * ca + dy * sa) - ha[0] - hb[:, 0] * c - hb[:, 1] * s,  # along a's x
+        jnp.abs(-dx * sa + dy * ca) - ha[1] - hb[:, 0] * s - hb[:, 1] * c,  # along a's y
+        jnp.abs(dx * cb + dy * sb) - hb[:, 0] - ha[0] * c - ha[1] * s,  # along b's x
+        jnp.abs(-dx * sb + dy * cb) - hb[:, 1] - ha[0] * s - ha[1] * c,  # along b's y
+        jnp.abs(boxes[:, 2] - box[2]) - ha[2] - hb[:, 2],  # along z
+    )
+    return functools.reduce(jnp.maximum, gaps)
+
+
 def clearances(cell: CellArrays, tool: Sequence[jax.Array], yaw: jax.Array, exact: bool = False) -> jax.Array:
     """The carried box's clearance to every obstacle and to the floor, (K + 1,), m, at one
     sample (inactive obstacles: +1e9); ``exact``: signed distances (:func:`box_distance`),
-    else separating-axis values (:func:`box_separation`, a search's)."""
+    else separating-axis values (:func:`separations`, a search's)."""
     box = carried_box(cell, tool, yaw)
-    measure = box_distance if exact else box_separation
-    to_boxes = jax.vmap(lambda b: measure(box, b))(cell.boxes)
+    to_boxes = jax.vmap(lambda b: box_distance(box, b))(cell.boxes) if exact else separations(cell.boxes, box)
     to_boxes = jnp.where(cell.active > 0.5, to_boxes, 1e9)
     return jnp.concatenate([to_boxes, (box[2] - box[5] - cell.floor)[None]])
 
@@ -318,4 +338,5 @@ __all__ = [
     "clearances",
     "range_angles",
     "range_excess",
+    "separations",
 ]

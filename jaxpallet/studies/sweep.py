@@ -36,7 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.errors import ConfigError
-from jaxpallet.io.records import SweepStore, fingerprint
+from jaxpallet.io.stores import SweepStore, fingerprint
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, NONE, LimitsSpec
 from jaxpallet.model.robot import Robot

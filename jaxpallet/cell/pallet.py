@@ -4,7 +4,7 @@
 A pallet's cycles (:mod:`jaxpallet.model.pallet`) are independent, and neighbouring
 transfers differ by a case width, so each transfer starts from the nearest one planned
 before (or from an atlas), with the full search as the fallback
-(:mod:`jaxpallet.plan.transfers`); each is saved as it is planned (a rerun into the same
+(:mod:`jaxpallet.cell.transfers`); each is saved as it is planned (a rerun into the same
 folder plans only what is missing). Beside each optimum stand the 3-4-5 and 4-5-6-7
 laws of the same move, and the four vertical segments of its cycle (straight lines,
 :mod:`jaxpallet.model.cycle`), so the pallet's energy is reported in full, per accounting
@@ -28,18 +28,18 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 
+from jaxpallet.cell.transfers import DEFAULT_PLANNING, PlanningSpec, plan_transfers
 from jaxpallet.errors import ConfigError, UnreachablePoseError
-from jaxpallet.io.records import RunStore
-from jaxpallet.model.cell import CellSpec
+from jaxpallet.io.stores import RunStore
 from jaxpallet.model.cycle import line_energy
 from jaxpallet.model.drive import drive_energy
 from jaxpallet.model.energy import power
+from jaxpallet.model.geometry import CellSpec
 from jaxpallet.model.kinematics import forward_kinematics
 from jaxpallet.model.pallet import PalletSpec, Placement, Transfer, approach, transfers
 from jaxpallet.model.robot import Robot
 from jaxpallet.plan.execute import execute_polynomial
 from jaxpallet.plan.runs import RunPlan
-from jaxpallet.plan.transfers import DEFAULT_PLANNING, PlanningSpec, plan_transfers
 from jaxpallet.records import DriveEnergy, RunRecord
 
 RETIME_FACTORS = (0.8, 0.9, 1.0, 1.15, 1.3)

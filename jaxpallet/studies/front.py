@@ -9,7 +9,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from jaxpallet.io.records import RunStore
+from jaxpallet.io.stores import RunStore
 from jaxpallet.model.limits import LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task

@@ -1,30 +1,30 @@
 """An atlas of solved moves: minimum-energy motions on a grid over a region of start and end
-poses and payloads, from which the online planner starts (:mod:`jaxpallet.plan.online`).
+poses and payloads, from which the online planner starts (:mod:`jaxpallet.cell.online`).
 
 A region (:class:`AtlasSpec`, the ``atlas:`` config block) is a box of start points, a box
 of end points (X, Y, Z in the base frame; a box may be a single point) and a range of
 payloads, for one duration and order M; ``points`` says how many grid values each of the
 seven coordinates takes (1 for a coordinate that does not vary). Every grid node is one
-move, solved by :func:`solve_nodes` (called by :func:`jaxpallet.build_atlas`): each by
-the full search (the ``best`` preset) and, after the first, also by a refinement from the
-nearest node already solved, the lower answer within the limits kept. The tool yaw does
-not enter: the wrist carries no energy and follows its polynomial law whatever the yaw.
+move, solved by :func:`solve_nodes` (called by :func:`jaxpallet.build_atlas`): by the full
+search (the ``best`` preset) and, after the first, also by a refinement from each answer of
+the nearest node already solved; a node keeps its distinct low-energy answers (its
+*basins*, :func:`distinct`), not only the lowest: neighbouring nodes often lie in different
+basins, and a short refinement does not cross between them. The tool yaw does not enter:
+the wrist carries no energy and follows its polynomial law whatever the yaw.
 
-A move inside the region starts from the multilinear interpolation of its cell's corners'
-decision vectors (a decision vector is the motion's shape beyond the rest-to-rest
-constraints, so it carries over between moves), with the same interpolation of their
-energies as the prediction of its minimum. An atlas is saved as one ``.npz`` file (the
-nodes' vectors and energies, and the region, order, limits and robot it was built for as
-JSON) and read back by :func:`load_atlas`, which refuses a file that is not an atlas.
+A move inside the region starts from its cell's corners (:meth:`Atlas.candidates`): the
+multilinear interpolation of their best answers (a decision vector is the motion's shape
+beyond the rest-to-rest constraints, so it carries over between moves), whose energies
+interpolate to the prediction of its minimum, and each corner's basins. An atlas is one
+``.npz`` file (:mod:`jaxpallet.io.atlas_files`) read back by :func:`load_atlas`, which
+refuses a file that is not an atlas.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import itertools
-import json
 import time
-import zipfile
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -34,8 +34,8 @@ import numpy as np
 
 from jaxpallet._version import __version__
 from jaxpallet.errors import ConfigError, DataFileError
-from jaxpallet.io.files import atomic_savez
-from jaxpallet.io.records import fingerprint
+from jaxpallet.io.atlas_files import NodeStore, read_atlas, write_atlas
+from jaxpallet.io.stores import fingerprint
 from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import RATED_PAYLOAD, Task
@@ -116,17 +116,29 @@ def move_task(spec: AtlasSpec, x: np.ndarray, name: str = "atlas node") -> Task:
 
 
 @dataclasses.dataclass(frozen=True)
+class Candidate:
+    """A warm start the atlas offers for a move: a decision vector, the energy it predicts
+    for the move from it (J), and where it comes from."""
+
+    z: np.ndarray
+    predicted: float
+    source: str
+
+
+@dataclasses.dataclass(frozen=True)
 class Atlas:
-    """Solved moves on a region's grid.
+    """Solved moves on a region's grid, each node with up to ``basins`` distinct answers.
 
     Attributes:
       spec: the region and grid.
-      z: (nodes, dim) every node's decision vector (the Fourier family of order ``spec.M``).
-      energy: (nodes,) their total energies, J (the exact model, on max(1000, 8 M) samples).
-      feasible: (nodes,) whether each is within the limits.
+      z: (nodes, basins, dim) every node's answers (the Fourier family of order ``spec.M``),
+        lowest energy first; energy: (nodes, basins) their total energies, J (the exact
+        model, on max(1000, 8 M) samples; +inf where a node has fewer answers); feasible:
+        (nodes, basins) whether each is within the limits.
       limits: the limits settings the nodes were planned under (plain data).
       robot: the fingerprint of the robot's parameters they were planned for.
-      built_s: seconds spent solving the nodes (a build resumed from nodes saved before 0.2.0 counts only those it solved itself).
+      built_s: seconds spent solving the nodes (a build resumed from nodes saved before
+        0.2.0 counts only those it solved itself).
     """
 
     spec: AtlasSpec
@@ -137,6 +149,10 @@ class Atlas:
     robot: str
     built_s: float = 0.0
 
+    @property
+    def basins(self) -> int:
+        return int(self.z.shape[1])
+
     def covers(self, task: Task) -> bool:
         """Whether a move lies in the region (within ``spec.tolerance``) with its duration."""
         x, s = coordinates(task), self.spec
@@ -145,16 +161,34 @@ class Atlas:
 
     def interpolate(self, task: Task) -> tuple[np.ndarray, float, np.ndarray]:
         """For a move in the region: the multilinear interpolation of its cell's corners'
-        decision vectors, that of their energies (the predicted minimum, J), and the
-        decision vector of the nearest node."""
+        best answers, that of their energies (the predicted minimum, J), and the best
+        answer of the nearest node."""
         weights = self._weights(coordinates(task))
         index = np.array(list(weights))
         w = np.array(list(weights.values()))
         nearest = index[int(np.argmax(w))]
-        return w @ self.z[index], float(w @ self.energy[index]), self.z[nearest]
+        return w @ self.z[index, 0], float(w @ self.energy[index, 0]), self.z[nearest, 0]
+
+    def candidates(self, task: Task, count: int = 8) -> tuple[list[Candidate], float]:
+        """Up to ``count`` warm starts for a move, and the predicted minimum (J): the
+        interpolation of the cell's corners' best answers, then every basin of the cell's
+        corners, nearest corner first. A move outside the region gets the basins of the
+        nodes nearest to it (clamped into the region), its prediction the nearest node's."""
+        x = coordinates(task)
+        weights = self._weights(x)
+        index = np.array(list(weights))
+        w = np.array(list(weights.values()))
+        predicted = float(w @ self.energy[index, 0])
+        out = [Candidate(w @ self.z[index, 0], predicted, "atlas")]
+        for k in np.argsort(-w, kind="stable"):
+            node = int(index[k])
+            for b in range(self.basins):
+                if np.isfinite(self.energy[node, b]) and len(out) < count:
+                    out.append(Candidate(self.z[node, b], float(self.energy[node, b]), f"atlas node {node} basin {b}"))
+        return out, predicted
 
     def _weights(self, x: np.ndarray) -> dict[int, float]:
-        """Node index → multilinear weight, for the cell around x."""
+        """Node index → multilinear weight, for the cell around x (x clamped to the region)."""
         axes, points = self.spec.axes(), self.spec.points
         strides = np.cumprod([1, *points[::-1]])[:-1][::-1]  # the last coordinate varies fastest
         per_axis = []
@@ -172,16 +206,15 @@ class Atlas:
         return out
 
     def save(self, path: str | Path) -> Path:
-        """Write the atlas as one ``.npz`` file."""
+        """Write the atlas as one ``.npz`` file (:mod:`jaxpallet.io.atlas_files`)."""
         meta = {
-            "kind": "jaxpallet atlas",
             "version": __version__,
             "spec": atlas_document(self.spec),
             "limits": self.limits,
             "robot": self.robot,
             "built_s": self.built_s,
         }
-        return atomic_savez(Path(path), z=self.z, energy=self.energy, feasible=self.feasible, meta=np.asarray(json.dumps(meta)))
+        return write_atlas(Path(path), self.z, self.energy, self.feasible, meta)
 
 
 def atlas_document(spec: AtlasSpec) -> dict[str, Any]:
@@ -200,31 +233,18 @@ ships in the package."""
 
 
 def load_atlas(path: str | Path) -> Atlas:
-    """An atlas written by :meth:`Atlas.save`; ``"default"``: the packaged one
-    (:data:`PACKAGED`).
+    """An atlas written by :meth:`Atlas.save` (or by an earlier version, one basin per
+    node); ``"default"``: the packaged one (:data:`PACKAGED`).
 
     Raises:
       DataFileError: the file is missing, not an ``.npz``, or not an atlas (one line naming it).
     """
     path = PACKAGED if str(path) == "default" else Path(path)
-    if not path.is_file():
-        raise DataFileError(f"{path}: no such atlas file")
-    try:
-        data = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, zipfile.BadZipFile):
-        raise DataFileError(f"{path}: not a jaxpallet atlas (not an .npz file)") from None
-    try:
-        with data:
-            meta = json.loads(str(data["meta"]))
-            z, energy, feasible = np.asarray(data["z"], float), np.asarray(data["energy"], float), np.asarray(data["feasible"], bool)
-    except (KeyError, ValueError, json.JSONDecodeError):
-        raise DataFileError(f"{path}: not a jaxpallet atlas (no atlas header)") from None
-    if not isinstance(meta, dict) or meta.get("kind") != "jaxpallet atlas":
-        raise DataFileError(f"{path}: not a jaxpallet atlas (no atlas header)")
+    z, energy, feasible, meta = read_atlas(path)
     spec = from_config(AtlasSpec, meta["spec"], f"{path} atlas")
     n = int(np.prod(spec.points))
-    if z.ndim != 2 or z.shape[0] != n or energy.shape != (n,) or feasible.shape != (n,):
-        raise DataFileError(f"{path}: a corrupt atlas ({z.shape[0] if z.ndim else 0} decision vectors for {n} grid nodes)")
+    if z.shape[0] != n:
+        raise DataFileError(f"{path}: a corrupt atlas ({z.shape[0]} nodes for a grid of {n})")
     return Atlas(spec, z, energy, feasible, dict(meta.get("limits") or {}), str(meta.get("robot", "")), float(meta.get("built_s", 0.0)))
 
 
@@ -238,45 +258,35 @@ def check_atlas(atlas: Atlas, robot: Robot, limits: LimitsSpec, M: int) -> None:
         raise ConfigError(f"atlas: it was built for M = {atlas.spec.M}, the planner plans M = {M}")
 
 
-class NodeStore:
-    """The nodes an atlas build has solved so far, one ``.npz`` per node in a folder, so
-    that an interrupted build resumes where it stopped; tagged with a fingerprint of the
-    build's settings (a folder of another build is refused)."""
+# ----------------------------------------------------------------------------- building
 
-    def __init__(self, folder: Path, key: str):
-        self.folder, self.key = Path(folder), key
 
-    def load(self) -> tuple[dict[int, tuple[float, bool, np.ndarray]], float]:
-        """The solved nodes by index, and the seconds spent solving them (nodes saved
-        before 0.2.0 did not record theirs)."""
-        out, seconds = {}, 0.0
-        for path in sorted(self.folder.glob("node_*.npz")):
-            with np.load(path, allow_pickle=False) as d:
-                if str(d["key"]) != self.key:
-                    raise ConfigError(f"{self.folder} holds the nodes of another atlas build: give another output folder")
-                out[int(d["index"])] = (float(d["energy"]), bool(d["feasible"]), np.asarray(d["z"]))
-                seconds += float(d["seconds"]) if "seconds" in d.files else 0.0
-        return out, seconds
+Node = tuple[np.ndarray, np.ndarray, np.ndarray]
+"""One node's answers (basins, dim), their energies and feasibility (basins,)."""
 
-    def read(self, i: int) -> tuple[float, bool, np.ndarray] | None:
-        """Node ``i`` if it is in the folder (another process of the same build may have
-        solved it since :meth:`load`), else None."""
-        path = self.folder / f"node_{i:05d}.npz"
-        if not path.exists():
-            return None
-        with np.load(path, allow_pickle=False) as d:
-            return float(d["energy"]), bool(d["feasible"]), np.asarray(d["z"])
 
-    def save(self, i: int, energy: float, feasible: bool, z: np.ndarray, seconds: float = 0.0) -> None:
-        atomic_savez(
-            self.folder / f"node_{i:05d}.npz",
-            index=i,
-            energy=energy,
-            feasible=feasible,
-            z=np.asarray(z),
-            key=np.asarray(self.key),
-            seconds=seconds,
-        )
+def distinct(answers: list[tuple[np.ndarray, float, bool]], basins: int, spread: float = 0.03) -> Node:
+    """The distinct low-energy answers of a node, lowest first, at most ``basins``, padded
+    (energy +inf, infeasible): answers within the limits first; two answers are one basin
+    when their energies agree to 1e-4 or their vectors to 5%; an answer more than
+    ``spread`` above the lowest is dropped."""
+    ranked = sorted(answers, key=lambda a: (not a[2], a[1]))
+    kept: list[tuple[np.ndarray, float, bool]] = []
+    for z, e, ok in ranked:
+        if kept and (ok != kept[0][2] or e > kept[0][1] * (1.0 + spread)):
+            continue
+        same = any(abs(e - k[1]) <= 1e-4 * abs(k[1]) or np.linalg.norm(z - k[0]) <= 0.05 * max(np.linalg.norm(k[0]), 1e-12) for k in kept)
+        if not same:
+            kept.append((np.asarray(z, float), float(e), bool(ok)))
+        if len(kept) == basins:
+            break
+    dim = np.asarray(ranked[0][0]).shape[-1]
+    z = np.zeros((basins, dim))
+    energy, feasible = np.full(basins, np.inf), np.zeros(basins, bool)
+    for b, (zk, ek, ok) in enumerate(kept):
+        z[b], energy[b], feasible[b] = zk, ek, ok
+    z[len(kept) :] = kept[0][0]
+    return z, energy, feasible
 
 
 def solve_nodes(
@@ -284,16 +294,15 @@ def solve_nodes(
     spec: AtlasSpec,
     *,
     limits: LimitsSpec | None = None,
-    solve: Callable[[Task, np.ndarray | None], tuple[float, bool, np.ndarray]],
+    solve: Callable[[Task, Node | None], Node],
     store: NodeStore | None = None,
     progress: Callable[[str], None] = lambda line: None,
 ) -> Atlas:
-    """Solve every node of ``spec``'s grid, in grid order: ``solve(task, start)`` returns
-    (energy, feasible, decision vector) of the move from ``start`` (None: a full search),
-    each next node starting from the nearest node solved so far (coordinates scaled to
-    the region's size). Nodes already in ``store`` are read back, and so is a node another
-    process building into the same folder has solved meanwhile; each new one is saved there
-    as it is solved."""
+    """Solve every node of ``spec``'s grid, in grid order: ``solve(task, neighbour)``
+    returns the node's answers (:data:`Node`), given those of the nearest node solved so
+    far (coordinates scaled to the region's size; None for the first). Nodes already in
+    ``store`` are read back, and so is a node another process building into the same
+    folder has solved meanwhile; each new one is saved there as it is solved."""
     limits = DEFAULT if limits is None else limits
     nodes = spec.nodes()
     scale = np.where(spec.high > spec.low, spec.high - spec.low, 1.0)
@@ -308,16 +317,16 @@ def solve_nodes(
         if i in solved:
             continue
         done = sorted(solved)
-        start = None
-        if done:
-            start = solved[done[int(np.argmin(np.sum(((nodes[done] - x) / scale) ** 2, axis=1)))]][2]
+        neighbour = solved[done[int(np.argmin(np.sum(((nodes[done] - x) / scale) ** 2, axis=1)))]] if done else None
         t_node = time.perf_counter()
-        solved[i] = solve(move_task(spec, x, f"atlas node {i}"), start)
+        solved[i] = solve(move_task(spec, x, f"atlas node {i}"), neighbour)
         if store is not None:
             store.save(i, *solved[i], seconds=time.perf_counter() - t_node)
         if len(solved) % 10 == 0 or len(solved) == len(nodes):
             progress(f"[atlas] {len(solved)}/{len(nodes)} nodes, {time.perf_counter() - t0:.0f} s")
-    energy = np.array([solved[i][0] for i in range(len(nodes))])
-    feasible = np.array([solved[i][1] for i in range(len(nodes))])
-    z = np.stack([np.asarray(solved[i][2]) for i in range(len(nodes))])
+    basins = max(solved[i][0].shape[0] for i in range(len(nodes)))
+    pad = lambda a, fill: np.concatenate([a, np.repeat(fill(a), basins - a.shape[0], axis=0)]) if a.shape[0] < basins else a
+    z = np.stack([pad(solved[i][0], lambda a: a[:1]) for i in range(len(nodes))])
+    energy = np.stack([pad(solved[i][1], lambda a: np.full(1, np.inf)) for i in range(len(nodes))])
+    feasible = np.stack([pad(solved[i][2], lambda a: np.zeros(1, bool)) for i in range(len(nodes))])
     return Atlas(spec, z, energy, feasible, dataclasses.asdict(limits), robot_key(robot), earlier_s + time.perf_counter() - t0)

@@ -1,5 +1,5 @@
 """Figures of the cell: its obstacles as boxes in 3-D, tool paths through it, and each
-path's closest approach marked (:mod:`jaxpallet.model.cell`)."""
+path's closest approach marked (:mod:`jaxpallet.model.geometry`)."""
 
 from __future__ import annotations
 
@@ -11,11 +11,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet.model.cell import Box, Cell, clearances
+from jaxpallet.model.geometry import Box, Cell, clearances
 from jaxpallet.report.plotting import pyplot, save_figure
 
 FACES = ((0, 1, 3, 2), (4, 5, 7, 6), (0, 1, 5, 4), (2, 3, 7, 6), (0, 2, 6, 4), (1, 3, 7, 5))
-"""A box's faces, as indices into :meth:`~jaxpallet.model.cell.Box.corners`."""
+"""A box's faces, as indices into :meth:`~jaxpallet.model.geometry.Box.corners`."""
 
 
 def draw_boxes(ax: Any, boxes: Sequence[Box], colour: Any = "tab:brown", alpha: float = 0.18) -> None:

@@ -5,14 +5,14 @@ batched cold searches.
 Neighbouring moves of a pallet differ by a case width, so their minima are close: a move
 whose start is a neighbour's answer needs a short refinement, not a search
 (:data:`WARM`, on a coarse grid, then the dense check and its tightenings on the full grid).
-Its candidates: the atlas's interpolation (:mod:`jaxpallet.plan.atlas`) when the move lies
+Its candidates: the atlas's interpolation (:mod:`jaxpallet.cell.atlas`) when the move lies
 in the atlas's region, or the reverse of the atlas's answer when its reverse does (a return
 leg run backwards), and the answer of the nearest move of the same leg planned before
 (nearest in joint angles and payload); the better by fitness is refined. The full search
 (the plan's own search: the ``best`` preset) runs for a move with no candidate (the first of
-its leg without an atlas), for an answer that breaks a limit, and for one more than
-``accept`` above the atlas's prediction. Every record says how its move started
-(``search_info.started_from``).
+its leg without an atlas), and for an answer the warm-start rule rejects
+(:func:`jaxpallet.cell.warm.judge`: it breaks a limit, or is more than ``accept`` above the
+atlas's prediction). Every record says how its move started (``search_info.started_from``).
 """
 
 from __future__ import annotations
@@ -24,23 +24,23 @@ from collections.abc import Callable
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet.io.records import RunStore
+from jaxpallet.cell.online import Planner
+from jaxpallet.cell.warm import NO_CANDIDATE, judge
+from jaxpallet.io.stores import RunStore
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import joint_boundary
 from jaxpallet.motion.fourier import reverse
 from jaxpallet.plan.batch import plan_batch
 from jaxpallet.plan.execute import execute_fourier, problem_of
-from jaxpallet.plan.online import Planner
 from jaxpallet.plan.runs import RunPlan, plan_fingerprint
 from jaxpallet.records import RunRecord
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.problem import population_fitness
-from jaxpallet.search.refine import RefineSpec
+from jaxpallet.search.refine import RefineSpec, load_refine
 from jaxpallet.spec import Flag, Maybe, Nested, Real, Text, Whole, field
 
-_WIDTHS = (0.3, 0.1, 0.03, 0.01)
-WARM = RefineSpec(sign_widths=_WIDTHS, abs_widths=_WIDTHS, iterations=300, memory=60, tolerance=1e-10, al_rounds=3)
-"""The refinement of a warm-started move: a continuation at small widths."""
+WARM = load_refine("pallet")
+"""The refinement of a warm-started move: a continuation at small widths (configs/refine/pallet.yaml)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -124,15 +124,12 @@ def warm_move(plan: RunPlan, robot: Robot, move, planned: list[Planned], planner
     problem = problem_of(warm_plan, robot, move.task)
     starts, sources, predicted = candidates(robot, move, planned, planner, problem.family)
     if not starts:
-        return full_move(plan, robot, move, "the first move of its leg")
+        return full_move(plan, robot, move, NO_CANDIDATE.reason)
     f = np.asarray(population_fitness(problem, jnp.asarray(np.stack(starts)))[0])
     best = int(np.argmin(f))
     record, z = execute_fourier(warm_plan, robot, move.task, start=starts[best], started_from=sources[best])
-    if not record.feasible:
-        return full_move(plan, robot, move, f"the warm answer breaks {record.limits.worst.describe()}")
-    if predicted is not None and record.total > predicted * (1.0 + planning.accept):
-        return full_move(plan, robot, move, f"the warm answer is {100 * (record.total / predicted - 1):.2f}% above the atlas's prediction")
-    return record, z
+    decision = judge(record, predicted, planning.accept)
+    return (record, z) if decision.accepted else full_move(plan, robot, move, decision.reason)
 
 
 def full_move(plan: RunPlan, robot: Robot, move, reason: str):

@@ -1,0 +1,422 @@
+"""The online planner: a minimum-energy move within a deadline, from an atlas of solved moves.
+
+A palletizing cell decides each place pose as the case arrives, so the plan must come
+while the robot is still moving, and no call may block. :class:`Planner` keeps its
+compiled programs; each :meth:`Planner.plan` call
+
+1. finds the move's joint angles (inverse kinematics, the joints' ranges) and its cell
+   (``obstacles``: the stack as it stands, or a :class:`~jaxpallet.model.geometry.Cell`);
+2. takes its candidates (:meth:`Planner.candidates`): the moves it has learnt near this
+   one, the atlas's (:meth:`~jaxpallet.cell.atlas.Atlas.candidates`: the interpolation of
+   the cell's corners and each corner's basins; outside the region the nearest nodes'),
+   and the 3-4-5 and 4-5-6-7 paths;
+3. scores them all and refines the best few side by side, in one compiled program (the
+   candidates' fitness, then the refinement of ``configs/refine/online.yaml``, under the
+   limits and the cell's clearance), and measures the lowest on the report grid and
+   against every limit on the dense grid (the next if it breaks one); at worst it reports
+   the better polynomial path within the limits;
+4. judges the answer by the warm-start rule (:func:`jaxpallet.cell.warm.judge`: within the
+   limits and at most ``accept`` above the atlas's prediction) and returns it whatever the
+   verdict: a :class:`~jaxpallet.Result` as :func:`jaxpallet.optimize` gives, whose
+   ``record.search_info`` says how it was served (``served``), where it started
+   (``started_from``) and how far above the optimum it expects to be
+   (``expected_gap_pct``, its excess over the prediction). It never runs the full search.
+
+A move the rule rejects is queued; :meth:`Planner.improve` (or, with ``background=True``,
+a worker thread while the cell idles) plans it by the full search (:func:`jaxpallet.optimize`,
+the ``best`` preset) and the planner learns the answer: the same or a neighbouring move is
+served from it next time. :attr:`Planner.last` holds the last call's time, stage by stage.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import queue
+import threading
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxpallet.cell.atlas import (
+    Atlas,
+    AtlasSpec,
+    Node,
+    atlas_document,
+    check_atlas,
+    coordinates,
+    distinct,
+    load_atlas,
+    solve_nodes,
+)
+from jaxpallet.cell.warm import OUTSIDE, Decision, judge
+from jaxpallet.io.atlas_files import NodeStore
+from jaxpallet.io.configs import load_preset
+from jaxpallet.io.stores import fingerprint
+from jaxpallet.model.geometry import Box, Cell
+from jaxpallet.model.limits import check_peaks
+from jaxpallet.model.robot import Robot
+from jaxpallet.model.task import Task, check_ends_clear, joint_boundary, task_from_config
+from jaxpallet.motion.fourier import check_order, samples_for_order
+from jaxpallet.plan.api import Result, optimize
+from jaxpallet.plan.assess import measures_program, record_of
+from jaxpallet.plan.execute import execute_fourier
+from jaxpallet.plan.runs import limits_spec, run_plan, search_spec
+from jaxpallet.records import Fallback, SearchInfo, StopReason, Timing
+from jaxpallet.search.evolution import SearchSpec
+from jaxpallet.search.problem import Problem, fitness, make_problem, polynomial_starts, retarget
+from jaxpallet.search.programs import compiled
+from jaxpallet.search.refine import RefineResult, RefineSpec, engine_settings, load_refine, refine_program, schedule
+from jaxpallet.spec import from_config
+
+LAWS = ("poly345", "poly4567")
+"""The polynomial paths every call also scores (and falls back on)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanTiming:
+    """One :meth:`Planner.plan` call's seconds: checking the settings, inverse kinematics
+    and the cell, gathering the candidates, scoring and refining them, measuring the answer
+    (the dense check), the record, and the whole call; its deadline, and whether it was
+    kept."""
+
+    setup_s: float = 0.0
+    lookup_s: float = 0.0
+    refine_s: float = 0.0
+    check_s: float = 0.0
+    record_s: float = 0.0
+    total_s: float = 0.0
+    deadline_s: float = 0.0
+
+    @property
+    def within_deadline(self) -> bool:
+        return self.total_s <= self.deadline_s
+
+
+@dataclasses.dataclass(frozen=True)
+class Learned:
+    """A move the planner planned by the full search: its atlas coordinates, answer and energy."""
+
+    x: np.ndarray
+    z: np.ndarray
+    energy: float
+
+
+def serve_program(optimizer: str, memory: int, refined: int):
+    """``(problem, candidates (k, dim), schedule) -> (fitness (k,), refinements of the
+    ``refined`` best, their indices)``: every candidate scored, the best refined one after
+    another in one program."""
+    refine = refine_program(optimizer, memory)
+
+    def run(problem: Problem, candidates: jax.Array, sched) -> tuple[jax.Array, RefineResult, jax.Array]:
+        f = jax.vmap(lambda z: fitness(problem, z))(candidates)
+        best = jnp.argsort(f)[:refined]
+        return f, jax.lax.map(lambda z: refine(problem, z, sched), candidates[best]), best
+
+    return run
+
+
+def _cell_of(obstacles: Cell | Sequence[Box] | None, capacity: int) -> Cell | None:
+    """A call's cell: a :class:`Cell` (its obstacles padded to the planner's capacity), a
+    sequence of boxes (the empty gripper, the default margin), or None."""
+    if obstacles is None:
+        return None
+    cell = obstacles if isinstance(obstacles, Cell) else Cell(obstacles=tuple(obstacles))
+    return dataclasses.replace(cell, capacity=max(capacity, cell.capacity or 0, -(-len(cell.obstacles) // 8) * 8))
+
+
+class Planner:
+    """Plans moves within a deadline, from an atlas (see the module docstring).
+
+    Args:
+      robot: the robot (``jaxpallet.load_robot()``).
+      M: the Fourier law's order.
+      limits: what the plans respect (None: the robot's speed and torque limits).
+      atlas: an :class:`~jaxpallet.cell.atlas.Atlas`, the path of one, ``"default"``, or
+        None (then only the polynomial paths and what it learns).
+      search: the full search of :meth:`improve` (and of an atlas build).
+      refine: the online refinement (None: ``configs/refine/online.yaml``).
+      samples: the report grid (None: max(1000, 8 M), as :func:`jaxpallet.optimize`).
+      coarse: the refinement's grid (None: max(300, 4 M)).
+      accept: the largest excess of an answer over the atlas's prediction the warm-start
+        rule accepts (relative).
+      deadline_ms: a call's budget (each call may set its own).
+      candidates: the candidates scored per call (learnt moves, the atlas's, the
+        polynomial paths); refined: how many of the best are refined.
+      cell_capacity: obstacles a call's cell holds (more are allowed: they compile anew).
+      learn: queue the moves the rule rejects for :meth:`improve`.
+      background: improve queued moves in a worker thread (it shares the cores with the
+        calls: for a cell's idle time).
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        *,
+        M: int = 8,
+        limits: Any = None,
+        atlas: Atlas | str | Path | None = None,
+        search: str | Mapping | SearchSpec = "best",
+        refine: RefineSpec | None = None,
+        samples: int | None = None,
+        coarse: int | None = None,
+        accept: float = 0.005,
+        deadline_ms: float = 150.0,
+        candidates: int = 6,
+        refined: int = 2,
+        cell_capacity: int = 16,
+        learn: bool = True,
+        background: bool = False,
+    ):
+        self.robot, self.M, self.limits = robot, check_order(M), limits_spec(limits)
+        self.atlas = load_atlas(atlas) if isinstance(atlas, str | Path) else atlas
+        if self.atlas is not None:
+            check_atlas(self.atlas, robot, self.limits, self.M)
+        self.search, self.refine = search_spec(search), refine or load_refine("online")
+        self.accept, self.deadline_ms = float(accept), float(deadline_ms)
+        self.samples = samples or samples_for_order(self.M)
+        self.coarse = coarse or max(300, 4 * self.M)
+        self.count, self.refined, self.capacity, self.learn = int(candidates), int(refined), int(cell_capacity), bool(learn)
+        self.online_search = SearchSpec(name="online", strategy="none", refine=self.refine)
+        self.learned: list[Learned] = []
+        self.queue: queue.Queue[Task] = queue.Queue()
+        self._templates: dict[tuple[float, bool], tuple[Problem, Problem]] = {}
+        self._lock = threading.Lock()
+        self.last = PlanTiming()
+        self._worker = None
+        if background:
+            self._worker = threading.Thread(target=self._improve_forever, name="jaxpallet-improve", daemon=True)
+            self._worker.start()
+
+    # ------------------------------------------------------------------------- a call
+
+    def plan(
+        self,
+        start: Any,
+        end: Any,
+        *,
+        payload: float = 0.0,
+        duration: float = 3.0,
+        name: str | None = None,
+        deadline_ms: float | None = None,
+        obstacles: Cell | Sequence[Box] | None = None,
+    ) -> Result:
+        """The minimum-energy move from pose ``start`` to pose ``end`` ((X, Y, Z, Φ), m and
+        rad) carrying ``payload`` kg in ``duration`` s, rest to rest, clear of
+        ``obstacles`` (a :class:`~jaxpallet.model.geometry.Cell`, or boxes the empty gripper
+        must clear), within ``deadline_ms`` (None: the planner's): a
+        :class:`~jaxpallet.Result` as :func:`jaxpallet.optimize` gives (see the module
+        docstring for what its record says).
+
+        Raises:
+          ConfigError, UnreachablePoseError: a bad pose, payload or duration, or an end
+            inside an obstacle (one line).
+        """
+        t0 = time.perf_counter()
+        deadline = (self.deadline_ms if deadline_ms is None else float(deadline_ms)) / 1000.0
+        task = task_from_config({"name": name or "online move", "start": start, "end": end, "duration": duration, "payload": payload})
+        boundary = joint_boundary(self.robot, task)
+        cell = _cell_of(obstacles, self.capacity)
+        if cell is not None:
+            check_ends_clear(self.robot, task, cell, boundary)
+        coarse, report = self._problems(task, boundary, cell)
+        t1 = time.perf_counter()
+        starts, sources, predicted, inside = self.candidates(task, coarse)
+        t2 = time.perf_counter()
+        sched = schedule(self.refine)
+        program = compiled(serve_program, (*engine_settings(self.refine), self.refined), coarse, jnp.asarray(starts), sched)
+        f, refined, best = jax.device_get(program(coarse, jnp.asarray(starts), sched))
+        t3 = time.perf_counter()
+        plan = run_plan(M=self.M, search=self.online_search, limits=self.limits, samples=self.samples, name=task.name, cell=cell)
+        order = np.argsort(
+            np.asarray(refined.best_energy) + np.where(np.asarray(refined.best_violation) > float(coarse.slack), np.inf, 0.0)
+        )
+        tried = [(np.asarray(refined.best[i]), sources[int(best[i])], int(refined.evaluations[i])) for i in order]
+        z, source, measures, fallback = None, "", None, Fallback.NONE
+        dense = self.limits.dense_factor * self.samples
+        check = compiled(measures_program, (dense,), report, jnp.asarray(starts[0]))
+        for k, (zk, sk, _) in enumerate(tried):
+            if k and time.perf_counter() - t0 > deadline:
+                break
+            m = jax.device_get(check(report, jnp.asarray(zk)))
+            if self._feasible(task, boundary, m, dense, cell) or k == len(tried) - 1:
+                z, source, measures = zk, sk, m
+                break
+        if not self._feasible(task, boundary, measures, dense, cell):
+            z, source, measures, fallback = self._polynomial(
+                task, boundary, report, starts, sources, check, dense, cell, z, source, measures
+            )
+        t4 = time.perf_counter()
+        info = SearchInfo(
+            strategy="atlas + optax lbfgs" if self.atlas is not None else "polynomial + optax lbfgs",
+            evaluations=int(np.sum(np.asarray(refined.evaluations))) + len(starts),
+            stop=StopReason.REFINED,
+            start_energy=float(np.min(f)),
+            started_from=source,
+            fallback=fallback,
+        )
+        record = record_of(
+            plan, self.robot, task, measures, dense + 2, problem=report, info=info, time=Timing(run_s=t3 - t2), boundary=boundary
+        )
+        decision = judge(record, predicted, self.accept)
+        if self.atlas is not None and not inside and decision.accepted:  # served, but from outside the region: flagged
+            decision = dataclasses.replace(OUTSIDE, excess=decision.excess)
+        gap = None if decision.excess is None else 100.0 * decision.excess
+        record = dataclasses.replace(record, search_info=dataclasses.replace(info, served=decision.verdict.value, expected_gap_pct=gap))
+        if not decision.accepted and self.learn:
+            self.queue.put(task)
+        t5 = time.perf_counter()
+        total = t5 - t0
+        self.last = PlanTiming(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, total, deadline)
+        record = dataclasses.replace(record, time=dataclasses.replace(record.time, wall_s=total))
+        return Result(self.robot, task, plan, record, z, boundary=boundary)
+
+    def _feasible(self, task: Task, boundary, measures, dense: int, cell: Cell | None) -> bool:
+        if measures is None:
+            return False
+        q0, qf = boundary
+        return check_peaks(self.robot, self.limits, q0, qf, float(task.duration), measures.peaks, dense + 2, cell).feasible
+
+    def _polynomial(self, task, boundary, report, starts, sources, check, dense, cell, z, source, measures):
+        """The warm answers broke a limit: the polynomial path within the limits (the lower
+        of 3-4-5 and 4-5-6-7), or, when neither is, the warm answer flagged."""
+        for k in [i for i, s in enumerate(sources) if s in LAWS]:
+            m = jax.device_get(check(report, jnp.asarray(starts[k])))
+            if self._feasible(task, boundary, m, dense, cell):
+                return np.asarray(starts[k]), sources[k], m, Fallback.POLYNOMIAL
+        return z, source, measures, Fallback.INFEASIBLE
+
+    def _problems(self, task: Task, boundary, cell: Cell | None) -> tuple[Problem, Problem]:
+        """The coarse and report problems of a move (built once per duration and kind of
+        cell, then retargeted: the same shapes, so the same compiled programs)."""
+        key = (float(task.duration), cell is not None)
+        with self._lock:
+            if key not in self._templates:
+                made = [
+                    make_problem(self.robot, task, self.M, samples=n, limits=self.limits, boundary=boundary, cell=cell)
+                    for n in (self.coarse, self.samples)
+                ]
+                self._templates[key] = (made[0], made[1])
+            templates = self._templates[key]
+        return tuple(retarget(p, self.robot, task, self.limits, boundary, cell) for p in templates)
+
+    def candidates(self, task: Task, problem: Problem) -> tuple[np.ndarray, list[str], float | None, bool]:
+        """A call's candidates (:attr:`count` of them, (count, dim)), where each comes from,
+        the predicted minimum (J; None without an atlas) and whether the move lies in the
+        atlas's region: the learnt moves nearest to it, the atlas's, then the polynomial
+        paths (:data:`LAWS`), the list padded with its first entry."""
+        starts, sources, predicted, inside = [], [], None, False
+        x = coordinates(task)
+        scale = (
+            np.maximum(np.abs(x), 1.0)
+            if self.atlas is None
+            else np.where(self.atlas.spec.high > self.atlas.spec.low, self.atlas.spec.high - self.atlas.spec.low, 1.0)
+        )
+        near = sorted(self.learned, key=lambda m: float(np.sum(((m.x - x) / scale) ** 2)))[:2]
+        for m in near:
+            if float(np.sum(((m.x - x) / scale) ** 2)) <= 0.05**2 * len(x):
+                starts.append(m.z)
+                sources.append("a move learnt before")
+        if self.atlas is not None:
+            offered, predicted = self.atlas.candidates(task, self.count)
+            inside = self.atlas.covers(task)
+            for c in offered[: max(0, self.count - len(LAWS) - len(starts))]:
+                starts.append(c.z)
+                sources.append(c.source)
+        polys = np.asarray(polynomial_starts(problem, None, LAWS))
+        starts += list(polys)
+        sources += list(LAWS)
+        while len(starts) < self.count:
+            starts.append(starts[0])
+            sources.append(sources[0])
+        return np.stack(starts[: self.count]), sources[: self.count], predicted, inside
+
+    # ------------------------------------------------------------------------- learning
+
+    @property
+    def pending(self) -> int:
+        """Moves queued for :meth:`improve`."""
+        return self.queue.qsize()
+
+    def improve(self, limit: int | None = None) -> list[Result]:
+        """Plan queued moves by the full search (``limit`` of them; None: all) and learn
+        them: a move planned again, or a neighbour, starts from the answer."""
+        out = []
+        while limit is None or len(out) < limit:
+            try:
+                task = self.queue.get_nowait()
+            except queue.Empty:
+                break
+            out.append(self.learn_move(task))
+        return out
+
+    def learn_move(self, task: Task) -> Result:
+        """Plan one move by the full search and learn it."""
+        r = optimize(self.robot, task, M=self.M, search=self.search, limits=self.limits, samples=self.samples, name=task.name)
+        if r.feasible:
+            with self._lock:
+                self.learned.append(Learned(coordinates(task), np.asarray(r.z), r.total))
+        return r
+
+    def _improve_forever(self) -> None:
+        while True:
+            self.learn_move(self.queue.get())
+
+    # ------------------------------------------------------------------------- atlas nodes
+
+    def solve_node(self, task: Task, neighbour: Node | None, basins: int = 3) -> Node:
+        """An atlas node's distinct answers (:func:`~jaxpallet.cell.atlas.distinct`): the
+        full search, and a refinement (``configs/refine/atlas.yaml``) from each answer of
+        the nearest node solved before (a neighbour's basin is not always the node's best,
+        and the full search alone may land in another basin than its neighbours)."""
+        full = optimize(self.robot, task, M=self.M, search=self.search, limits=self.limits, samples=self.samples)
+        answers = [(np.asarray(full.z), full.total, full.feasible)]
+        if neighbour is not None:
+            warm = SearchSpec(name="atlas build", strategy="none", refine=load_refine("atlas"))
+            for zb, eb in zip(neighbour[0], neighbour[1], strict=True):
+                if np.isfinite(eb):
+                    r = optimize_from(self.robot, task, self.M, warm, self.limits, self.samples, zb)
+                    answers.append((np.asarray(r.z), r.total, r.feasible))
+        return distinct(answers, basins)
+
+
+def optimize_from(robot: Robot, task: Task, M: int, search: SearchSpec, limits, samples: int, start: np.ndarray) -> Result:
+    """:func:`jaxpallet.optimize`'s run from a given start (a warm start of the same family)."""
+    plan = run_plan(M=M, search=search, limits=limits, samples=samples, name=task.name)
+    record, z = execute_fourier(plan, robot, task, start=start, started_from="a neighbouring atlas node")
+    return Result(robot, task, plan, record, z)
+
+
+def build_atlas(
+    robot: Robot,
+    region: AtlasSpec | Mapping | None = None,
+    *,
+    limits: Any = None,
+    search: str | Mapping | SearchSpec = "best",
+    basins: int = 3,
+    folder: str | Path | None = None,
+    progress: Callable[[str], None] = lambda line: None,
+) -> Atlas:
+    """The atlas of a region (None: ``configs/atlas/default.yaml``, the default pallet's
+    volume, payloads 0 to 120 kg): every node solved as :func:`jaxpallet.cell.atlas.solve_nodes`
+    says, by :meth:`Planner.solve_node`, keeping up to ``basins`` distinct answers a node.
+    ``folder``: keep each solved node there, so that an interrupted build resumes."""
+    spec = (
+        region
+        if isinstance(region, AtlasSpec)
+        else from_config(AtlasSpec, load_preset("atlas", "default") if region is None else region, "atlas")
+    )
+    planner = Planner(robot, M=spec.M, limits=limits, search=search, learn=False)
+    store = None
+    if folder is not None:
+        content = {"spec": atlas_document(spec), "limits": dataclasses.asdict(planner.limits), "search": dataclasses.asdict(planner.search)}
+        store = NodeStore(Path(folder) / "nodes", fingerprint({**content, "basins": basins}, robot))
+    solve = lambda task, neighbour: planner.solve_node(task, neighbour, basins)
+    return solve_nodes(robot, spec, limits=planner.limits, solve=solve, store=store, progress=progress)
+
+
+__all__ = ["LAWS", "Decision", "Learned", "PlanTiming", "Planner", "build_atlas", "optimize_from", "serve_program"]

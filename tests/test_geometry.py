@@ -1,0 +1,102 @@
+"""The cell's geometry: box distances against hand-worked cases, the joints' ranges and the
+clearance as limits, a transfer pushed clear of a case, and one-line errors at the ends."""
+
+import dataclasses
+import math
+
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxpallet as jp
+from jaxpallet.model.geometry import separations
+
+
+def _row(centre, size, yaw=0.0):
+    return jnp.asarray(jp.Box(tuple(centre), tuple(size), yaw).row)
+
+
+UNIT = _row((0, 0, 0), (1, 1, 1))
+
+
+@pytest.mark.parametrize(
+    ("other", "distance", "separation"),
+    [
+        (_row((2, 0, 0), (1, 1, 1)), 1.0, 1.0),  # apart along x: face to face
+        (_row((1, 0, 0), (1, 1, 1)), 0.0, 0.0),  # touching
+        (_row((0.8, 0, 0), (1, 1, 1)), -0.2, -0.2),  # overlapping by 0.2
+        (_row((0, 0, 1.3), (1, 1, 1)), 0.3, 0.3),  # above, 0.3 apart
+        (_row((2, 2, 0), (1, 1, 1)), math.sqrt(2), 1.0),  # corner to corner: the separation is a lower bound
+        (_row((2, 0, 2), (1, 1, 1)), math.sqrt(2), 1.0),  # edge to edge, above and aside
+        (_row((2, 0, 0), (1, 1, 1), math.pi / 4), 1.5 - math.sqrt(0.5), 1.5 - math.sqrt(0.5)),  # turned 45°: its corner first
+    ],
+)
+def test_signed_distance_of_two_boxes(other, distance, separation):
+    assert float(jp.box_distance(UNIT, other)) == pytest.approx(distance, abs=1e-12)
+    assert float(jp.box_separation(UNIT, other)) == pytest.approx(separation, abs=1e-12)
+    assert float(jp.box_distance(other, UNIT)) == pytest.approx(distance, abs=1e-12)  # symmetric
+
+
+def test_the_separation_never_exceeds_the_distance_and_is_vectorised_exactly():
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        a = jnp.asarray(np.concatenate([rng.normal(size=3), rng.uniform(0.05, 0.6, 3), rng.uniform(-3, 3, 1)]))
+        many = jnp.asarray(np.concatenate([rng.normal(size=(6, 3)), rng.uniform(0.05, 0.6, (6, 3)), rng.uniform(-3, 3, (6, 1))], axis=1))
+        sep = np.asarray(separations(many, a))
+        np.testing.assert_allclose(sep, [float(jp.box_separation(a, b)) for b in many], atol=1e-12)
+        dist = np.array([float(jp.box_distance(a, b)) for b in many])
+        assert np.all(sep <= dist + 1e-12)
+        np.testing.assert_allclose(sep[dist < 0], dist[dist < 0], atol=1e-12)  # overlapping: both are the depth
+
+
+def test_a_pose_outside_the_joint_ranges_is_one_line(robot):
+    far_left = jp.task_from_config({"start": [1.2, 1.8, 0.8, 0.0], "end": [-1.2, 1.2, 0.5, 7.0], "duration": 3.5})  # θ4 = 7 - θ1 > 360°
+    with pytest.raises(jp.UnreachablePoseError, match=r"the end pose .* needs θ4 = .* outside its range \[-360°, 360°\]"):
+        jp.joint_boundary(robot, far_left)
+    ranges = jp.JointRanges(low=(-3.2, 0.2617993877991494, 1.3, 0.35, -6.3), high=(3.2, 1.0, 4.1, 2.88, 6.3))  # θ2 up to 57°
+    with pytest.raises(jp.UnreachablePoseError, match=r"the start pose .* needs θ2 = 58.7°"):
+        jp.joint_boundary(robot.replace(ranges=ranges), jp.load_task("paper"))
+
+
+def test_an_end_inside_an_obstacle_is_one_line(robot, task):
+    inside = jp.Box.standing((1.2, 1.8), (0.6, 0.6, 1.0), top=0.9, name="column")  # S0's tool point is 0.1 m under its top
+    with pytest.raises(jp.UnreachablePoseError, match=r"the start pose .* puts the carried box .* m inside the column"):
+        jp.optimize(robot, task, law="poly345", cell=jp.Cell(obstacles=(inside,)))
+
+
+QUICK = {
+    "name": "quick",
+    "strategy": "none",
+    "min_samples": 200,
+    "refine": {"sign_widths": [5.0, 0.5, 0.05], "abs_widths": [5.0, 0.5, 0.05], "iterations": 240, "memory": 40, "tolerance": 1e-10},
+}
+
+
+@pytest.fixture(scope="module")
+def column_moves(robot, task):
+    """The paper's move at M = 6 with and without a column in its way: the free optimum
+    passes 0.2 m above the column's footprint centre's height, the column rises through it."""
+    column = jp.Box.standing((-0.19, 1.94), (0.6, 0.6, 0.7), top=0.70, name="column")
+    cell = jp.Cell(obstacles=(column,), carried=(0.3, 0.3, 0.15), margin=0.05)
+    free = jp.optimize(robot, task, M=6, search=QUICK, limits="none", samples=400)
+    checked = jp.optimize(robot, task, M=6, search=QUICK, limits="none", samples=400, cell=dataclasses.replace(cell, enforce=False))
+    clear = jp.optimize(robot, task, M=6, search=QUICK, limits="none", samples=400, cell=cell)
+    return free, checked, clear
+
+
+def test_a_transfer_through_a_case_is_pushed_clear_of_it(column_moves):
+    free, checked, clear = column_moves
+    assert "clearance" not in free.record.limits.limits  # no cell: nothing to clear, nothing reported
+    through = checked.record.limits.limits["clearance"]
+    assert through.peak[0] < 0.0 and not checked.feasible and through.labels == ("column",)  # the free answer goes through it
+    kept = clear.record.limits.limits["clearance"]
+    assert clear.feasible and kept.enforced and kept.peak[0] >= 0.05 * (1 - 1e-3)  # now it keeps the margin
+    assert clear.total > free.total  # clearance costs energy
+    tool = clear.series.tool
+    assert np.all(np.isfinite(tool))
+
+
+def test_every_result_reports_the_joints_ranges(column_moves):
+    for r in column_moves:
+        ranges = r.record.limits.limits["joint_range"]
+        assert ranges.labels == ("θ1", "θ2", "θ3", "θ3 − θ2", "θ4") and max(ranges.ratio) < 1.0
