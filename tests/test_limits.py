@@ -57,7 +57,9 @@ def test_every_result_reports_its_limits(robot, task):
     ranges = rec.limits["joint_range"]
     assert ranges.labels == ("θ1", "θ2", "θ3", "θ3 − θ2", "θ4") and ranges.unit == "rad" and max(ranges.ratio) < 1.0
     assert ranges.peak[1] == pytest.approx(1.02512113, abs=1e-6)  # θ2 nearest an end (15°): at S0 (MODEL.md §1)
-    assert ranges.bound[1] == pytest.approx(np.radians(15.0)) and ranges.ratio[1] == pytest.approx(1 - (1.02512113 - np.radians(15.0)) / np.radians(62.5))
+    assert ranges.bound[1] == pytest.approx(np.radians(15.0)) and ranges.ratio[1] == pytest.approx(
+        1 - (1.02512113 - np.radians(15.0)) / np.radians(62.5)
+    )
     # The 3-4-5 law of the paper's task: far inside every rating (MODEL.md §9).
     assert rec.limits["reducer_torque"].peak[1] == pytest.approx(858.0, rel=2e-3)  # N·m, shoulder
     assert rec.limits["speed"].bound == pytest.approx([209.44] * 3)

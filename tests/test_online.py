@@ -1,6 +1,8 @@
-"""The online planner: plans from the default pallet's atlas, within the limits and near the
-full search; the atlas round-trips through its file; outside the region it falls back and
-says so; bad input is one line."""
+"""The online planner: plans from the default pallet's atlas within its deadline, within the
+limits and near the full search; a rejected answer is still served, and learnt off the
+caller's path; two basins a node are both offered; the atlas round-trips through its file
+and an old one loads; bad input is one line. Tests read a fixture under tests/data, never
+experiments/results."""
 
 import dataclasses
 import json
@@ -21,6 +23,7 @@ QUICK = {
     "strategy": "none",
     "refine": {"sign_widths": [5.0, 0.25], "abs_widths": [5.0, 0.25], "iterations": 60, "memory": 30},
 }
+FIRST = json.loads((ROOT / "tests" / "data" / "online" / "first_move.json").read_text())
 
 
 @pytest.fixture(scope="module")
@@ -28,26 +31,24 @@ def planner(robot):
     return jp.Planner(robot, M=8, atlas="default", search=QUICK)
 
 
-def test_a_planned_move_is_within_the_limits_and_near_the_full_search(robot, planner, tmp_path):
-    # the online benchmark's first move (experiments/bench/online.py, seed 0) against the best
-    # preset's answer on it, as jaxpallet.optimize recorded it in experiments/results/online_reference
-    sys.path.insert(0, str(ROOT / "experiments" / "bench"))
-    from online import VOLUME, moves
-
-    start, end, payload = moves(1, VOLUME, 0)[0]
-    reference = json.loads((ROOT / "experiments" / "results" / "online_reference" / "runs" / "in000.json").read_text())
-    r = planner.plan(start, end, payload=payload, duration=3.0)
-    assert r.feasible and r.record.search_info.started_from == "atlas" and r.record.limits.grid == 8 * 1000 + 2
-    assert r.total <= reference["record"]["energy"]["sum"]["total"] * 1.005
-    again = planner.plan(start, end, payload=payload, duration=3.0)
+def test_a_planned_move_is_within_the_limits_near_the_full_search_and_bounded(robot, planner, tmp_path):
+    # the online benchmark's first move, against the best preset's energy on it (a fixture, tests/data/online)
+    r = planner.plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"], duration=FIRST["duration"])
+    info = r.record.search_info
+    assert r.feasible and info.started_from.startswith("atlas") and r.record.limits.grid == 8 * 1000 + 2
+    assert r.total <= FIRST["best_preset_J"] * 1.005
+    assert info.served in ("accepted", "above_prediction") and info.expected_gap_pct is not None
+    again = planner.plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"], duration=FIRST["duration"])
     assert again.total == r.total and planner.last.total_s < 5.0 and planner.last.refine_s > 0  # compiled once
+    assert planner.last.deadline_s == 0.15
     assert isinstance(r, jp.Result) and r.coefficients.a.shape == (3, 8)
     rows = r.export(tmp_path / "m.csv", dt=0.004).read_text().splitlines()  # the same Result as optimize's: it exports
     assert len([row for row in rows if not row.startswith("#")]) == 1 + 751
 
 
-def test_the_atlas_round_trips_through_its_file(tmp_path):
-    atlas = jp.load_atlas("default")
+def test_the_atlas_round_trips_through_its_file_and_an_old_one_loads(tmp_path):
+    atlas = jp.load_atlas("default")  # written before atlases kept several basins: one basin a node
+    assert atlas.basins == 1 and atlas.z.shape == (int(np.prod(atlas.spec.points)), 1, 3 * (2 * 8 - 5)) and atlas.feasible.all()
     path = atlas.save(tmp_path / "atlas.npz")
     back = jp.load_atlas(path)
     np.testing.assert_array_equal(back.z, atlas.z)
@@ -55,16 +56,56 @@ def test_the_atlas_round_trips_through_its_file(tmp_path):
     for f in dataclasses.fields(atlas.spec):
         np.testing.assert_array_equal(np.asarray(getattr(back.spec, f.name)), np.asarray(getattr(atlas.spec, f.name)))
     assert back.limits == atlas.limits and back.robot == atlas.robot
-    assert back.z.shape == (int(np.prod(atlas.spec.points)), 3 * (2 * 8 - 5)) and back.feasible.all()
 
 
-def test_a_move_outside_the_region_falls_back_and_says_so(planner):
+def test_a_rejected_warm_answer_is_still_served_within_the_limits_and_learnt_off_the_path(robot, monkeypatch):
+    """Nothing inside plan() runs the full search: with an accept no answer can meet, the
+    call still returns a feasible answer, says it was not accepted, and queues the move;
+    improve() plans it by the full search, and the same move is then served from it."""
+    import jaxpallet.cell.online as online
+
+    strict = jp.Planner(robot, M=8, atlas="default", search=QUICK, accept=-1.0)
+    full_searches = []
+    real = online.optimize
+    monkeypatch.setattr(online, "optimize", lambda *a, **k: full_searches.append(1) or real(*a, **k))
+    r = strict.plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"])
+    assert full_searches == [] and r.feasible and r.record.search_info.served == "above_prediction"
+    assert strict.pending == 1
+    learnt = strict.improve()
+    assert full_searches == [1] and strict.pending == 0 and len(strict.learned) == 1 and learnt[0].feasible
+    again = strict.plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"])
+    assert full_searches == [1] and again.feasible
+    # served next time from the better of what it had and what it learnt (a refinement never ends above its start)
+    assert again.total <= min(r.total, learnt[0].total) * (1 + 1e-3)
+
+
+def test_a_move_outside_the_region_is_served_and_flagged(planner):
     r = planner.plan(PICK, [1.2, 1.0, 1.0, 0.0], payload=10.0)
-    assert r.feasible and "full search (outside the atlas's region)" in r.record.search_info.started_from
-    assert planner.last.fallback_s > 0
+    assert r.feasible and r.record.search_info.served in ("outside", "breaks_limit", "above_prediction")
+    assert r.record.search_info.started_from  # the nearest nodes' answers, or a polynomial path
 
 
-def test_an_atlas_build_resumes(robot, tmp_path):
+def test_two_basins_of_a_node_are_both_offered_and_the_lower_is_kept(robot, planner):
+    """An atlas whose nodes hold two answers each (a perturbed one as basin 0, the packaged
+    one as basin 1): both are offered as their own candidates, and the lower is kept."""
+    atlas = jp.load_atlas("default")
+    other = atlas.z + 0.02 * np.sin(np.arange(atlas.z.shape[-1]))
+    two = dataclasses.replace(
+        atlas,
+        z=np.concatenate([other, atlas.z], axis=1),
+        energy=np.concatenate([atlas.energy + 50.0, atlas.energy], axis=1),
+        feasible=np.concatenate([atlas.feasible, atlas.feasible], axis=1),
+    )
+    assert two.basins == 2
+    task = jp.task_from_config({"start": FIRST["start"], "end": FIRST["end"], "duration": 3.0, "payload": FIRST["payload"]})
+    sources = [c.source for c in two.candidates(task, 8)[0]]
+    assert any(s.endswith("basin 0") for s in sources) and any(s.endswith("basin 1") for s in sources)
+    r = jp.Planner(robot, M=8, atlas=two, search=QUICK, candidates=8).plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"])
+    one = planner.plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"])
+    assert r.feasible and r.total <= one.total * 1.002
+
+
+def test_an_atlas_build_resumes_and_keeps_distinct_basins(robot, tmp_path):
     spec = from_config(
         jp.AtlasSpec,
         {
@@ -77,12 +118,14 @@ def test_an_atlas_build_resumes(robot, tmp_path):
         "atlas",
     )
     lines = []
-    atlas = jp.build_atlas(robot, spec, search=QUICK, folder=tmp_path)
-    again = jp.build_atlas(robot, spec, search=QUICK, folder=tmp_path, progress=lines.append)
+    atlas = jp.build_atlas(robot, spec, search=QUICK, folder=tmp_path, basins=2)
+    again = jp.build_atlas(robot, spec, search=QUICK, folder=tmp_path, basins=2, progress=lines.append)
     assert any("2 of 2 nodes read back" in line for line in lines)
     np.testing.assert_array_equal(again.z, atlas.z)
+    assert atlas.z.shape[:2] == (2, 2) and np.isfinite(atlas.energy[:, 0]).all()
+    assert np.all(np.diff(atlas.energy, axis=1)[np.isfinite(atlas.energy[:, 1])] >= 0)  # lowest first
     r = jp.Planner(robot, atlas=atlas, search=QUICK, accept=1.0).plan(PICK, [1.9, 0.0, 1.2, 0.0], payload=0.0)
-    assert r.record.search_info.started_from == "atlas" and r.feasible
+    assert r.record.search_info.started_from.startswith("atlas") and r.feasible
 
 
 @pytest.mark.parametrize(
