@@ -50,7 +50,7 @@ def test_the_separation_never_exceeds_the_distance_and_is_vectorised_exactly():
 
 
 def test_a_pose_outside_the_joint_ranges_is_one_line(robot):
-    far_left = jp.task_from_config({"start": [1.2, 1.8, 0.8, 0.0], "end": [-1.2, 1.2, 0.5, 7.0], "duration": 3.5})  # θ4 = 7 - θ1 > 360°
+    far_left = jp.task_from_config({"start": [1.2, 1.8, 0.8, 0.0], "end": [-1.2, 1.2, 0.5, 9.0], "duration": 3.5})  # θ4 = 9 - θ1 > 2π
     with pytest.raises(jp.UnreachablePoseError, match=r"the end pose .* needs θ4 = .* outside its range \[-360°, 360°\]"):
         jp.joint_boundary(robot, far_left)
     ranges = jp.JointRanges(low=(-3.2, 0.2617993877991494, 1.3, 0.35, -6.3), high=(3.2, 1.0, 4.1, 2.88, 6.3))  # θ2 up to 57°
