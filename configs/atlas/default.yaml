@@ -14,3 +14,4 @@ duration: 3.0
 M: 8
 points: [1, 1, 1, 4, 3, 3, 4]   # start X, Y, Z; end X, Y, Z; payload
 tolerance: 1.0e-6
+basins: 3                       # distinct answers a node keeps (its basins), at most

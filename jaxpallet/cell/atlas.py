@@ -60,6 +60,7 @@ class AtlasSpec:
       points: grid values per coordinate (:data:`COORDINATES`), 7 whole numbers (1 where a
         coordinate does not vary).
       tolerance: how far outside the region a move still counts as inside, m and kg.
+      basins: the distinct answers a node keeps, at most (:func:`distinct`).
     """
 
     SETTING = "atlas setting"
@@ -74,6 +75,7 @@ class AtlasSpec:
     M: int = field(8, rule=Whole(min=3, max=200))
     points: tuple[int, ...] = field((1, 1, 1, 4, 3, 3, 4), rule=Wholes(min=1))
     tolerance: float = field(1e-6, rule=Real(min=0.0, max=0.1))
+    basins: int = field(3, rule=Whole(min=1, max=8), added="0.3.0")
 
     def check(self, prefix: str) -> None:
         """Rules between fields (``spec.from_config`` calls this last)."""

@@ -66,7 +66,7 @@ from jaxpallet.plan.api import Result, optimize
 from jaxpallet.plan.assess import measures_program, record_of
 from jaxpallet.plan.execute import execute_fourier
 from jaxpallet.plan.runs import limits_spec, run_plan, search_spec
-from jaxpallet.records import Fallback, SearchInfo, StopReason, Timing
+from jaxpallet.records import Fallback, RunRecord, SearchInfo, StopReason, Timing
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.problem import Problem, fitness, make_problem, polynomial_starts, retarget
 from jaxpallet.search.programs import compiled
@@ -231,25 +231,11 @@ class Planner:
         program = compiled(serve_program, (*engine_settings(self.refine), self.refined), coarse, jnp.asarray(starts), sched)
         f, refined, best = jax.device_get(program(coarse, jnp.asarray(starts), sched))
         t3 = time.perf_counter()
-        plan = run_plan(M=self.M, search=self.online_search, limits=self.limits, samples=self.samples, name=task.name, cell=cell)
         order = np.argsort(
             np.asarray(refined.best_energy) + np.where(np.asarray(refined.best_violation) > float(coarse.slack), np.inf, 0.0)
         )
-        tried = [(np.asarray(refined.best[i]), sources[int(best[i])], int(refined.evaluations[i])) for i in order]
-        z, source, measures, fallback = None, "", None, Fallback.NONE
-        dense = self.limits.dense_factor * self.samples
-        check = compiled(measures_program, (dense,), report, jnp.asarray(starts[0]))
-        for k, (zk, sk, _) in enumerate(tried):
-            if k and time.perf_counter() - t0 > deadline:
-                break
-            m = jax.device_get(check(report, jnp.asarray(zk)))
-            if self._feasible(task, boundary, m, dense, cell) or k == len(tried) - 1:
-                z, source, measures = zk, sk, m
-                break
-        if not self._feasible(task, boundary, measures, dense, cell):
-            z, source, measures, fallback = self._polynomial(
-                task, boundary, report, starts, sources, check, dense, cell, z, source, measures
-            )
+        tried = [(np.asarray(refined.best[i]), sources[int(best[i])]) for i in order]
+        z, source, measures, fallback = self._choose(task, boundary, report, cell, tried, starts, sources, t0 + deadline)
         t4 = time.perf_counter()
         info = SearchInfo(
             strategy="atlas + optax lbfgs" if self.atlas is not None else "polynomial + optax lbfgs",
@@ -259,21 +245,55 @@ class Planner:
             started_from=source,
             fallback=fallback,
         )
+        plan = run_plan(M=self.M, search=self.online_search, limits=self.limits, samples=self.samples, name=task.name, cell=cell)
+        dense = self.limits.dense_factor * self.samples
         record = record_of(
             plan, self.robot, task, measures, dense + 2, problem=report, info=info, time=Timing(run_s=t3 - t2), boundary=boundary
         )
+        record = self._served(task, record, predicted, inside)
+        t5 = time.perf_counter()
+        self.last = PlanTiming(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t5 - t0, deadline)
+        record = dataclasses.replace(record, time=dataclasses.replace(record.time, wall_s=t5 - t0))
+        return Result(self.robot, task, plan, record, z, boundary=boundary)
+
+    def _choose(self, task, boundary, report, cell, tried, starts, sources, deadline: float):
+        """The best refined answer within the limits, checked on the dense grid best first
+        while the deadline (a ``perf_counter`` time) allows; where none is, a polynomial
+        path within the limits (:meth:`_polynomial`). Returns (z, source, measures, fallback)."""
+        z, source, measures = None, "", None
+        dense = self.limits.dense_factor * self.samples
+        check = compiled(measures_program, (dense,), report, jnp.asarray(starts[0]))
+        for k, (zk, sk) in enumerate(tried):
+            if k and time.perf_counter() > deadline:
+                break
+            m = jax.device_get(check(report, jnp.asarray(zk)))
+            if self._feasible(task, boundary, m, dense, cell) or k == len(tried) - 1:
+                z, source, measures = zk, sk, m
+                break
+        if self._feasible(task, boundary, measures, dense, cell):
+            return z, source, measures, Fallback.NONE
+        return self._polynomial(task, boundary, report, starts, sources, check, dense, cell, z, source, measures)
+
+    def _served(self, task: Task, record: RunRecord, predicted: float | None, inside: bool) -> RunRecord:
+        """The record with the warm-start rule's verdict (:func:`~jaxpallet.cell.warm.judge`)
+        and expected gap; a rejected move is queued for :meth:`improve` (when learning)."""
         decision = judge(record, predicted, self.accept)
         if self.atlas is not None and not inside and decision.accepted:  # served, but from outside the region: flagged
             decision = dataclasses.replace(OUTSIDE, excess=decision.excess)
         gap = None if decision.excess is None else 100.0 * decision.excess
-        record = dataclasses.replace(record, search_info=dataclasses.replace(info, served=decision.verdict.value, expected_gap_pct=gap))
+        info = dataclasses.replace(record.search_info, served=decision.verdict.value, expected_gap_pct=gap)
         if not decision.accepted and self.learn:
             self.queue.put(task)
-        t5 = time.perf_counter()
-        total = t5 - t0
-        self.last = PlanTiming(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, total, deadline)
-        record = dataclasses.replace(record, time=dataclasses.replace(record.time, wall_s=total))
-        return Result(self.robot, task, plan, record, z, boundary=boundary)
+        return dataclasses.replace(record, search_info=info)
+
+    def warm_starts(self, task: Task, count: int | None = None) -> tuple[list[np.ndarray], list[str], float] | None:
+        """The atlas's warm starts for a move in its region (:meth:`Atlas.candidates`, up to
+        ``count``; None: :attr:`count`): (decision vectors, where each comes from, the
+        predicted minimum J); None without an atlas or outside its region."""
+        if self.atlas is None or not self.atlas.covers(task):
+            return None
+        offered, predicted = self.atlas.candidates(task, count or self.count)
+        return [c.z for c in offered], [c.source for c in offered], predicted
 
     def _feasible(self, task: Task, boundary, measures, dense: int, cell: Cell | None) -> bool:
         if measures is None:
@@ -397,13 +417,14 @@ def build_atlas(
     *,
     limits: Any = None,
     search: str | Mapping | SearchSpec = "best",
-    basins: int = 3,
+    basins: int | None = None,
     folder: str | Path | None = None,
     progress: Callable[[str], None] = lambda line: None,
 ) -> Atlas:
     """The atlas of a region (None: ``configs/atlas/default.yaml``, the default pallet's
     volume, payloads 0 to 120 kg): every node solved as :func:`jaxpallet.cell.atlas.solve_nodes`
-    says, by :meth:`Planner.solve_node`, keeping up to ``basins`` distinct answers a node.
+    says, by :meth:`Planner.solve_node`, keeping up to ``basins`` (None: the region's
+    ``basins``) distinct answers a node.
     ``folder``: keep each solved node there, so that an interrupted build resumes."""
     spec = (
         region
@@ -411,6 +432,7 @@ def build_atlas(
         else from_config(AtlasSpec, load_preset("atlas", "default") if region is None else region, "atlas")
     )
     planner = Planner(robot, M=spec.M, limits=limits, search=search, learn=False)
+    basins = spec.basins if basins is None else int(basins)
     store = None
     if folder is not None:
         content = {"spec": atlas_document(spec), "limits": dataclasses.asdict(planner.limits), "search": dataclasses.asdict(planner.search)}

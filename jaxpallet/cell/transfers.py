@@ -94,13 +94,13 @@ def candidates(
     starts, sources, predicted = [], [], None
     warm = None if planner is None else planner.warm_starts(move.task)
     if warm is not None:
-        starts, sources, predicted = list(warm[0]), ["atlas", "atlas (its nearest node)"], warm[1]
+        starts, sources, predicted = warm
     elif planner is not None:
         back = planner.warm_starts(move.task.replace(start=move.task.end, end=move.task.start))
         if back is not None:
             q0, qf = (np.asarray(b)[:3] for b in joint_boundary(robot, move.task))
             starts = [np.asarray(reverse(family, jnp.asarray(z).reshape(3, -1), qf, q0)).reshape(-1) for z in back[0]]
-            sources = ["atlas (its reverse, run backwards)"] * len(starts)
+            sources = [f"{s} (its reverse, run backwards)" for s in back[1]]
     same = [p for p in planned if p.leg == move.leg]
     if same:
         x = _features(robot, move.task)

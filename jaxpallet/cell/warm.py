@@ -42,7 +42,7 @@ class Decision:
         return self.verdict is Verdict.ACCEPTED
 
 
-NO_CANDIDATE = Decision(Verdict.NO_CANDIDATE, reason="no warm start (the first move of its leg)")
+NO_CANDIDATE = Decision(Verdict.NO_CANDIDATE, reason="the first move of its leg")
 OUTSIDE = Decision(Verdict.OUTSIDE, reason="outside the atlas's region")
 
 
