@@ -26,7 +26,7 @@ COLUMNS = (
     "layer", "case", "leg", "X0_m", "Y0_m", "Z0_m", "Phi0_rad", "X1_m", "Y1_m", "Z1_m", "Phi1_rad", "payload_kg", "T_s",
     "energy_345_J", "energy_4567_J", "energy_opt_J", "saving_vs_345_pct", "saving_vs_4567_pct", "feasible", "broken_limit",
     "peak_jerk_ratio", "started_from", "planning_s",
-    "clearance_opt_m", "closest_opt", "clearance_345_m", "collides_345", "clearance_4567_m", "collides_4567",
+    "clearance_opt_m", "closest_opt", "collides_opt", "clearance_345_m", "collides_345", "clearance_4567_m", "collides_4567",
     "detour_345_m", "energy_345_clear_J", "detour_4567_m", "energy_4567_clear_J", "saving_vs_345_clear_pct",
     "energy_free_J", "price_of_clearance_pct",
 )  # fmt: skip
