@@ -238,7 +238,8 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
     # experiment=pallet has a cell: every transfer keeps the margin from the board, the conveyor and the cases placed before
     rows = list(csv.DictReader(lines))
     assert all(float(r["clearance_opt_m"]) >= 0.05 * (1 - 1e-3) and r["collides_opt"] == "false" for r in rows)
-    assert [r["closest_opt"] for r in rows if r["leg"] == "return"][1] in ("case L01-C01", "case L01-C02", "conveyor")
+    # the second return leaves a complete layer: its two cases are one box, "layer 1"
+    assert [r["closest_opt"] for r in rows if r["leg"] == "return"][1] in ("layer 1", "conveyor")
     assert all(r["energy_free_J"] and float(r["price_of_clearance_pct"]) > -1.0 for r in rows)
     # every move says how it started: the atlas (run backwards for a return leg), a move planned before, or why the full search ran
     started = [row["started_from"] for row in csv.DictReader(lines)]
