@@ -45,6 +45,22 @@ def test_one_program_serves_every_schedule(problem8, start, refined, count_compi
     assert float(result.best_energy) < float(result.stage_energy[0])
 
 
+def test_an_evaluation_budget_stops_the_refinement_with_an_exact_check(problem8, start, refined, count_compiles):
+    """A budget (the online planner's deadline) ends the refinement where it is spent: the
+    current iterate checked exactly, no more evaluations than the budget, in the program
+    already compiled; the answer is still no worse than the start and no better than the
+    unbudgeted run's."""
+    budgeted = dataclasses.replace(QUICK, evaluations=25)
+    with count_compiles() as counter:
+        result, _ = jp.run_refine(budgeted, problem8, start)
+    assert counter.count == 0
+    assert int(result.evaluations) == 25
+    assert int(refined[0].evaluations) > 100  # the unbudgeted run goes on well past it
+    e0, e = float(result.stage_energy[0]), float(result.best_energy)
+    assert float(refined[0].best_energy) < e < e0
+    assert e == pytest.approx(float(jp.total_energy(problem8, jnp.asarray(result.best))), rel=1e-12)  # exact, no smoothing
+
+
 def test_refinement_never_reports_worse_than_its_start(problem8, refined):
     # From a refined answer, one tiny stage with a huge smoothing width: the smoothed
     # optimum is poor, so the exact energy after it is worse than the start, and the start

@@ -62,28 +62,44 @@ def percentile(x, q):
 
 
 def run(planner, robot, cases, store, tag: str) -> dict:
+    """One pass of ``Planner.plan`` over ``cases``: per call its time, stages, verdict and
+    gap to the best preset; the pass's summary."""
     rows = []
     for i, move in enumerate(cases):
         t0 = time.perf_counter()
         r = planner.plan(move[0], move[1], payload=move[2], duration=3.0)
         wall = time.perf_counter() - t0
         e_ref = reference(robot, move, store, f"{tag}{i:03d}")
+        info = r.record.search_info
         row = {"wall_s": wall, **dataclasses.asdict(planner.last), "feasible": r.feasible, "energy_J": r.total, "reference_J": e_ref}
-        rows.append(row | {"gap_pct": 100 * (r.total / e_ref - 1), "started_from": r.record.search_info.started_from})
+        rows.append(row | {"gap_pct": 100 * (r.total / e_ref - 1), "started_from": info.started_from, "served": info.served,
+                           "fallback": info.fallback.name.lower(), "expected_gap_pct": info.expected_gap_pct})  # fmt: skip
     walls = [r["wall_s"] for r in rows]
-    warm = [r for r in rows if r["started_from"] == "atlas"]
+    gaps = [r["gap_pct"] for r in rows]
     summary = {
         "moves": len(rows),
         "median_ms": 1e3 * percentile(walls, 50),
         "p95_ms": 1e3 * percentile(walls, 95),
         "max_ms": 1e3 * max(walls),
-        "fallbacks": len(rows) - len(warm),
+        "over_deadline": sum(r["total_s"] > r["deadline_s"] for r in rows),
+        "served": {v: sum(r["served"] == v for r in rows) for v in sorted({r["served"] for r in rows})},
+        "polynomial_fallbacks": sum(r["fallback"] == "polynomial" for r in rows),
+        "queued": planner.pending,
         "all_within_limits": all(r["feasible"] for r in rows),
-        "gap_median_pct": percentile([r["gap_pct"] for r in rows], 50),
-        "gap_worst_pct": max(r["gap_pct"] for r in rows),
-        "stages_median_ms": {k: 1e3 * percentile([r[k] for r in warm], 50) for k in STAGES},
+        "gap_median_pct": percentile(gaps, 50),
+        "gap_p95_pct": percentile(gaps, 95),
+        "gap_worst_pct": max(gaps),
+        "stages_median_ms": {k: 1e3 * percentile([r[k] for r in rows], 50) for k in STAGES},
     }
     return {"summary": summary, "rows": rows}
+
+
+def improve(planner) -> dict:
+    """What the planner learns between the passes: the rejected moves by the full search
+    (off the caller's path; here in the foreground, timed)."""
+    t0, n = time.perf_counter(), planner.pending
+    planner.improve()
+    return {"moves_learnt": n, "seconds": time.perf_counter() - t0}
 
 
 def main() -> None:
@@ -91,6 +107,7 @@ def main() -> None:
     ap.add_argument("--moves", type=int, default=200)
     ap.add_argument("--outside", type=int, default=20)
     ap.add_argument("--atlas", default="jaxpallet/atlas_default.npz")
+    ap.add_argument("--deadline-ms", type=float, default=150.0)
     ap.add_argument("--reference", default="experiments/results/online_reference")
     ap.add_argument("--out", default="experiments/results/online.json")
     ap.add_argument("--references-only", action="store_true", help="compute the best preset's references, then stop")
@@ -109,23 +126,30 @@ def main() -> None:
                 print(f"reference {tag}{i:03d}: {reference(robot, move, store, f'{tag}{i:03d}'):.3f} J", flush=True)
         return
     atlas = jp.load_atlas(path)
-    planner = jp.Planner(robot, M=8, atlas=atlas)
+    planner = jp.Planner(robot, M=8, atlas=atlas, deadline_ms=args.deadline_ms)
     built = f"its nodes solved in {atlas.built_s:.0f} s" if atlas.built_s > 0 else "its build time not recorded"
     print(f"machine: {machine()}; atlas {path}: {len(atlas.energy)} nodes, {built}", flush=True)
     planner.plan(PICK, np.array([1.9, 0.0, 1.2, 0.0]), payload=60.0)  # compile
-    results = {"inside": run(planner, robot, moves(args.moves, VOLUME, 0), store, "in"),
-               "outside": run(planner, robot, moves(args.outside, OUTSIDE, 1), store, "out")}  # fmt: skip
-    Path(args.out).write_text(json.dumps({"machine": machine(), **results}, indent=1))
-    print("\n| moves | calls | median ms | p95 ms | max ms | fallbacks | all within limits | gap median | gap worst |")
-    print("|---|---:|---:|---:|---:|---:|---|---:|---:|")
+    inside = moves(args.moves, VOLUME, 0)
+    results = {"inside, first pass": run(planner, robot, inside, store, "in")}
+    learnt = improve(planner)
+    results["inside, second pass"] = run(planner, robot, inside, store, "in")
+    results["outside"] = run(planner, robot, moves(args.outside, OUTSIDE, 1), store, "out")
+    Path(args.out).write_text(json.dumps({"machine": machine(), "deadline_ms": planner.deadline_ms, "learnt": learnt, **results}, indent=1))
+    print(f"\ndeadline {planner.deadline_ms:.0f} ms; between the passes {learnt['moves_learnt']} rejected moves learnt "
+          f"by the full search in {learnt['seconds']:.0f} s\n")  # fmt: skip
+    print("| moves | calls | median ms | p95 ms | max ms | over deadline | served (verdicts) | polynomial | all within limits "
+          "| gap median | gap p95 | gap worst |")  # fmt: skip
+    print("|---|---:|---:|---:|---:|---:|---|---:|---|---:|---:|---:|")
     for name, res in results.items():
         s = res["summary"]
-        timing = f"{s['median_ms']:.1f} | {s['p95_ms']:.1f} | {s['max_ms']:.0f}"
-        gaps = f"{s['gap_median_pct']:+.3f}% | {s['gap_worst_pct']:+.3f}%"
+        timing = f"{s['median_ms']:.1f} | {s['p95_ms']:.1f} | {s['max_ms']:.0f} | {s['over_deadline']}"
+        served = ", ".join(f"{k} {v}" for k, v in s["served"].items())
+        gaps = f"{s['gap_median_pct']:+.3f}% | {s['gap_p95_pct']:+.3f}% | {s['gap_worst_pct']:+.3f}%"
         within = "yes" if s["all_within_limits"] else "NO"
-        print(f"| {name} the atlas's region | {s['moves']} | {timing} | {s['fallbacks']} | {within} | {gaps} |")
-    st = results["inside"]["summary"]["stages_median_ms"]
-    print("\nmedian of a warm call, ms: " + ", ".join(f"{k[:-2]} {v:.2f}" for k, v in st.items()))
+        print(f"| {name} | {s['moves']} | {timing} | {served} | {s['polynomial_fallbacks']} | {within} | {gaps} |")
+    st = results["inside, first pass"]["summary"]["stages_median_ms"]
+    print("\nmedian call, first pass, ms: " + ", ".join(f"{k[:-2]} {v:.2f}" for k, v in st.items()))
 
 
 if __name__ == "__main__":

@@ -70,7 +70,7 @@ from jaxpallet.records import Fallback, RunRecord, SearchInfo, StopReason, Timin
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.problem import Problem, fitness, make_problem, polynomial_starts, retarget
 from jaxpallet.search.programs import compiled
-from jaxpallet.search.refine import RefineResult, RefineSpec, engine_settings, load_refine, refine_program, schedule
+from jaxpallet.search.refine import UNBUDGETED, RefineResult, RefineSpec, engine_settings, load_refine, refine_program, schedule
 from jaxpallet.spec import from_config
 
 LAWS = ("poly345", "poly4567")
@@ -95,6 +95,39 @@ class PlanTiming:
     @property
     def within_deadline(self) -> bool:
         return self.total_s <= self.deadline_s
+
+
+class Costs:
+    """What a call's steps cost on this machine, learnt from the calls so far: the seconds
+    of one evaluation round of the refinement (the candidates refined side by side) and of
+    the check and record after it (running means, 0.3 the weight of the newest call; the
+    first call, compiling, is not counted). From them, the evaluations a call can afford
+    before its deadline."""
+
+    WEIGHT = 0.3
+    FLOOR = 6  # the fewest evaluations a call gets: the start's exact check and a few steps
+    SAFETY = 0.85  # the share of the time left that the refinement may plan to use
+
+    def __init__(self) -> None:
+        self.calls, self.evaluation_s, self.after_s = 0, None, None
+
+    def _mean(self, old: float | None, new: float) -> float:
+        return new if old is None else (1 - self.WEIGHT) * old + self.WEIGHT * new
+
+    def refined(self, seconds: float, evaluations: int) -> None:
+        self.calls += 1
+        if self.calls > 1 and evaluations > 0:
+            self.evaluation_s = self._mean(self.evaluation_s, seconds / evaluations)
+
+    def finished(self, seconds: float) -> None:
+        if self.calls > 1:
+            self.after_s = self._mean(self.after_s, seconds)
+
+    def budget(self, left: float) -> int | None:
+        """The evaluations that fit in ``left`` s (None until the costs are known)."""
+        if self.evaluation_s is None or self.after_s is None:
+            return None
+        return max(self.FLOOR, int(self.SAFETY * (left - self.after_s) / self.evaluation_s))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -187,6 +220,7 @@ class Planner:
         self._templates: dict[tuple[float, bool], tuple[Problem, Problem]] = {}
         self._lock = threading.Lock()
         self.last = PlanTiming()
+        self._costs: dict[bool, Costs] = {}  # by whether the call has a cell (its evaluations cost more)
         self._worker = None
         if background:
             self._worker = threading.Thread(target=self._improve_forever, name="jaxpallet-improve", daemon=True)
@@ -227,10 +261,12 @@ class Planner:
         t1 = time.perf_counter()
         starts, sources, predicted, inside = self.candidates(task, coarse)
         t2 = time.perf_counter()
-        sched = schedule(self.refine)
+        costs = self._costs.setdefault(cell is not None, Costs())
+        sched = self._schedule(costs, t0 + deadline - t2)
         program = compiled(serve_program, (*engine_settings(self.refine), self.refined), coarse, jnp.asarray(starts), sched)
         f, refined, best = jax.device_get(program(coarse, jnp.asarray(starts), sched))
         t3 = time.perf_counter()
+        costs.refined(t3 - t2, int(np.max(refined.evaluations)))
         order = np.argsort(
             np.asarray(refined.best_energy) + np.where(np.asarray(refined.best_violation) > float(coarse.slack), np.inf, 0.0)
         )
@@ -252,9 +288,21 @@ class Planner:
         )
         record = self._served(task, record, predicted, inside)
         t5 = time.perf_counter()
+        costs.finished(t5 - t3)
         self.last = PlanTiming(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t5 - t0, deadline)
         record = dataclasses.replace(record, time=dataclasses.replace(record.time, wall_s=t5 - t0))
         return Result(self.robot, task, plan, record, z, boundary=boundary)
+
+    def _schedule(self, costs: Costs, left: float):
+        """The refinement's schedule for a call with ``left`` seconds to its deadline: the
+        spec's, its evaluation budget what the time left allows after the check and the
+        record (:class:`Costs`; the spec's own budget, if any, where that is smaller)."""
+        sched = schedule(self.refine)
+        budget = costs.budget(left)
+        if budget is None:
+            return sched
+        cap = self.refine.evaluations or UNBUDGETED
+        return sched.replace(evaluations=np.asarray(min(cap, budget), np.int32))
 
     def _choose(self, task, boundary, report, cell, tried, starts, sources, deadline: float):
         """The best refined answer within the limits, checked on the dense grid best first

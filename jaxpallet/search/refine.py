@@ -67,6 +67,8 @@ from jaxpallet.spec import Choice, Real, Reals, Whole, field, from_config, inval
 STAGE_CAPACITY = 16
 """Stages a compiled refinement holds (a schedule of more stages gets a program with room
 for the next multiple of this): unused stages cost nothing, they are never entered."""
+UNBUDGETED = 2**30
+"""The evaluation budget of a schedule without one."""
 
 MAX_LINESEARCH_STEPS = 20
 """The zoom line search's trials per step (``optax.lbfgs``'s default)."""
@@ -91,6 +93,9 @@ class RefineSpec:
         the start's, and constraints as ratios − 1).
       penalty_growth: ρ grows by this factor after a round that did not cut the
         violation by 4x (up to 1e8).
+      evaluations: a budget of model evaluations (0: none): where it is spent, the
+        refinement evaluates its current iterate exactly and stops (the online planner
+        sets it from a call's deadline).
 
     Only ``optimizer`` and ``memory`` shape the compiled program (:func:`engine_settings`);
     every other value is an argument of it (:func:`schedule`).
@@ -108,6 +113,7 @@ class RefineSpec:
     al_rounds: int = field(3, rule=Whole(min=1))
     penalty: float = field(1.0, rule=Real(above=0.0))
     penalty_growth: float = field(10.0, rule=Real(min=1.0))
+    evaluations: int = field(0, rule=Whole(min=0), added="0.3.0")
 
     def check(self, prefix: str) -> None:
         """Rules between fields (``spec.from_config`` calls this last)."""
@@ -125,7 +131,7 @@ class Schedule:
 
     widths: (capacity, 2) the (sgn, |·|) widths of each stage (padded with the last);
     stages: stages in use; iterations, tolerance, al_rounds, penalty, penalty_growth,
-    learning_rate: as in the spec."""
+    learning_rate: as in the spec; evaluations: the budget (a large number for none)."""
 
     widths: jax.Array
     stages: jax.Array
@@ -135,6 +141,7 @@ class Schedule:
     penalty: jax.Array
     penalty_growth: jax.Array
     learning_rate: jax.Array
+    evaluations: jax.Array
 
 
 def capacity(stages: int) -> int:
@@ -156,6 +163,7 @@ def schedule(spec: RefineSpec) -> Schedule:
         penalty=np.asarray(spec.penalty, float),
         penalty_growth=np.asarray(spec.penalty_growth, float),
         learning_rate=np.asarray(spec.learning_rate, float),
+        evaluations=np.asarray(spec.evaluations or UNBUDGETED, np.int32),
     )
 
 
@@ -416,7 +424,7 @@ def _transitions(stepper: Stepper, problem: Problem, sched: Schedule) -> tuple[C
         better = first | _better(e, v, c.best_energy, c.best_violation, problem.slack)
         stage = c.stage + 1
         return c.replace(
-            mode=jnp.where(stage < sched.stages, Mode.FRESH, Mode.DONE),
+            mode=jnp.where((stage < sched.stages) & (c.evaluations < sched.evaluations), Mode.FRESH, Mode.DONE),
             best_x=jnp.where(better, c.x, c.best_x),
             best_energy=jnp.where(better, e, c.best_energy),
             best_violation=jnp.where(better, v, c.best_violation),
@@ -453,6 +461,10 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
             ev = _evaluate(problem, at, w, c.lam, c.rho, c.scale)
             return jax.lax.switch(c.mode, transitions, c.replace(evaluations=c.evaluations + 1), ev)
 
+        def spent(c: Loop) -> Loop:  # the budget is spent: the current iterate's exact check ends it
+            over = (c.evaluations >= sched.evaluations - 1) & (c.mode != Mode.EXACT) & (c.stage >= 0)
+            return c.replace(mode=jnp.where(over, Mode.EXACT, c.mode))
+
         inf, unset = jnp.asarray(jnp.inf, x0.dtype), jnp.full((cap + 1,), jnp.nan, x0.dtype)
         start = Loop(
             mode=jnp.asarray(Mode.EXACT),
@@ -472,7 +484,7 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
             stage_violation=unset,
             evaluations=jnp.asarray(0),
         )
-        end = jax.lax.while_loop(lambda c: c.mode != Mode.DONE, body, start)
+        end = jax.lax.while_loop(lambda c: c.mode != Mode.DONE, lambda c: body(spent(c)), start)
         return RefineResult(
             best=end.best_x,
             best_energy=end.best_energy,
