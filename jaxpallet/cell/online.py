@@ -99,35 +99,56 @@ class PlanTiming:
 
 class Costs:
     """What a call's steps cost on this machine, learnt from the calls so far: the seconds
-    of one evaluation round of the refinement (the candidates refined side by side) and of
+    of one evaluation of the refinement (scoring included; the candidates are refined one
+    after another, so their evaluations add up) and of
     the check and record after it (running means, 0.3 the weight of the newest call; the
-    first call, compiling, is not counted). From them, the evaluations a call can afford
+    first call compiles, and times its steps by running them once more). From them, the evaluations a call can afford
     before its deadline."""
 
     WEIGHT = 0.3
     FLOOR = 6  # the fewest evaluations a call gets: the start's exact check and a few steps
-    SAFETY = 0.85  # the share of the time left that the refinement may plan to use
+    SAFETY = 0.7  # the share of the time left that the refinement may plan to use
+    SPREAD = 1.5  # the check and record's time, planned for: this many times their mean
 
     def __init__(self) -> None:
-        self.calls, self.evaluation_s, self.after_s = 0, None, None
+        self.evaluation_s: float | None = None
+        self.after_s: float | None = None
+
+    @property
+    def check_s(self) -> float:
+        """The time a further dense check is planned to take (0 until known)."""
+        return 0.0 if self.after_s is None else self.SPREAD * self.after_s
 
     def _mean(self, old: float | None, new: float) -> float:
         return new if old is None else (1 - self.WEIGHT) * old + self.WEIGHT * new
 
-    def refined(self, seconds: float, evaluations: int) -> None:
-        self.calls += 1
-        if self.calls > 1 and evaluations > 0:
-            self.evaluation_s = self._mean(self.evaluation_s, seconds / evaluations)
+    @staticmethod
+    def _timed(again: Callable[[], Any]) -> tuple[float, Any]:
+        t = time.perf_counter()
+        out = again()
+        return time.perf_counter() - t, out
 
-    def finished(self, seconds: float) -> None:
-        if self.calls > 1:
-            self.after_s = self._mean(self.after_s, seconds)
+    def refined(self, seconds: float, evaluations: int, again: Callable[[], Any]) -> None:
+        """A call's refinement took ``seconds`` for ``evaluations``; on the first call
+        (compiling) ``again()`` runs it once more to time it."""
+        if self.evaluation_s is None:
+            seconds, (_, result, _) = self._timed(again)
+            evaluations = int(np.sum(result.evaluations))
+        self.evaluation_s = self._mean(self.evaluation_s, seconds / max(1, evaluations))
+
+    def finished(self, seconds: float, again: Callable[[], Any]) -> None:
+        """A call's check and record took ``seconds``; on the first call ``again()`` runs
+        the check once more to time it."""
+        if self.after_s is None:
+            seconds = self._timed(again)[0]
+        self.after_s = self._mean(self.after_s, seconds)
 
     def budget(self, left: float) -> int | None:
-        """The evaluations that fit in ``left`` s (None until the costs are known)."""
+        """The evaluations (all candidates') that fit in ``left`` s (None until the costs
+        are known)."""
         if self.evaluation_s is None or self.after_s is None:
             return None
-        return max(self.FLOOR, int(self.SAFETY * (left - self.after_s) / self.evaluation_s))
+        return int(self.SAFETY * (left - self.SPREAD * self.after_s) / self.evaluation_s)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -264,14 +285,16 @@ class Planner:
         costs = self._costs.setdefault(cell is not None, Costs())
         sched = self._schedule(costs, t0 + deadline - t2)
         program = compiled(serve_program, (*engine_settings(self.refine), self.refined), coarse, jnp.asarray(starts), sched)
-        f, refined, best = jax.device_get(program(coarse, jnp.asarray(starts), sched))
+        serve = lambda: jax.device_get(program(coarse, jnp.asarray(starts), sched))
+        f, refined, best = serve()
         t3 = time.perf_counter()
-        costs.refined(t3 - t2, int(np.max(refined.evaluations)))
+        costs.refined(t3 - t2, int(np.sum(refined.evaluations)), serve)
         order = np.argsort(
             np.asarray(refined.best_energy) + np.where(np.asarray(refined.best_violation) > float(coarse.slack), np.inf, 0.0)
         )
         tried = [(np.asarray(refined.best[i]), sources[int(best[i])]) for i in order]
-        z, source, measures, fallback = self._choose(task, boundary, report, cell, tried, starts, sources, t0 + deadline)
+        choose = lambda by: self._choose(task, boundary, report, cell, tried, starts, sources, by)
+        z, source, measures, fallback = choose(t0 + deadline - costs.check_s)
         t4 = time.perf_counter()
         info = SearchInfo(
             strategy="atlas + optax lbfgs" if self.atlas is not None else "polynomial + optax lbfgs",
@@ -288,7 +311,7 @@ class Planner:
         )
         record = self._served(task, record, predicted, inside)
         t5 = time.perf_counter()
-        costs.finished(t5 - t3)
+        costs.finished(t5 - t3, lambda: choose(np.inf))
         self.last = PlanTiming(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t5 - t0, deadline)
         record = dataclasses.replace(record, time=dataclasses.replace(record.time, wall_s=t5 - t0))
         return Result(self.robot, task, plan, record, z, boundary=boundary)
@@ -301,12 +324,12 @@ class Planner:
         budget = costs.budget(left)
         if budget is None:
             return sched
-        cap = self.refine.evaluations or UNBUDGETED
-        return sched.replace(evaluations=np.asarray(min(cap, budget), np.int32))
+        cap = self.refine.evaluations or UNBUDGETED  # the candidates are refined one after another: each its share
+        return sched.replace(evaluations=np.asarray(min(cap, max(Costs.FLOOR, budget // self.refined)), np.int32))
 
     def _choose(self, task, boundary, report, cell, tried, starts, sources, deadline: float):
         """The best refined answer within the limits, checked on the dense grid best first
-        while the deadline (a ``perf_counter`` time) allows; where none is, a polynomial
+        while another check may start (until ``deadline``, a ``perf_counter`` time); where none is, a polynomial
         path within the limits (:meth:`_polynomial`). Returns (z, source, measures, fallback)."""
         z, source, measures = None, "", None
         dense = self.limits.dense_factor * self.samples
