@@ -39,8 +39,11 @@ def test_a_planned_move_is_within_the_limits_near_the_full_search_and_bounded(ro
     assert r.total <= FIRST["best_preset_J"] * 1.005
     assert info.served in ("accepted", "above_prediction") and info.expected_gap_pct is not None
     again = planner.plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"], duration=FIRST["duration"])
-    assert again.total == r.total and planner.last.total_s < 5.0 and planner.last.refine_s > 0  # compiled once
-    assert planner.last.deadline_s == 0.15
+    assert again.feasible and again.total <= FIRST["best_preset_J"] * 1.005  # its budget set by the time: not always the same
+    assert planner.last.total_s < 5.0 and planner.last.refine_s > 0 and planner.last.deadline_s == 0.15  # compiled once
+    # without a deadline the whole schedule runs: the same answer every time
+    unbounded = [planner.plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"], deadline_ms=np.inf) for _ in range(2)]
+    assert unbounded[0].total == unbounded[1].total <= r.total * 1.001
     assert isinstance(r, jp.Result) and r.coefficients.a.shape == (3, 8)
     rows = r.export(tmp_path / "m.csv", dt=0.004).read_text().splitlines()  # the same Result as optimize's: it exports
     assert len([row for row in rows if not row.startswith("#")]) == 1 + 751

@@ -1,6 +1,8 @@
 # The online planner's refinement (jaxpallet.Planner): a short continuation at small
-# smoothing widths on the coarse grid, run on the best candidates side by side; the
-# atlas's starts are near a minimum already. Its length bounds a call's latency.
+# smoothing widths on the coarse grid, run on the best candidates one after another; the
+# atlas's starts are near a minimum already. Each call sets an evaluation budget from the
+# time left to its deadline (evaluations: 0 here, no budget of its own); the steps below
+# are the most a call takes when time allows.
 sign_widths: [0.05, 0.01]
 abs_widths: [0.05, 0.01]
 iterations: 35

@@ -108,6 +108,7 @@ def main() -> None:
     ap.add_argument("--outside", type=int, default=20)
     ap.add_argument("--atlas", default="jaxpallet/atlas_default.npz")
     ap.add_argument("--deadline-ms", type=float, default=150.0)
+    ap.add_argument("--refined", type=int, default=2, help="candidates refined per call")
     ap.add_argument("--reference", default="experiments/results/online_reference")
     ap.add_argument("--out", default="experiments/results/online.json")
     ap.add_argument("--references-only", action="store_true", help="compute the best preset's references, then stop")
@@ -126,7 +127,7 @@ def main() -> None:
                 print(f"reference {tag}{i:03d}: {reference(robot, move, store, f'{tag}{i:03d}'):.3f} J", flush=True)
         return
     atlas = jp.load_atlas(path)
-    planner = jp.Planner(robot, M=8, atlas=atlas, deadline_ms=args.deadline_ms)
+    planner = jp.Planner(robot, M=8, atlas=atlas, deadline_ms=args.deadline_ms, refined=args.refined)
     built = f"its nodes solved in {atlas.built_s:.0f} s" if atlas.built_s > 0 else "its build time not recorded"
     print(f"machine: {machine()}; atlas {path}: {len(atlas.energy)} nodes, {built}", flush=True)
     planner.plan(PICK, np.array([1.9, 0.0, 1.2, 0.0]), payload=60.0)  # compile

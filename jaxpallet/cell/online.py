@@ -10,11 +10,14 @@ compiled programs; each :meth:`Planner.plan` call
    one, the atlas's (:meth:`~jaxpallet.cell.atlas.Atlas.candidates`: the interpolation of
    the cell's corners and each corner's basins; outside the region the nearest nodes'),
    and the 3-4-5 and 4-5-6-7 paths;
-3. scores them all and refines the best few side by side, in one compiled program (the
-   candidates' fitness, then the refinement of ``configs/refine/online.yaml``, under the
-   limits and the cell's clearance), and measures the lowest on the report grid and
-   against every limit on the dense grid (the next if it breaks one); at worst it reports
-   the better polynomial path within the limits;
+3. scores them all and refines the best few (``refined``) one after another, in one
+   compiled program (the candidates' fitness, then the refinement of
+   ``configs/refine/online.yaml``, under the limits and the cell's clearance), with an
+   evaluation budget that the time left to the deadline allows (:class:`Costs`: what an
+   evaluation and the check cost in this planner's calls so far), and measures the
+   lowest on the report grid and against every limit on the dense grid (the next, if it
+   breaks one and another check fits before the deadline); at worst it reports the
+   better polynomial path within the limits;
 4. judges the answer by the warm-start rule (:func:`jaxpallet.cell.warm.judge`: within the
    limits and at most ``accept`` above the atlas's prediction) and returns it whatever the
    verdict: a :class:`~jaxpallet.Result` as :func:`jaxpallet.optimize` gives, whose
@@ -26,6 +29,9 @@ A move the rule rejects is queued; :meth:`Planner.improve` (or, with ``backgroun
 a worker thread while the cell idles) plans it by the full search (:func:`jaxpallet.optimize`,
 the ``best`` preset) and the planner learns the answer: the same or a neighbouring move is
 served from it next time. :attr:`Planner.last` holds the last call's time, stage by stage.
+
+A planner's first call of a kind (without or with a cell) compiles its programs (seconds,
+or a cache hit) and times them once more; the deadline holds from the second call on.
 """
 
 from __future__ import annotations
@@ -198,7 +204,8 @@ class Planner:
       coarse: the refinement's grid (None: max(300, 4 M)).
       accept: the largest excess of an answer over the atlas's prediction the warm-start
         rule accepts (relative).
-      deadline_ms: a call's budget (each call may set its own).
+      deadline_ms: a call's budget (each call may set its own; inf: none, the whole refinement
+        schedule runs and the same call gives the same answer).
       candidates: the candidates scored per call (learnt moves, the atlas's, the
         polynomial paths); refined: how many of the best are refined.
       cell_capacity: obstacles a call's cell holds (more are allowed: they compile anew).
@@ -321,7 +328,7 @@ class Planner:
         spec's, its evaluation budget what the time left allows after the check and the
         record (:class:`Costs`; the spec's own budget, if any, where that is smaller)."""
         sched = schedule(self.refine)
-        budget = costs.budget(left)
+        budget = costs.budget(left) if np.isfinite(left) else None
         if budget is None:
             return sched
         cap = self.refine.evaluations or UNBUDGETED  # the candidates are refined one after another: each its share
@@ -399,7 +406,8 @@ class Planner:
         """A call's candidates (:attr:`count` of them, (count, dim)), where each comes from,
         the predicted minimum (J; None without an atlas) and whether the move lies in the
         atlas's region: the learnt moves nearest to it, the atlas's, then the polynomial
-        paths (:data:`LAWS`), the list padded with its first entry."""
+        paths (:data:`LAWS`), the list padded with its first entry. The prediction is the
+        atlas's, or for a move learnt before, the energy its full search found."""
         starts, sources, predicted, inside = [], [], None, False
         x = coordinates(task)
         scale = (
@@ -407,17 +415,19 @@ class Planner:
             if self.atlas is None
             else np.where(self.atlas.spec.high > self.atlas.spec.low, self.atlas.spec.high - self.atlas.spec.low, 1.0)
         )
-        near = sorted(self.learned, key=lambda m: float(np.sum(((m.x - x) / scale) ** 2)))[:2]
+        distance = lambda m: float(np.sum(((m.x - x) / scale) ** 2)) / len(x)
+        near = [m for m in sorted(self.learned, key=distance)[:2] if distance(m) <= 0.05**2]
         for m in near:
-            if float(np.sum(((m.x - x) / scale) ** 2)) <= 0.05**2 * len(x):
-                starts.append(m.z)
-                sources.append("a move learnt before")
+            starts.append(m.z)
+            sources.append("a move learnt before")
         if self.atlas is not None:
             offered, predicted = self.atlas.candidates(task, self.count)
             inside = self.atlas.covers(task)
             for c in offered[: max(0, self.count - len(LAWS) - len(starts))]:
                 starts.append(c.z)
                 sources.append(c.source)
+        if near and distance(near[0]) <= 1e-12:  # this very move, learnt: its full search's energy is the prediction
+            predicted = near[0].energy
         polys = np.asarray(polynomial_starts(problem, None, LAWS))
         starts += list(polys)
         sources += list(LAWS)
