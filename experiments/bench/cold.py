@@ -12,9 +12,9 @@ wall), programs compiled, the energy and its gap to the best known (where it has
     python experiments/bench/cold.py --only optimize planner   # the Python entries
     python experiments/bench/cold.py --out experiments/results/cold.json
 
-Entries: ``optimize`` at M = 8, 20, 50, 600 with the best preset, limits none and default;
-the first ``Planner.plan`` call (the packaged atlas); ``make run``; ``make sweep`` limits off
-and on; ``make test``.
+Entries, in this order: ``optimize`` at M = 8, 20, 50, 600 with the best preset, limits none
+and default; the first ``Planner.plan`` call (the packaged atlas); ``make run``; ``make test``;
+``make sweep`` limits off and on. Each row is printed (and written to ``--out``) as it ends.
 """
 
 from __future__ import annotations
@@ -120,6 +120,8 @@ def entries(only: set[str]) -> list[tuple[str, callable]]:
             return r
 
         out.append(("make run (fresh clone, install included)", make_run))
+    if "test" in only:
+        out.append(("make test (fresh clone, install included)", lambda: _run(["make", "test"], _clone(), 7200)))
     if "sweep" in only:
         for limits in ("none", "default"):
 
@@ -128,8 +130,6 @@ def entries(only: set[str]) -> list[tuple[str, callable]]:
                 return _run(["make", "sweep", f"ARGS=limits={limits} output_dir={clone / 'outputs' / 'sweep'}"], clone, 7200)
 
             out.append((f"make sweep, limits {limits} (fresh clone)", sweep))
-    if "test" in only:
-        out.append(("make test (fresh clone, install included)", lambda: _run(["make", "test"], _clone(), 7200)))
     return out
 
 
