@@ -100,3 +100,37 @@ def test_every_result_reports_the_joints_ranges(column_moves):
     for r in column_moves:
         ranges = r.record.limits.limits["joint_range"]
         assert ranges.labels == ("θ1", "θ2", "θ3", "θ3 − θ2", "θ4") and max(ranges.ratio) < 1.0
+
+
+def test_a_polynomial_law_through_the_column_is_lifted_by_the_lowest_detour_that_clears(robot, task):
+    """The 3-4-5 path of the paper's move runs through the column; its collision-free
+    version is the lowest detour height that clears it: the next lower one does not."""
+    from jaxpallet.cell.pallet import DETOURS, baseline, clear_polynomial, clears
+    from jaxpallet.model.pallet import Placement, Transfer
+
+    column = jp.Box.standing((-0.19, 1.94), (0.6, 0.6, 0.7), top=0.70, name="column")
+    cell = jp.Cell(obstacles=(column,), carried=(0.3, 0.3, 0.15), margin=0.05)
+    transfer = Transfer(placement=Placement(layer=1, case=1, pose=np.zeros(4)), leg="loaded", task=task, cell=cell)
+    plan = jp.run_plan(name="detour", law="poly345", samples=300)
+    plain = baseline(plan, robot, transfer, "poly345")
+    assert not clears(plain)
+    lifted = clear_polynomial(plan, robot, transfer, "poly345", plain)
+    assert lifted is not None and clears(lifted) and lifted.name.startswith("poly345 +")
+    height = float(lifted.name.split("+")[1].split()[0])
+    k = int(np.argmin(np.abs(np.asarray(DETOURS) - height)))
+    assert k == 0 or not clears(baseline(plan, robot, transfer, "poly345", DETOURS[k - 1]))
+    assert lifted.total > plain.total  # the detour costs energy
+
+
+def test_a_result_with_a_cell_draws_its_obstacles_in_the_tool_path_figure(column_moves, tmp_path, monkeypatch):
+    import jaxpallet.report.optimize as report
+
+    drawn = []
+    real = report.paths_figure
+    spy = lambda path, boxes, paths, *a, **k: drawn.append((boxes, paths)) or real(path, boxes, paths, *a, **k)
+    monkeypatch.setattr(report, "paths_figure", spy)
+    clear = column_moves[2]
+    written = report.write_figures(tmp_path, [clear])
+    assert tmp_path / "fig19_tool_path.png" in written and (tmp_path / "fig19_tool_path.png").stat().st_size > 20_000
+    ((boxes, paths),) = drawn
+    assert [b.name for b in boxes] == ["column"] and paths[-1][2] is not None and paths[-1][2].obstacles[0].name == "column"

@@ -155,17 +155,35 @@ def clears(record: RunRecord) -> bool:
 def clear_polynomial(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, record: RunRecord) -> RunRecord | None:
     """A polynomial law made collision-free: where the law itself does not clear the
     transfer's cell, its path lifted at the middle by the lowest of :data:`DETOURS` that
-    clears it (None: the law clears the cell, or no detour does)."""
+    clears it (None: the law clears the cell, or no detour does). The heights are tried
+    doubling (5, 10, 20, 40 cm, ...) up to the first that clears, then bisected below it:
+    a few motions, not forty (an arc that clears the stack below it also clears it when
+    lifted higher)."""
     if transfer.cell is None or clears(record):
         return None
-    for height in DETOURS:
-        try:
-            lifted = baseline(plan, robot, transfer, law, height)
-        except UnreachablePoseError:  # lifted out of reach: no higher detour is within it
+    tried: dict[int, RunRecord | None] = {}
+
+    def at(i: int) -> RunRecord | None:  # the lifted law, None when it is out of reach
+        if i not in tried:
+            try:
+                tried[i] = baseline(plan, robot, transfer, law, DETOURS[i])
+            except UnreachablePoseError:
+                tried[i] = None
+        return tried[i]
+
+    low, high = -1, 0  # DETOURS[low] does not clear (-1: the law itself), DETOURS[high] is tried next
+    while not (at(high) is not None and clears(at(high))):
+        if at(high) is None or high == len(DETOURS) - 1:  # out of reach, or the highest: no detour clears
             return None
-        if clears(lifted):
-            return lifted
-    return None
+        low, high = high, min(2 * high + 1, len(DETOURS) - 1)
+    while high - low > 1:
+        mid = (low + high) // 2
+        lifted = at(mid)
+        if lifted is not None and clears(lifted):
+            high = mid
+        else:
+            low = mid
+    return at(high)
 
 
 def _with_duration(transfer: Transfer, T: float) -> Transfer:

@@ -22,6 +22,7 @@ from jaxpallet.model.robot import JOINT_NAMES, Robot
 from jaxpallet.model.task import Task
 from jaxpallet.plan.api import Result, write_results
 from jaxpallet.records import Reduction, RunRecord
+from jaxpallet.report.geometry import paths_figure
 from jaxpallet.report.paper import TABLE_16, is_paper_task
 from jaxpallet.report.plotting import pyplot, save_figure
 from jaxpallet.spec import plain
@@ -203,7 +204,13 @@ FIGURES = (
 )
 
 
-def _tool_path(folder: Path, series: dict) -> Path:
+def _tool_path(folder: Path, series: dict, cells: dict) -> Path:
+    """Figure 19: the tool paths; where a run has a cell, its obstacles drawn and each
+    path's closest approach marked (:func:`~jaxpallet.report.geometry.paths_figure`)."""
+    cell = next((c for c in cells.values() if c is not None and c.obstacles), None)
+    if cell is not None:
+        paths = [(name, s.tool, cells[name], "-") for name, s in series.items()]
+        return paths_figure(folder / "fig19_tool_path.png", cell.obstacles, paths, "Tool path and the cell (cf. paper Figure 19)")
     plt = pyplot()
     fig = plt.figure(figsize=(7, 5.5))
     ax = fig.add_subplot(projection="3d")
@@ -255,7 +262,7 @@ def write_figures(folder: Path, results: list[Result]) -> list[Path]:
     """PNG figures like the paper's Figures 19-26, each overlaying every run, and the
     evolutionary searches' convergence."""
     series = {r.name: r.series for r in results}
-    written = [_tool_path(folder, series)]
+    written = [_tool_path(folder, series, {r.name: r.plan.cell for r in results})]
     written += [_time_series(folder, series, *figure) for figure in FIGURES]
     convergence = _convergence(folder, results)
     return written + ([convergence] if convergence else [])
