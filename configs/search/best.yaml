@@ -9,9 +9,10 @@
 # with 10 or 60 it stalls on these stiff smoothed problems.
 #   cold16: a continuation from the 3-4-5 path, smoothing widths 100 -> 0.01 in 16
 #     geometric stages of 1500 steps, up to M = 52;
-#   cold12: the same in 12 stages of 2000 steps, up to M = 27 (another path, often another
-#     basin: which one a continuation ends in changes with its schedule; with 1500 steps
-#     M = 20 under the limits ends 0.3% higher);
+#   cold12: the same in 12 stages of 1500 steps, up to M = 10 (another path, often another
+#     basin: which one a continuation ends in changes with its schedule); cold12_long, of
+#     2000 steps, from M = 11 to 27 (with 1500, M = 20 under the limits ends 0.3% higher;
+#     below M = 11 the longer member only costs time: it sets the wall under the limits);
 #   cma: CMA-ES (population 48, 300 generations) then a continuation 1 -> 0.01, up to M = 4
 #     (the lowest orders have basins a gradient path from 3-4-5 misses: M = 4 on the paper's
 #     task; at M = 3, 5, 6 and 10 it found nothing lower than the continuations, and its
@@ -42,9 +43,22 @@ portfolio:
     strategy: none
     min_samples: 300
     samples_per_harmonic: 4
-    max_dim: 150
+    max_dim: 45
     refine:
       sign_widths: &w12 [100.0, 43.2876, 18.7382, 8.1113, 3.5112, 1.5199, 0.6579, 0.2848, 0.1233, 0.0534, 0.0231, 0.01]
+      abs_widths: *w12
+      iterations: 1500
+      memory: 200
+      tolerance: 1.0e-10
+      al_rounds: 3
+  - name: cold12_long
+    strategy: none
+    min_samples: 300
+    samples_per_harmonic: 4
+    min_dim: 46
+    max_dim: 150
+    refine:
+      sign_widths: *w12
       abs_widths: *w12
       iterations: 2000
       memory: 200
