@@ -106,9 +106,9 @@ class PlanTiming:
 class Costs:
     """What a call's steps cost on this machine, learnt from the calls so far: the seconds
     of one evaluation of the refinement (scoring included; the candidates are refined one
-    after another, so their evaluations add up) and of
-    the check and record after it (running means, 0.3 the weight of the newest call; the
-    first call compiles, and times its steps by running them once more). From them, the evaluations a call can afford
+    after another, so their evaluations add up) and of the check and record after it
+    (running means, 0.3 the weight of the newest call; the first call compiles, and times
+    its steps by running them once more). From them, the evaluations a call can afford
     before its deadline."""
 
     WEIGHT = 0.3
@@ -336,8 +336,9 @@ class Planner:
 
     def _choose(self, task, boundary, report, cell, tried, starts, sources, deadline: float):
         """The best refined answer within the limits, checked on the dense grid best first
-        while another check may start (until ``deadline``, a ``perf_counter`` time); where none is, a polynomial
-        path within the limits (:meth:`_polynomial`). Returns (z, source, measures, fallback)."""
+        while another check may start (until ``deadline``, a ``perf_counter`` time); where
+        none is, a polynomial path within the limits (:meth:`_polynomial`). Returns (z,
+        source, measures, fallback)."""
         z, source, measures = None, "", None
         dense = self.limits.dense_factor * self.samples
         check = compiled(measures_program, (dense,), report, jnp.asarray(starts[0]))
