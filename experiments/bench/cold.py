@@ -98,12 +98,12 @@ def _results_energy(folder: Path, name: str) -> tuple[float | None, float | None
     return None, None
 
 
-def entries(only: set[str]) -> list[tuple[str, callable]]:
+def entries(only: set[str], orders=(8, 20, 50, 600), limit_sets=("none", "default")) -> list[tuple[str, callable]]:
     python = sys.executable
     out = []
     if "optimize" in only:
-        for limits in ("none", "default"):
-            for M in (8, 20, 50, 600):
+        for limits in limit_sets:
+            for M in orders:
                 cmd = [python, "-c", OPTIMIZE, str(M), limits]
                 out.append((f"optimize M = {M}, limits {limits}", lambda c=cmd: _run(c, ROOT, 3600)))
     if "planner" in only:
@@ -137,11 +137,13 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--only", nargs="*", default=["optimize", "planner", "make_run", "sweep", "test"])
     parser.add_argument("--out", type=Path, default=None, help="write the rows as JSON here")
+    parser.add_argument("--orders", type=int, nargs="*", default=[8, 20, 50, 600], help="optimize: these orders")
+    parser.add_argument("--limits", nargs="*", default=["none", "default"], help="optimize: these limits")
     args = parser.parse_args()
     rows = []
     print("| entry | wall s | compile s | programs | cache hits | processes | energy J | gap % |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
-    for name, fn in entries(set(args.only)):
+    for name, fn in entries(set(args.only), args.orders, args.limits):
         r = fn()
         rows.append({"entry": name, **r})
         e = r.get("energy_J")
