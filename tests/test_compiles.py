@@ -8,10 +8,11 @@ import pytest
 import jaxpallet as jp
 
 BEST_M8_PROGRAMS = 12
-"""XLA programs the best preset compiles for M = 8 under the default limits in a fresh
-process (experiments/bench/cold.py counts 7 to 9 on this machine: the search's one
-refinement, the CMA-ES search, the polynomial fits, the measures, and a few small ones);
-the bound leaves room for a few small ones, not for another refinement per schedule."""
+"""XLA programs the best preset's run records for M = 8 under the default limits: the
+search's one refinement, the CMA-ES search, the polynomial fits, the measures, and a few
+small ones (experiments/bench/cold.py counts every program of a fresh process, 26 here,
+the import's, the inverse kinematics' and the task's set-up included); the bound leaves
+room for a few small ones, not for another refinement per schedule."""
 
 
 @pytest.fixture(scope="module")
