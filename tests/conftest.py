@@ -83,3 +83,25 @@ class CompileCounter:
 @pytest.fixture
 def count_compiles():
     return CompileCounter
+
+
+def _cli_in_process(*args: str) -> tuple[int, list[str]]:
+    """``python -m jaxpallet ARGS`` in this process (no interpreter to start, JAX's programs
+    already compiled): its exit status and the lines it wrote to stderr. The command line's
+    own path (Hydra's app, ``sys.exit``) is tested in a process of its own by
+    ``tests/test_config.py``."""
+    import contextlib
+    import io
+
+    from jaxpallet.cli import compose_config, exit_on_error, run
+
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err):
+        status = exit_on_error(lambda: run(compose_config(list(args))))
+    return status, err.getvalue().strip().splitlines()
+
+
+@pytest.fixture(scope="session")
+def cli():
+    """:func:`_cli_in_process`: ``cli("key=value", ...)`` -> (exit status, stderr lines)."""
+    return _cli_in_process

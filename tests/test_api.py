@@ -30,6 +30,7 @@ def result(robot, task):
     return jp.optimize(robot, task, M=6, search=QUICK, name="M0=6 quick")
 
 
+@pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
 def test_optimize_is_what_the_command_line_runs(robot, task, tmp_path, capsys):
     """The optimize job calls jaxpallet.optimize: the same energy to the last bit, and a
     rerun into the folder resumes through optimize (the record read back, not searched)."""
@@ -171,6 +172,7 @@ def test_ros2_export(result, tmp_path):
         assert len(p["positions"]) == len(p["velocities"]) == len(p["accelerations"]) == len(p["effort"]) == 4
 
 
+@pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
 def test_export_job_and_its_bad_input(result, tmp_path):
     folder = result.save(tmp_path / "job")
     out = run(compose_config(["job=export", f"export.results={folder}", "export.format=ros2", "export.dt=0.004"]))

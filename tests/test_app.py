@@ -28,7 +28,14 @@ def test_every_experiment_composes_and_plans(experiment):
 def test_every_preset_composes(group):
     for name in SEARCHES if group == "search" else TRAJECTORIES:
         cfg = compose_config([f"{group}={name}"])
-        assert plan_runs(cfg)
+        baseline, *rest = plan_runs(cfg)  # the 3-4-5 baseline, then the configured run (none when it is 3-4-5)
+        assert baseline.law == "poly345" and baseline.search is None
+        if group == "search":
+            [plan] = rest
+            assert plan.law == "fourier" and plan.search.name == name and plan.M == cfg.trajectory.M
+        else:
+            assert [p.law for p in rest] == ([] if name == "poly345" else [cfg.trajectory.law])
+            assert all((p.search is None) == p.polynomial for p in rest)
 
 
 def test_command_line_overrides():

@@ -1,8 +1,5 @@
 """Bad input a new user meets: one line on stderr, exit status 2, and no misleading result."""
 
-import subprocess
-import sys
-
 import pytest
 
 import jaxpallet as jp
@@ -11,10 +8,6 @@ from jaxpallet.fit import identify
 from jaxpallet.io.measured import read_columns
 
 BINARY = bytes(range(256)) * 4
-
-
-def _cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "jaxpallet", *args], capture_output=True, text=True, timeout=300, cwd=cwd)
 
 
 def test_binary_csv_is_a_one_line_error(tmp_path):
@@ -27,18 +20,15 @@ def test_binary_csv_is_a_one_line_error(tmp_path):
 
 
 @pytest.mark.parametrize("experiment", ["identify", "validate"])
-def test_binary_csv_on_the_command_line(tmp_path, experiment):
+def test_binary_csv_on_the_command_line(tmp_path, experiment, cli):
     path = tmp_path / "not_text.csv"
     path.write_bytes(BINARY)
-    proc = _cli(f"experiment={experiment}", f"{experiment}.data={path}", f"output_dir={tmp_path / 'out'}", f"hydra.run.dir={tmp_path}")
-    assert proc.returncode == 2, proc.stderr[-2000:]
-    assert proc.stderr.strip().splitlines() == [f"error: {path}: not a text (UTF-8) CSV file: byte 128 is b'\\x80'"]
+    status, lines = cli(f"experiment={experiment}", f"{experiment}.data={path}", f"output_dir={tmp_path / 'out'}")
+    assert (status, lines) == (2, [f"error: {path}: not a text (UTF-8) CSV file: byte 128 is b'\\x80'"])
 
 
-def test_seed_that_is_not_a_number(tmp_path):
-    proc = _cli("seed=abc", "trajectory=poly345", f"output_dir={tmp_path}", f"hydra.run.dir={tmp_path}")
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == ["error: seed = 'abc' must be a whole number >= 0"]
+def test_seed_that_is_not_a_number(tmp_path, cli):
+    assert cli("seed=abc", "trajectory=poly345", f"output_dir={tmp_path}") == (2, ["error: seed = 'abc' must be a whole number >= 0"])
     with pytest.raises(jp.ConfigError, match=r"^seed = -1 must be a whole number >= 0$"):
         run(compose_config(["seed=-1", f"output_dir={tmp_path}"]))
 
@@ -67,10 +57,9 @@ def test_same_start_and_end_pose_warns_and_reports_no_worse_than_holding(tmp_pat
     assert runs["M0=5 gradient"] <= holding * (1 + 1e-9)
 
 
-def test_an_order_beyond_the_memory_is_one_line_before_any_allocation(tmp_path):
-    proc = _cli("trajectory.M=1000000", f"output_dir={tmp_path}", f"hydra.run.dir={tmp_path}")
-    assert proc.returncode == 2
-    [line] = proc.stderr.strip().splitlines()
+def test_an_order_beyond_the_memory_is_one_line_before_any_allocation(tmp_path, cli):
+    status, [line] = cli("trajectory.M=1000000", f"output_dir={tmp_path}")
+    assert status == 2
     assert line.startswith("error: trajectory.M = 1000000 needs about ") and "GiB of memory at its peak" in line
     largest = int(line.rsplit("M <= ", 1)[1])
     assert 1000 < largest < 1000000

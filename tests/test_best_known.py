@@ -18,6 +18,9 @@ from jaxpallet.reference.numpy_model import FourierFitness
 ROOT = Path(__file__).resolve().parent.parent
 ENTRIES = sorted(best_known.read_table().values(), key=lambda e: (e.task, e.limits, e.M, e.samples))
 LIMITS = {"none": "none", "default": None}
+SAMPLED = {(8, 1000), (20, 1000)}
+"""The entries ``make test`` re-evaluates (M, samples): every task and limits setting at two
+orders; ``make test-slow`` re-evaluates the whole table."""
 
 
 def test_the_table_holds_twenty_orders_limits_off_and_on():
@@ -27,7 +30,11 @@ def test_the_table_holds_twenty_orders_limits_off_and_on():
     assert {e.task for e in ENTRIES} >= {"paper", "pallet"}  # heavy: not yet (see the closing note of issue 19)
 
 
-@pytest.mark.parametrize("entry", ENTRIES, ids=lambda e: f"{e.task}-{e.limits}-M{e.M}-N{e.samples}")
+@pytest.mark.parametrize(
+    "entry",
+    [pytest.param(e, marks=() if (e.M, e.samples) in SAMPLED else pytest.mark.slow) for e in ENTRIES],
+    ids=lambda e: f"{e.task}-{e.limits}-M{e.M}-N{e.samples}",
+)
 def test_every_entry_reevaluates_to_its_energy(robot, entry):
     """Re-evaluated from its saved vector by the package's energy (run eagerly: nothing to
     compile) to 4e-9, and (tasks without payload) by the independent NumPy model (Kane's
@@ -60,6 +67,7 @@ def test_propose_only_ever_lowers_an_entry(robot, task, tmp_path):
     assert (entry.energy_J, entry.method) == (999.0, "better") and np.allclose(best_known.vector(entry, path), 0.01)
 
 
+@pytest.mark.slow  # an optimize run of a minute with an empty compilation cache: make test-slow
 def test_the_best_preset_reaches_the_best_known_energy_of_a_small_problem(robot, task, tmp_path):
     """M = 4, no limits: a gradient path from 3-4-5 ends 0.2% above; the portfolio's CMA-ES
     member finds the basin. The result reports its gap, and results.json keeps it."""

@@ -38,7 +38,7 @@ def test_calibration_reproduces_the_committed_values(fit, capsys):
     stored = jp.load_robot("md1200yj")
     for name, value in fit["values"].items():
         assert value == pytest.approx(float(stored.get(name)), rel=1e-6), name
-    # Near the independent fit of MODEL.md §6: F0 ≈ 3.2 kN, m_cw ≈ 55 kg, R ≈ 0.49 Ω.
+    # Near the independent fit of docs/reference/model.md §6: F0 ≈ 3.2 kN, m_cw ≈ 55 kg, R ≈ 0.49 Ω.
     assert fit["values"]["spring.preload"] == pytest.approx(3200.0, rel=0.05)
     assert fit["values"]["bodies.balancing_weight"] == pytest.approx(55.0, rel=0.05)
     assert fit["values"]["drive.winding_resistance"] == pytest.approx(0.49, rel=0.05)

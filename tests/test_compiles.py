@@ -23,7 +23,7 @@ def best8(robot, task):
 def test_the_best_preset_compiles_few_programs_and_says_so(best8):
     t = best8.record.time
     assert t.programs is not None and t.programs <= BEST_M8_PROGRAMS  # (programs this process compiled before are not counted)
-    assert t.cache_hits >= 0 and t.trace_s >= 0.0 and (t.compile_s > 0.0) == (t.programs > 0)
+    assert (t.compile_s > 0.0) == (t.programs > 0) and (t.cache_s > 0.0) == (t.cache_hits > 0)  # seconds only where it compiled or loaded
     assert t.describe().startswith(f"compiled {t.programs} program")
     assert best8.feasible and best8.total < 0.8 * 1095.42  # more than 20% below the 3-4-5 law
 

@@ -71,8 +71,7 @@ def test_cli_bad_value_exits_with_one_line():
     assert lines == ["error: task.duration = -1.0 s must be > 0"]
 
 
-def test_cli_unreachable_pose_exits_with_one_line():
-    proc = _cli("task.end=[3.0,1.0,0.8,0.0]", "hydra.run.dir=/tmp/jaxpallet-test-cli")
-    assert proc.returncode == 2
-    [line] = proc.stderr.strip().splitlines()
+def test_cli_unreachable_pose_exits_with_one_line(cli, tmp_path):
+    status, [line] = cli("task.end=[3.0,1.0,0.8,0.0]", f"output_dir={tmp_path}")
+    assert status == 2
     assert line.startswith("error: pose (X, Y, Z, Φ) = (3, 1, 0.8, 0) is unreachable")

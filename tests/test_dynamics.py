@@ -92,7 +92,7 @@ def test_friction_follows_the_printed_equations(robot):
 
 def test_stage_signs_are_a_config_value(task):
     """The dissipative reading of eq 26 (+ on the intermediate shaft) gives 1096.8 J of
-    waist friction on the 3-4-5 task, against 896.2 J as printed (MODEL.md §3)."""
+    waist friction on the 3-4-5 task, against 896.2 J as printed (docs/reference/model.md §3)."""
     robot = jp.load_robot(overrides={"drive.waist_stage_signs": [1.0, 1.0, 1.0]})
     q0, qf = jp.joint_boundary(robot, task)
     grid = jp.TimeGrid.midpoint(task.duration, 1000)

@@ -1,7 +1,6 @@
 """Friction identification and model validation from (synthetic) measured data."""
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -134,19 +133,13 @@ def test_unsorted_time_is_named(tmp_path):
         read_columns(path, cols, increasing="time_s")
 
 
-def test_malformed_csv_on_the_command_line_exits_with_one_line(tmp_path):
+def test_malformed_csv_on_the_command_line_exits_with_one_line(tmp_path, cli):
     path = tmp_path / "bad.csv"
     path.write_text("time_s,torque_waist_Nm\n0,1\n")
-    proc = subprocess.run(
-        [sys.executable, "-m", "jaxpallet", "experiment=validate", f"validate.data={path}", f"output_dir={tmp_path}"],
-        capture_output=True,
-        text=True,
-        timeout=300,
+    assert cli("experiment=validate", f"validate.data={path}", f"output_dir={tmp_path}") == (
+        2,
+        [f"error: {path}: line 1: missing column 'torque_shoulder_Nm' (found: time_s, torque_waist_Nm)"],
     )
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == [
-        f"error: {path}: line 1: missing column 'torque_shoulder_Nm' (found: time_s, torque_waist_Nm)"
-    ]
 
 
 def test_validate_a_fourier_run_from_an_optimize_folder(robot, task, tmp_path):

@@ -6,7 +6,7 @@ import pytest
 import jaxpallet as jp
 
 # Tables 9/10. Table 9 prints θ2(t0) = 1.10251, a misprint: eq 59 and the kinematics
-# give 1.0251 (MODEL.md §1).
+# give 1.0251 (docs/reference/model.md §1).
 TABLE_9 = (0.9828, 1.0251, 2.6202)
 TABLE_10 = (2.3562, 1.1519, 2.2028)
 

@@ -2,8 +2,6 @@
 jerk, the 4-5-6-7 law, and bad limit values."""
 
 import dataclasses
-import subprocess
-import sys
 
 import jax.numpy as jnp
 import numpy as np
@@ -56,11 +54,11 @@ def test_every_result_reports_its_limits(robot, task):
     # The joints' ranges: the 3-4-5 law moves monotonically, so its extremes are the task's ends.
     ranges = rec.limits["joint_range"]
     assert ranges.labels == ("θ1", "θ2", "θ3", "θ3 − θ2", "θ4") and ranges.unit == "rad" and max(ranges.ratio) < 1.0
-    assert ranges.peak[1] == pytest.approx(1.02512113, abs=1e-6)  # θ2 nearest an end (15°): at S0 (MODEL.md §1)
+    assert ranges.peak[1] == pytest.approx(1.02512113, abs=1e-6)  # θ2 nearest an end (15°): at S0 (docs/reference/model.md §1)
     assert ranges.bound[1] == pytest.approx(np.radians(15.0)) and ranges.ratio[1] == pytest.approx(
         1 - (1.02512113 - np.radians(15.0)) / np.radians(62.5)
     )
-    # The 3-4-5 law of the paper's task: far inside every rating (MODEL.md §9).
+    # The 3-4-5 law of the paper's task: far inside every rating (docs/reference/model.md §9).
     assert rec.limits["reducer_torque"].peak[1] == pytest.approx(858.0, rel=2e-3)  # N·m, shoulder
     assert rec.limits["speed"].bound == pytest.approx([209.44] * 3)
     assert rec.limits["jerk"].bound == (None, None, None)  # no jerk bound: null, ratio 0
@@ -191,11 +189,8 @@ def test_bad_limit_values_are_named(tmp_path, override, message):
         run(compose_config([override, "trajectory=poly345", f"output_dir={tmp_path}", "figures=false"]))
 
 
-def test_bad_limit_on_the_command_line(tmp_path):
-    args = [sys.executable, "-m", "jaxpallet", "limits.jerk_vs_345=nan", f"output_dir={tmp_path}", f"hydra.run.dir={tmp_path}"]
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == ["error: limits.jerk_vs_345 = nan is not a finite number"]
+def test_bad_limit_on_the_command_line(tmp_path, cli):
+    assert cli("limits.jerk_vs_345=nan", f"output_dir={tmp_path}") == (2, ["error: limits.jerk_vs_345 = nan is not a finite number"])
 
 
 @pytest.mark.slow  # a minute or more with an empty compilation cache: make test-slow

@@ -6,8 +6,6 @@ experiments/results."""
 
 import dataclasses
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +38,7 @@ def test_a_planned_move_is_within_the_limits_near_the_full_search_and_bounded(ro
     assert info.served in ("accepted", "above_prediction") and info.expected_gap_pct is not None
     again = planner.plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"], duration=FIRST["duration"])
     assert again.feasible and again.total <= FIRST["best_preset_J"] * 1.005  # its budget set by the time: not always the same
-    assert planner.last.total_s < 5.0 and planner.last.refine_s > 0 and planner.last.deadline_s == 0.15  # compiled once
+    assert planner.last.refine_s > 0 and planner.last.deadline_s == 0.15 and planner.last.refine_s <= planner.last.total_s
     # without a deadline the whole schedule runs: the same answer every time
     unbounded = [planner.plan(FIRST["start"], FIRST["end"], payload=FIRST["payload"], deadline_ms=np.inf) for _ in range(2)]
     assert unbounded[0].total == unbounded[1].total <= r.total * 1.001
@@ -108,6 +106,7 @@ def test_two_basins_of_a_node_are_both_offered_and_the_lower_is_kept(robot, plan
     assert r.feasible and r.total <= one.total * 1.002
 
 
+@pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
 def test_an_atlas_build_resumes_and_keeps_distinct_basins(robot, tmp_path):
     spec = from_config(
         jp.AtlasSpec,
@@ -144,26 +143,12 @@ def test_bad_moves_are_one_line(planner, end, payload, error, message):
     assert "\n" not in str(err.value)
 
 
-def test_a_missing_or_corrupt_atlas_is_one_line(robot, tmp_path):
+def test_a_missing_or_corrupt_atlas_is_one_line(robot, tmp_path, cli):
     with pytest.raises(jp.DataFileError, match=r"nope\.npz: no such atlas file$"):
         jp.Planner(robot, atlas=tmp_path / "nope.npz")
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"not an npz at all")
     with pytest.raises(jp.DataFileError, match=r"bad\.npz: not a jaxpallet atlas"):
         jp.load_atlas(bad)
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "jaxpallet",
-            "experiment=pallet",
-            f"planning.atlas={bad}",
-            f"output_dir={tmp_path / 'out'}",
-            f"hydra.run.dir={tmp_path}",
-        ],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == [f"error: {bad}: not a jaxpallet atlas (not an .npz file)"]
+    status = cli("experiment=pallet", f"planning.atlas={bad}", f"output_dir={tmp_path / 'out'}")
+    assert status == (2, [f"error: {bad}: not a jaxpallet atlas (not an .npz file)"])

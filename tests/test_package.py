@@ -46,6 +46,7 @@ def installed(tmp_path_factory):
     return venv, tmp
 
 
+@pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
 def test_wheel_ships_the_config_tree_and_runs_from_any_folder(installed):
     venv, tmp = installed
     elsewhere = tmp / "elsewhere"

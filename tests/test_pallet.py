@@ -100,13 +100,9 @@ def test_unreachable_place_is_named_or_skipped(robot):
     assert len(skipped) == 1 and "layer 1, case 2" in skipped[0] and {m.placement.case for m in moves} == {1}
 
 
-def test_cli_names_a_bad_pallet_value():
-    proc = subprocess.run(
-        [sys.executable, "-m", "jaxpallet", "experiment=pallet", "pallet.case_mass=150"], capture_output=True, text=True, timeout=300
-    )
-    assert proc.returncode != 0
-    lines = [line for line in proc.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and "pallet.case_mass = 150" in lines[0] and "120" in lines[0]
+def test_cli_names_a_bad_pallet_value(cli, tmp_path):
+    status, lines = cli("experiment=pallet", "pallet.case_mass=150", f"output_dir={tmp_path}")
+    assert status == 2 and len(lines) == 1 and "pallet.case_mass = 150" in lines[0] and "120" in lines[0]
 
 
 def test_vertical_segments_stay_vertical_and_join_at_rest(robot):
@@ -226,6 +222,7 @@ QUICK_CLI = [
 ]  # fmt: skip
 
 
+@pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
 def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
     args = [sys.executable, "-m", "jaxpallet", "experiment=pallet", *QUICK_CLI, f"output_dir={tmp_path}"]
     first = subprocess.run(args, capture_output=True, text=True, timeout=600)

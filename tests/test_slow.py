@@ -1,4 +1,4 @@
-"""Long checks of the targets, run with `make test-slow` (not in CI)."""
+"""Long checks of the targets, run with `make test-slow` (CI runs it after `make test`)."""
 
 import json
 

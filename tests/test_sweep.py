@@ -82,6 +82,7 @@ def test_store_drops_a_torn_line_and_checks_the_fingerprint(tmp_path, short_swee
         store.load()
 
 
+@pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
 def test_killed_sweep_resumes_with_every_order_once(tmp_path):
     out = tmp_path / "killed"
     args = [sys.executable, "-m", "jaxpallet", *FAST, "sweep.stop=10", f"output_dir={out}"]
@@ -149,18 +150,8 @@ def test_multirun_points_and_report(tmp_path, short_sweep):
     assert (out / "figure18.png").exists() and "M,total_J" in (out / "sweep_table.csv").read_text()
 
 
-def test_report_of_nothing_is_a_clean_error(tmp_path):
-    args = [
-        sys.executable,
-        "-m",
-        "jaxpallet",
-        "experiment=sweep_report",
-        f"sweep_report.paths=['{tmp_path}']",
-        f"hydra.run.dir={tmp_path / 'h'}",
-    ]
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 2
-    assert proc.stderr.strip().splitlines() == [f"error: no sweep.jsonl under {tmp_path}"]
+def test_report_of_nothing_is_a_clean_error(tmp_path, cli):
+    assert cli("experiment=sweep_report", f"sweep_report.paths=['{tmp_path}']") == (2, [f"error: no sweep.jsonl under {tmp_path}"])
 
 
 def _multirun(launcher_args: list[str], sweep_dir) -> dict[int, dict]:

@@ -128,6 +128,7 @@ def test_page_is_self_contained_and_states_its_size(tmp_path, robot, small_palle
     assert 3e6 < path.stat().st_size < 8e6  # plotly.js (about 4.6 MB) and the four transfers
 
 
+@pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
 def test_view_cli_rebuilds_a_folder_and_names_a_bad_one(tmp_path, robot):
     result = jp.optimize(robot, jp.load_task("paper"), law="poly345")
     folder = result.save(tmp_path / "run")

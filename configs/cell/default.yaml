@@ -1,4 +1,4 @@
-# The cell's geometry (MODEL.md §11; assumed values): what a transfer must clear besides
+# The cell's geometry (docs/reference/model.md §11; assumed values): what a transfer must clear besides
 # the pallet's board and its stack (configs/pallet/*.yaml). Selected by experiment=pallet;
 # the paper's task has no cell. Every motion keeps `margin` from every obstacle and the
 # floor, the carried case (or the empty gripper) a box under the tool point.

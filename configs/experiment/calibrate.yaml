@@ -1,5 +1,5 @@
 # @package _global_
-# Fit the parameters the paper leaves out to its 3-4-5 figures (MODEL.md §6):
+# Fit the parameters the paper leaves out to its 3-4-5 figures (docs/reference/model.md §6):
 #   python -m jaxpallet experiment=calibrate      (or make calibrate)
 job: calibrate
 calibrate:

@@ -1,4 +1,4 @@
-# Which of the robot's limits a search enforces (robot.limits holds the ratings, MODEL.md §9).
+# Which of the robot's limits a search enforces (robot.limits holds the ratings, docs/reference/model.md §9).
 # Every result is checked against all of them anyway (results.json: `limits`).
 #   python -m jaxpallet limits.jerk_vs_345=2            # also bound jerk at 2 x the 3-4-5 law's
 #   python -m jaxpallet limits=none                     # enforce nothing (the paper's search)

@@ -1,6 +1,6 @@
 # A EUR pallet (1.2 m x 0.8 m, top 0.15 m above the robot's base) in front of the robot:
 # 5 layers of 2 x 4 cases of 0.4 x 0.3 x 0.25 m, 20 kg each, every second layer turned
-# by 180 degrees; cases picked from a conveyor on the robot's left (MODEL.md §10).
+# by 180 degrees; cases picked from a conveyor on the robot's left (docs/reference/model.md §10).
 #   python -m jaxpallet experiment=pallet pallet.layers=3 pallet.case_mass=40
 name: eur-5x8
 origin: [1.9, 0.0, 0.15]   # m: centre of the pallet's top surface, robot base frame

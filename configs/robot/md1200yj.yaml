@@ -1,20 +1,20 @@
-# MD1200-YJ palletizing robot (Tianjin University), the model of ../shared/MODEL.md.
+# MD1200-YJ palletizing robot (Tianjin University), the model of docs/reference/model.md.
 #
 # Every parameter is {value, unit, source}. SI units throughout (m, rad, s, kg, N·m, J).
 # source is one of
 #   "Table N" / "eq N" / "§N"  taken from the paper,
-#   assumed                     not in the paper, chosen as MODEL.md says,
+#   assumed                     not in the paper, chosen as docs/reference/model.md says,
 #   calibrated                  fitted by `python -m jaxpallet.calibrate`; `value: null`
 #                               here, the fitted value is read from the file named by
 #                               `calibration` (with its provenance). A value set here
 #                               (or on the command line) wins over the calibration file.
 #
 # Bodies without a mass in the paper (the two attitude-hold links and the tripod) are
-# left out of the dynamics, as MODEL.md §2 says.
+# left out of the dynamics, as docs/reference/model.md §2 says.
 name: md1200yj
 calibration: calibration/md1200yj.yaml
 overrides: null   # a YAML file of {section.key: value} applied over this config (e.g. identified friction)
-gravity: {value: 9.81, unit: m/s^2, source: "MODEL.md §2"}
+gravity: {value: 9.81, unit: m/s^2, source: "docs/reference/model.md §2"}
 
 geometry:
   # Only a + e_r = 0.500 m and h - e_z = 0.372 m matter for kinematics (Tables 9/10).
@@ -74,7 +74,7 @@ spring:
   preload:              {value: null,    unit: N, source: calibrated, bounds: [0.0, 10000.0], note: "F0, eq 41-43"}
 
 limits:
-  # What the robot can do (MODEL.md §9); the energy model has none, so a search enforces
+  # What the robot can do (docs/reference/model.md §9); the energy model has none, so a search enforces
   # these (see the root config's `limits:` block) and every result is checked against them.
   # Motor (Table 7: 5.5 kW, k_t 2.37 N·m/A): rated speed 1500 rpm = 157.1 rad/s, so rated
   # torque 5500 W / 157.1 rad/s = 35.0 N·m; peak 2.5 x rated; maximum speed 2000 rpm.
@@ -84,12 +84,12 @@ limits:
   # Reducers, joint side (typical catalogue ratings): waist RV-320C, shoulder and elbow
   # RV-160E; allowable acceleration/deceleration torque (rated 3136 and 1568 N·m).
   reducer_peak_torque: {value: [7840.0, 3920.0, 3920.0], unit: N m, source: assumed, note: "allowable acceleration torque, joint side: RV-320C, RV-160E, RV-160E"}
-  # No absolute jerk rating (MODEL.md §9): .inf is none. Bounds for a run are set in the
+  # No absolute jerk rating (docs/reference/model.md §9): .inf is none. Bounds for a run are set in the
   # root config (limits.jerk, limits.jerk_vs_345).
-  jerk:                {value: [.inf, .inf, .inf], unit: rad/s^3, source: "none (MODEL.md §9)"}
+  jerk:                {value: [.inf, .inf, .inf], unit: rad/s^3, source: "none (docs/reference/model.md §9)"}
 
 ranges:
-  # The joints' ranges in this model's angles (MODEL.md §1, §11): θ1 waist, θ2 big-arm
+  # The joints' ranges in this model's angles (docs/reference/model.md §1, §11): θ1 waist, θ2 big-arm
   # elevation, θ3 absolute forearm angle, θ3 - θ2 the parallelogram's relative angle (past
   # its range the links meet), θ4 the tool's yaw relative to the waist. Every pose of the
   # paper's task and of the default pallet lies inside (θ2 40-101°, θ3 115-198°, θ3 - θ2 47-144°).

@@ -1,4 +1,4 @@
-"""Calibrate the parameters the paper leaves out against its own 3-4-5 figures (MODEL.md §6).
+"""Calibrate the parameters the paper leaves out against its own 3-4-5 figures (docs/reference/model.md §6).
 
 Unknowns: the turret's I_zz, the balancing weight m_cw, the spring preload F0 and the
 winding resistance R. Targets: the paper's mechanical (Table 11), total and dissipation

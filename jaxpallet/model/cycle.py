@@ -1,7 +1,7 @@
 """The vertical segments of a pick-and-place cycle: straight lines in operating space.
 
 A case leaves the pick point straight up and arrives at the place point straight down
-(MODEL.md §10). Such a segment is a straight line from pose p0 to p1 followed with a
+(docs/reference/model.md §10). Such a segment is a straight line from pose p0 to p1 followed with a
 rest-to-rest time scaling s(t) (3-4-5, or 4-5-6-7 for zero jerk at the ends):
 
     pose(t) = p0 + s(t/T) (p1 − p0),    q(t) = IK(pose(t)),

@@ -1,4 +1,4 @@
-"""Rigid-body dynamics by the Lagrangian (eq 1, 37, 49; MODEL.md §2).
+"""Rigid-body dynamics by the Lagrangian (eq 1, 37, 49; docs/reference/model.md §2).
 
 The bodies move in the arm plane, which turns with the waist angle θ1. A body with centre
 of mass (r, z) in that plane and in-plane angle φ has kinetic energy
@@ -71,7 +71,7 @@ class BodyTerm:
 
 
 def body_terms(robot: Robot, payload: jax.Array) -> tuple[BodyTerm, ...]:
-    """The moving bodies of MODEL.md §2 (Table 8): big arm S → E, forearm E → W, drive arm
+    """The moving bodies of docs/reference/model.md §2 (Table 8): big arm S → E, forearm E → W, drive arm
     S → D (D = S + l_d (cos θ3, sin θ3), where the balancing weight sits), driving link
     D → D + (E − S), the end effector with the payload at the tool point, the balancing
     weight at D. The attitude-hold links carry no mass in the paper and are left out."""

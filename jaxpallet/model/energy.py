@@ -1,4 +1,4 @@
-"""Motor and energy model (eq 50-58, MODEL.md §5).
+"""Motor and energy model (eq 50-58, docs/reference/model.md §5).
 
 Per joint i, with τ_i the driving torque (rigid + friction + spring), n_i the joint
 ratio, k_t the torque constant and R the winding resistance:

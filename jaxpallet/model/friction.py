@@ -53,7 +53,7 @@ def stribeck(
     loops that use it, a multiplication it does (here and in the rest of the model).
 
     ``static`` (Mfs) is the level at ω → 0, ``coulomb`` (Mfc) the level at speed; the
-    paper's labels are swapped (MODEL.md §3). ``width`` smooths sgn (rad/s).
+    paper's labels are swapped (docs/reference/model.md §3). ``width`` smooths sgn (rad/s).
     """
     level = coulomb + (static - coulomb) * jnp.exp(-jnp.square(omega * (1.0 / stribeck_velocity)))
     return level * sign(omega, width) + viscous * omega

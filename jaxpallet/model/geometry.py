@@ -1,4 +1,4 @@
-"""The cell's geometry (MODEL.md §11): the joints' ranges, obstacles as boxes, the floor,
+"""The cell's geometry (docs/reference/model.md §11): the joints' ranges, obstacles as boxes, the floor,
 what the tool carries, and the clearance between them along a motion.
 
 **Joint ranges** (:class:`JointRanges`, the robot's, ``ranges:`` of its config): θ1, θ2,
@@ -49,7 +49,7 @@ CLEARANCE_UNIT = 0.1
 
 @dataclasses.dataclass(frozen=True)
 class JointRanges:
-    """The joints' ranges, rad, in the order of :data:`RANGE_NAMES` (MODEL.md §11:
+    """The joints' ranges, rad, in the order of :data:`RANGE_NAMES` (docs/reference/model.md §11:
     θ1 ∈ [−180°, 180°], θ2 ∈ [15°, 140°], θ3 ∈ [75°, 235°], θ3 − θ2 ∈ [20°, 165°],
     θ4 ∈ [−360°, 360°]; assumed). Hashable: a static part of the robot."""
 
@@ -126,12 +126,12 @@ class Box:
 
 
 GRIPPER = (0.3, 0.3, 0.15)
-"""m: the empty gripper's box under the tool point (MODEL.md §11, assumed)."""
+"""m: the empty gripper's box under the tool point (docs/reference/model.md §11, assumed)."""
 
 
 @dataclasses.dataclass(frozen=True)
 class CellSpec:
-    """The cell's settings (the root config's ``cell:`` block; MODEL.md §11, assumed).
+    """The cell's settings (the root config's ``cell:`` block; docs/reference/model.md §11, assumed).
 
     Attributes:
       margin: the clearance every motion keeps from every obstacle and the floor, m.

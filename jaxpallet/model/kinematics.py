@@ -1,4 +1,4 @@
-"""Forward and inverse kinematics of the MD1200-YJ (MODEL.md §1).
+"""Forward and inverse kinematics of the MD1200-YJ (docs/reference/model.md §1).
 
 Joint angles ``q = (θ1, θ2, θ3, θ4)``: waist angle, big-arm elevation above the
 horizontal, absolute forearm angle (the parallelogram drive makes it absolute), tool yaw

@@ -1,7 +1,7 @@
 """The robot's limits: which are enforced, their bounds per joint, and the feasibility check.
 
 The paper's energy model has no limits, so an optimiser may pick motions the robot cannot
-run (MODEL.md §9). Five limits per joint (waist, shoulder, elbow):
+run (docs/reference/model.md §9). Five limits per joint (waist, shoulder, elbow):
 
 - ``speed``: motor speed |θ̇| n <= the motor's maximum speed;
 - ``motor_torque``: |τ_motor| = |τ| / n <= the motor's peak torque;

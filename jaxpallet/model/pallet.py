@@ -1,4 +1,4 @@
-"""A pallet pattern and the moves that build it (MODEL.md §10).
+"""A pallet pattern and the moves that build it (docs/reference/model.md §10).
 
 A :class:`PalletSpec` (``configs/pallet/*.yaml``, the root config's ``pallet:`` block) says
 where the pallet is, the size and mass of a case, how many layers, and where each case of a
@@ -277,7 +277,7 @@ def transfers(robot: Robot, spec: PalletSpec, cell: CellSpec | None = None) -> t
     """The pallet's transfers (loaded and return per case, bottom layer first) and the
     cases skipped as out of reach (with ``skip_unreachable``; else the first one raises).
 
-    With a ``cell`` each transfer gets what it must clear (MODEL.md §11): the board, the
+    With a ``cell`` each transfer gets what it must clear (docs/reference/model.md §11): the board, the
     conveyor, the cell's boxes and the cases placed before its own (the loaded transfer to
     case k does not see case k, the return after it does), the loaded one carrying the
     case, the return the empty gripper.

@@ -29,7 +29,7 @@ POSITIVE, NONNEGATIVE, FINITE, SIGN = Array(sign="positive"), Array(sign="nonneg
 
 @pytree_dataclass
 class Geometry:
-    """Link lengths and offsets (MODEL.md §1), metres."""
+    """Link lengths and offsets (docs/reference/model.md §1), metres."""
 
     shoulder_radius: jax.Array = field(rule=POSITIVE, unit="m")  # a
     shoulder_height: jax.Array = field(rule=POSITIVE, unit="m")  # h
@@ -43,7 +43,7 @@ class Geometry:
 
 @pytree_dataclass
 class Bodies:
-    """Masses and the turret's inertia (Table 8, MODEL.md §2)."""
+    """Masses and the turret's inertia (Table 8, docs/reference/model.md §2)."""
 
     turret_mass: jax.Array = field(rule=POSITIVE, unit="kg")
     turret_izz: jax.Array = field(rule=POSITIVE, unit="kg m^2")
@@ -104,7 +104,7 @@ BOUND_PER_JOINT = Array(shape=(3,), sign="positive", what="3 numbers (waist, sho
 
 @pytree_dataclass
 class Limits:
-    """What the robot can do, per joint (waist, shoulder, elbow), (3,) each (MODEL.md §9).
+    """What the robot can do, per joint (waist, shoulder, elbow), (3,) each (docs/reference/model.md §9).
 
     The energy model has no limits; these are the ratings a motion must respect to run on
     the real robot (:mod:`jaxpallet.model.limits` checks and enforces them).

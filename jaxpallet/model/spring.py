@@ -1,4 +1,4 @@
-"""The shoulder's balance spring cylinder (eq 38-48, Table 5, MODEL.md §4).
+"""The shoulder's balance spring cylinder (eq 38-48, Table 5, docs/reference/model.md §4).
 
 The cylinder runs from A on the waist bracket, a distance d above the shoulder axis, to
 B on the big arm, a distance l from the shoulder axis. With ϕ = π/2 − θ2 the big arm's

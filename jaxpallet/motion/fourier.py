@@ -1,4 +1,4 @@
-"""The constrained Fourier-series motion law (eq 60-79, MODEL.md §7).
+"""The constrained Fourier-series motion law (eq 60-79, docs/reference/model.md §7).
 
 Per joint, θ(t) = a0 + Σ_{n=1..M} (a_n cos nω0t + b_n sin nω0t), ω0 = π/T. Rest to rest
 means six linear constraints per joint (eq 62-63, 74): θ, θ̇, θ̈ at t = 0 and t = T. With
@@ -9,7 +9,7 @@ sin nω0t = 0 and cos nω0t = (−1)^n at both ends they read
     Σ n² a_n = 0,        Σ (−1)^n n² a_n = 0,         (acceleration)
 
 leaving 2M + 1 − 6 = 2M − 5 free values per joint (M ≥ 3). With ``zero_jerk`` two more
-make the jerk vanish at both ends (MODEL.md §9),
+make the jerk vanish at both ends (docs/reference/model.md §9),
 
     Σ n³ b_n = 0,        Σ (−1)^n n³ b_n = 0,          (jerk)
 

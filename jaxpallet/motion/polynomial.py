@@ -1,7 +1,7 @@
 """Polynomial rest-to-rest laws: the 3-4-5 law (eq 59) and the 4-5-6-7 law.
 
 θ(t) = θ0 + Δ p(s), s = t/T, with p(0) = 0, p(1) = 1 and zero velocity and acceleration
-at both ends; the 4-5-6-7 law also has zero jerk there (MODEL.md §9).
+at both ends; the 4-5-6-7 law also has zero jerk there (docs/reference/model.md §9).
 """
 
 from __future__ import annotations
