@@ -65,22 +65,16 @@ from jaxpallet.records import (  # noqa: E402
     StopReason,
     SweepRecord,
     Timing,
+    Verdict,
     WorstLimit,
 )
 from jaxpallet.search.evolution import SearchSpec, run_search  # noqa: E402
 from jaxpallet.search.layout import PopulationLayout, make_layout  # noqa: E402
 from jaxpallet.search.method import Searched, run_method  # noqa: E402
-from jaxpallet.search.problem import (  # noqa: E402
-    Problem,
-    Smoothing,
-    fitness,
-    make_problem,
-    polynomial_start,
-    population_fitness,
-    total_energy,
-    trajectory_energy,
-)
+from jaxpallet.search.objective import fitness, population_fitness, total_energy, trajectory_energy  # noqa: E402
+from jaxpallet.search.problem import Problem, Smoothing, make_problem  # noqa: E402
 from jaxpallet.search.refine import RefineSpec, load_refine, run_refine  # noqa: E402
+from jaxpallet.search.starts import polynomial_start  # noqa: E402
 from jaxpallet.studies.sweep import SweepSpec  # noqa: E402
 from jaxpallet.studies.time_energy import TimeEnergySpec, time_energy  # noqa: E402
 
@@ -135,6 +129,7 @@ __all__ = [
     "TimeGrid",
     "Timing",
     "UnreachablePoseError",
+    "Verdict",
     "WorstLimit",
     "__version__",
     "best_known",

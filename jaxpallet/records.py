@@ -216,6 +216,18 @@ class Fallback(enum.Enum):
     POLYNOMIAL = "polynomial"
 
 
+class Verdict(str, enum.Enum):
+    """Why a warm answer stands or does not (the warm-start rule,
+    :func:`jaxpallet.cell.warm.judge`); a ``str`` enum: its value is the text records have
+    always stored (``"accepted"``), and it compares equal to it."""
+
+    ACCEPTED = "accepted"
+    NO_CANDIDATE = "no_candidate"
+    OUTSIDE = "outside"
+    BREAKS_LIMIT = "breaks_limit"
+    ABOVE_PREDICTION = "above_prediction"
+
+
 @dataclasses.dataclass(frozen=True)
 class Timing:
     """Seconds, and what was compiled.
@@ -277,7 +289,7 @@ class SearchInfo:
     violation, under limits), the bounds tightened after the dense check, what was
     reported when the answer broke a limit, the start's energy and where it started,
     (a portfolio search) the member whose answer was kept, and (an online plan) how it was
-    served (the warm-start rule's verdict, :class:`jaxpallet.cell.warm.Verdict`) and how far
+    served (the warm-start rule's :class:`Verdict`; None: not served by the rule) and how far
     above the optimum it expects to be (its excess over the atlas's prediction, %), and the
     refinement's line-search consistency: the largest difference between a step size
     optax's zoom line search took and the one the engine evaluated for it (0: every trial
@@ -296,7 +308,7 @@ class SearchInfo:
     start_energy: float | None = None
     started_from: str = ""
     portfolio_choice: str = ""
-    served: str = field_added("0.3.0", "")
+    served: Verdict | None = field_added("0.3.0")
     expected_gap_pct: float | None = field_added("0.3.0")
     line_search_mismatch: float = field_added("0.3.0", 0.0)
 

@@ -11,7 +11,9 @@ from jaxpallet.model.limits import DEFAULT, NONE
 from jaxpallet.reference import numpy_model
 from jaxpallet.search.cost import evaluator_cost
 from jaxpallet.search.layout import make_layout
-from jaxpallet.search.problem import INFEASIBLE, RANGE_PENALTY, constraint_values, fit_path, motion
+from jaxpallet.search.objective import INFEASIBLE, RANGE_PENALTY, constraint_values
+from jaxpallet.search.problem import motion
+from jaxpallet.search.starts import fit_path
 
 
 def in_float64(problem):

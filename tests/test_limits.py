@@ -158,7 +158,8 @@ def test_an_infeasible_answer_is_never_reported_over_a_feasible_start(robot, tas
     searched = jp.Searched(wild, jp.SearchInfo(stop=jp.StopReason.MAX_GENERATIONS), jp.Timing())
     reported, measured = within_limits(problem, z0, searched, plan)
     np.testing.assert_array_equal(reported.z, np.asarray(z0))
-    assert measured.feasibility.feasible and measured.total == pytest.approx(float(jp.total_energy(problem, z0)), rel=1e-12)
+    assert measured.feasible and measured.checked.total == pytest.approx(float(jp.total_energy(problem, z0)), rel=1e-12)
+    assert measured.fallback is jp.Fallback.START and measured.source == "start"
     assert jp.feasibility(problem, reported.z, spec).feasible and reported.info.fallback is jp.Fallback.START
     assert "the start, within the limits, is reported" in reported.info.stop_text(jp.feasibility(problem, wild, spec))
 

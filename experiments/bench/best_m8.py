@@ -17,7 +17,9 @@ import numpy as np
 from common import machine
 
 import jaxpallet as jp
-from jaxpallet.search import problem as ev
+from jaxpallet.search import objective as ev_objective
+from jaxpallet.search import problem as ev_problem
+from jaxpallet.search import starts as ev_starts
 from jaxpallet.search.evolution import SearchSpec, run_search
 
 
@@ -28,10 +30,10 @@ def main() -> None:
     ap.add_argument("--sigma", type=float, default=0.15)
     args = ap.parse_args()
     robot, task = jp.load_robot(), jp.load_task("paper")
-    search_grid = ev.make_problem(robot, task, 8, samples=500)
-    fine = {n: ev.make_problem(robot, task, 8, samples=n) for n in (1000, 4800)}
-    energy = jax.jit(ev.total_energy)
-    z0 = ev.polynomial_start(robot, task, search_grid)
+    search_grid = ev_problem.make_problem(robot, task, 8, samples=500)
+    fine = {n: ev_problem.make_problem(robot, task, 8, samples=n) for n in (1000, 4800)}
+    energy = jax.jit(ev_objective.total_energy)
+    z0 = ev_starts.polynomial_start(robot, task, search_grid)
     spec = SearchSpec(
         name="cma", strategy="CMA_ES", population_size=args.population, max_generations=100_000 // args.population,
         stall_generations=100_000, function_tolerance=1e-7, init_std=args.sigma, progress_every=0,

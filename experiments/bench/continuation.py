@@ -28,7 +28,9 @@ from common import machine
 
 import jaxpallet as jp
 from jaxpallet.plan import best_known
-from jaxpallet.search.problem import carried, fit_problem, make_problem, polynomial_starts, total_energy
+from jaxpallet.search.objective import total_energy
+from jaxpallet.search.problem import carried, make_problem
+from jaxpallet.search.starts import fit_problem, polynomial_starts
 
 NONE = jp.limits_spec("none")
 BUCKETS = (8, 16, 32, 64, 128)

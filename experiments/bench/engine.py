@@ -59,7 +59,12 @@ def engine_way(args):
 
 def optax_way(args):
     """A plain ``optax.lbfgs`` loop over the same merit: (run, evaluations, energy)."""
-    from jaxpallet.search.problem import Smoothing, penalised_objective, total_energy
+    from jaxpallet.search.problem import Smoothing
+
+    try:
+        from jaxpallet.search.objective import penalised_objective, total_energy
+    except ImportError:  # a checkout from before the problem's split (a baseline)
+        from jaxpallet.search.problem import penalised_objective, total_energy
 
     problem, z0 = setup(args.M)
     smoothing = Smoothing(sign_width=jnp.asarray(args.width), abs_width=jnp.asarray(args.width))

@@ -47,7 +47,12 @@ from common import block, machine, median_time
 
 import jaxpallet as jp
 from jaxpallet.reference import numpy_model as RN
-from jaxpallet.search import problem as ev
+
+try:
+    from jaxpallet.search import objective as ev_objective
+except ImportError:  # a checkout from before the problem's split (the --baseline)
+    from jaxpallet.search import problem as ev_objective
+from jaxpallet.search import problem as ev_problem
 from jaxpallet.search.layout import make_layout
 from jaxpallet.search.programs import compiler_options
 
@@ -74,7 +79,7 @@ def cost_per_sample(problem, pop) -> dict[str, float]:
         from jaxpallet.search.cost import evaluator_cost
     except ImportError:  # an older checkout (--baseline)
         whole = dataclasses.replace(problem, layout=make_layout(1, chunk_size=None))
-        cost = compiled(ev.population_fitness, whole, pop).cost_analysis()
+        cost = compiled(ev_objective.population_fitness, whole, pop).cost_analysis()
         cost = cost[0] if isinstance(cost, list) else cost
         n = pop.shape[0] * problem.grid.size
         return {
@@ -112,14 +117,14 @@ def measure(args) -> dict:
     except ImportError:
         layouts = {"float64": None}
     for M, (precision, layout) in ((M, x) for M in args.orders for x in layouts.items()):
-        full = ev.make_problem(robot, task, M) if layout is None else ev.make_problem(robot, task, M, layout=layout)
-        problem = getattr(ev, "for_population", lambda p: p)(full)  # in its precision, as a search takes it
+        full = ev_problem.make_problem(robot, task, M) if layout is None else ev_problem.make_problem(robot, task, M, layout=layout)
+        problem = getattr(ev_objective, "for_population", lambda p: p)(full)  # in its precision, as a search takes it
         n = problem.grid.size
         fitness_np = RN.FourierFitness(robot, full.family, full.q0, full.qf, n)
         for P in args.populations:
             pop = np.random.default_rng(0).normal(scale=0.02, size=(P, problem.dim))
             pop_j = jnp.asarray(pop)
-            executable = compiled(ev.population_fitness, problem, pop_j)
+            executable = compiled(ev_objective.population_fitness, problem, pop_j)
             value = np.asarray(block(executable(problem, pop_j))[0])
             med, _ = median_time(lambda: block(executable(problem, pop_j)), args.repeats)
             k = min(P, args.numpy_trajectories)

@@ -21,16 +21,17 @@ from common import block, machine, median_time
 
 import jaxpallet as jp
 from jaxpallet.model import limits as L
-from jaxpallet.search import problem as ev
+from jaxpallet.search import objective as ev_objective
+from jaxpallet.search import problem as ev_problem
 from jaxpallet.search.programs import compiler_options
 
 
 def lagrangian(problem, smoothing):
     def f(x):
-        value = ev.objective(problem, x, smoothing)
+        value = ev_objective.objective(problem, x, smoothing)
         if not problem.constrained:
             return value
-        g, g_rms = ev.constraint_values(problem, x, smoothing)
+        g, g_rms = ev_objective.constraint_values(problem, x, smoothing)
         return value + jnp.sum(jnp.maximum(g, 0.0) ** 2) + jnp.sum(jnp.maximum(g_rms, 0.0) ** 2)
 
     return jax.jit(jax.value_and_grad(f))
@@ -42,14 +43,14 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=15)
     args = ap.parse_args()
     robot, task = jp.load_robot(), jp.load_task("paper")
-    smoothing = ev.Smoothing(sign_width=jnp.asarray(1.0), abs_width=jnp.asarray(1.0))
+    smoothing = ev_problem.Smoothing(sign_width=jnp.asarray(1.0), abs_width=jnp.asarray(1.0))
     print(f"machine: {machine()}; package {jp.__file__}")
     print("| M | samples N | limits off, ms | default limits, ms |")
     print("|---:|---:|---:|---:|")
     for M in args.orders:
         times = []
         for spec in (L.NONE, L.DEFAULT):
-            problem = ev.make_problem(robot, task, M, limits=spec)
+            problem = ev_problem.make_problem(robot, task, M, limits=spec)
             z = jnp.asarray(np.random.default_rng(0).normal(scale=0.02, size=(problem.dim,)))
             executable = jax.jit(lagrangian(problem, smoothing)).lower(z).compile(compiler_options=compiler_options() or None)
             times.append(median_time(lambda executable=executable, z=z: block(executable(z)), args.repeats)[0])

@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import jaxpallet as jp
-from jaxpallet.search.problem import constraint_values, objective
+from jaxpallet.search.objective import constraint_values, objective
 
 WIDTHS = tuple(float(w) for w in np.geomspace(100.0, 0.01, 8))
 EXACT_HESSIAN_MAX_DIM = 300

@@ -50,7 +50,9 @@ from jaxpallet.io.configs import load_preset
 from jaxpallet.io.stores import SweepStore
 from jaxpallet.reference import numpy_model as RN
 from jaxpallet.report.sweep import summarise
-from jaxpallet.search import problem as ev
+from jaxpallet.search import objective as ev_objective
+from jaxpallet.search import problem as ev_problem
+from jaxpallet.search import starts as ev_starts
 from jaxpallet.search.evolution import SearchSpec, run_search
 from jaxpallet.search.layout import make_layout
 from jaxpallet.search.method import run_method
@@ -70,17 +72,17 @@ def row(section: str, case: str, value: str, note: str = "") -> None:
 
 
 def throughput(robot, task, repeats: int, quick: bool) -> None:
-    jit_total = jax.jit(ev.total_energy)
+    jit_total = jax.jit(ev_objective.total_energy)
     for M in (8, 600):
-        problem = ev.make_problem(robot, task, M)
+        problem = ev_problem.make_problem(robot, task, M)
         N = problem.grid.size
         fitness_np = RN.FourierFitness(robot, problem.family, problem.q0, problem.qf, N)
         for P in (50, 1000):
             pop = np.random.default_rng(0).normal(scale=0.02, size=(P, problem.dim))
             pop_j = jnp.asarray(pop)
             whole = dataclasses.replace(problem, layout=make_layout(1, chunk_size=None))
-            t_whole, _ = median_time(lambda: block(ev.population_fitness(whole, pop_j)), repeats)
-            t_batched, _ = median_time(lambda: block(ev.population_fitness(problem, pop_j)), repeats)  # auto chunks
+            t_whole, _ = median_time(lambda: block(ev_objective.population_fitness(whole, pop_j)), repeats)
+            t_batched, _ = median_time(lambda: block(ev_objective.population_fitness(problem, pop_j)), repeats)  # auto chunks
             k = min(P, 10 if M == 600 else 25)
             sample = [jnp.asarray(z) for z in pop[:k]]
             t_jit, _ = median_time(lambda: [float(jit_total(problem, z)) for z in sample], max(3, repeats // 2))
@@ -115,8 +117,8 @@ def throughput(robot, task, repeats: int, quick: bool) -> None:
 def compile_vs_run(robot, task, sweep_records: Path | None) -> None:
     spec = dataclasses.replace(from_config(SearchSpec, load_preset("search", "ga_paper"), "search"), progress_every=0)
     for M in (8, 600):
-        problem = ev.make_problem(robot, task, M)
-        z0 = ev.polynomial_start(robot, task, problem)
+        problem = ev_problem.make_problem(robot, task, M)
+        z0 = ev_starts.polynomial_start(robot, task, problem)
         with compile_log() as log:
             _, timing = run_search(spec, problem, z0, seed=0)
         share = log.compile_s / (log.compile_s + timing.run_s)
@@ -173,7 +175,7 @@ def run_pycma(problem, z0, seed):
     used = 0
     while not es.stop():
         X = es.ask()
-        f = np.asarray(ev.population_fitness(problem, jnp.asarray(np.array(X)))[0])
+        f = np.asarray(ev_objective.population_fitness(problem, jnp.asarray(np.array(X)))[0])
         es.tell(X, f.tolist())
         used += len(X)
     return float(es.result.fbest), used
@@ -190,7 +192,7 @@ def run_scipy_de(problem, z0, seed):
 
     def f(X):  # vectorized: X is (dim, S)
         used[0] += X.shape[1]
-        return np.asarray(ev.population_fitness(problem, jnp.asarray(X.T))[0])
+        return np.asarray(ev_objective.population_fitness(problem, jnp.asarray(X.T))[0])
 
     res = differential_evolution(
         f,
@@ -219,7 +221,7 @@ def run_pymoo_ga(problem, z0, seed):
             super().__init__(n_var=len(z0), n_obj=1, xl=z0 - 0.25, xu=z0 + 0.25)
 
         def _evaluate(self, X, out, *args, **kwargs):
-            out["F"] = np.asarray(ev.population_fitness(problem, jnp.asarray(X))[0])[:, None]
+            out["F"] = np.asarray(ev_objective.population_fitness(problem, jnp.asarray(X))[0])[:, None]
 
     rng = np.random.default_rng(seed)
     X0 = np.clip(z0 + 0.05 * rng.normal(size=(50, len(z0))), z0 - 0.25, z0 + 0.25)
@@ -230,9 +232,9 @@ def run_pymoo_ga(problem, z0, seed):
 
 def peers(robot, task, seeds: int) -> None:
     for M in (8, 50):
-        problem = ev.make_problem(robot, task, M)
-        z0 = ev.polynomial_start(robot, task, problem)
-        block(ev.population_fitness(problem, jnp.zeros((50, problem.dim))))
+        problem = ev_problem.make_problem(robot, task, M)
+        z0 = ev_starts.polynomial_start(robot, task, problem)
+        block(ev_objective.population_fitness(problem, jnp.zeros((50, problem.dim))))
         contenders = {name: (lambda s, spec=spec: _run_jaxpallet(spec, problem, z0, s)) for name, spec in jaxpallet_specs().items()}
         contenders |= {
             "pycma CMA-ES": lambda s: run_pycma(problem, z0, s),
@@ -258,7 +260,7 @@ def peers(robot, task, seeds: int) -> None:
 
 def _run_jaxpallet(spec, problem, z0, seed):
     found = run_method(spec, problem, z0, seed)
-    return float(ev.total_energy(problem, jnp.asarray(found.z))), found.info.evaluations
+    return float(ev_objective.total_energy(problem, jnp.asarray(found.z))), found.info.evaluations
 
 
 # ----------------------------------------------------------------------------- 4. memory
@@ -267,13 +269,15 @@ MEMORY_SCRIPT = r"""
 import json, resource, sys
 import jax, jax.numpy as jnp, numpy as np
 import jaxpallet as jp
-from jaxpallet.search import problem as ev
+from jaxpallet.search import problem as ev_problem
+from jaxpallet.search import objective as ev_objective
+from jaxpallet.search import starts as ev_starts
 from jaxpallet.search.layout import make_layout
 chunk = None if sys.argv[1] == "none" else sys.argv[1]
 robot, task = jp.load_robot(), jp.load_task("paper")
-problem = ev.make_problem(robot, task, 600, layout=make_layout(1, chunk_size=chunk))
+problem = ev_problem.make_problem(robot, task, 600, layout=make_layout(1, chunk_size=chunk))
 pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.02, size=(1000, problem.dim)))
-compiled = ev.population_fitness.lower(problem, pop).compile()
+compiled = ev_objective.population_fitness.lower(problem, pop).compile()
 stats = compiled.memory_analysis()
 f, _ = compiled(problem, pop)
 f.block_until_ready()

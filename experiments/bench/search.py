@@ -16,7 +16,8 @@ from common import machine
 
 import jaxpallet as jp
 from jaxpallet.io.configs import load_preset
-from jaxpallet.search import problem as ev
+from jaxpallet.search import problem as ev_problem
+from jaxpallet.search import starts as ev_starts
 from jaxpallet.search.evolution import SearchSpec, run_search
 from jaxpallet.spec import from_config
 
@@ -33,8 +34,8 @@ def main() -> None:
     for item in args.runs:
         preset, M = item.split(":")
         spec = dataclasses.replace(from_config(SearchSpec, load_preset("search", preset), "search"), progress_every=0)
-        problem = ev.make_problem(robot, task, int(M))
-        z0 = ev.polynomial_start(robot, task, problem)
+        problem = ev_problem.make_problem(robot, task, int(M))
+        z0 = ev_starts.polynomial_start(robot, task, problem)
         energies, runs, evals, compile_s = [], [], [], 0.0
         for seed in range(args.seeds):
             result, timing = run_search(spec, problem, z0, seed)

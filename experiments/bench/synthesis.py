@@ -18,7 +18,8 @@ from common import block, machine, median_time
 
 import jaxpallet as jp
 from jaxpallet.motion import synthesis as F
-from jaxpallet.search import problem as ev
+from jaxpallet.search import objective as ev_objective
+from jaxpallet.search import problem as ev_problem
 
 
 def main() -> None:
@@ -33,19 +34,19 @@ def main() -> None:
     for M in args.orders:
         row = {}
         for method in ("matmul", "fft"):
-            problem = ev.make_problem(robot, task, M, synthesis=method)
+            problem = ev_problem.make_problem(robot, task, M, synthesis=method)
             pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.02, size=(50, problem.dim)))
 
             @jax.jit
             def synth(problem, pop):
                 def one(z):
-                    c = ev.coefficients(problem, z)
+                    c = ev_problem.coefficients(problem, z)
                     return F.synthesize(problem.family, problem.basis, c, problem.grid.size, problem.synthesis)
 
                 return jax.vmap(one)(pop)
 
             row[f"synth_{method}"], _ = median_time(lambda: block(synth(problem, pop)), args.repeats)
-            row[f"energy_{method}"], _ = median_time(lambda: block(ev.population_fitness(problem, pop)), args.repeats)
+            row[f"energy_{method}"], _ = median_time(lambda: block(ev_objective.population_fitness(problem, pop)), args.repeats)
             row["N"] = problem.grid.size
         faster = "matmul" if row["energy_matmul"] <= row["energy_fft"] else "fft"
         print(

@@ -39,6 +39,7 @@ from jaxpallet.io.stores import fingerprint
 from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import RATED_PAYLOAD, Task
+from jaxpallet.plan.answer import feasibility_first
 from jaxpallet.spec import Array, Real, Whole, Wholes, field, from_config, invalid
 
 COORDINATES = ("start X", "start Y", "start Z", "end X", "end Y", "end Z", "payload")
@@ -272,7 +273,7 @@ def distinct(answers: list[tuple[np.ndarray, float, bool]], basins: int, spread:
     (energy +inf, infeasible): answers within the limits first; two answers are one basin
     when their energies agree to 1e-4 or their vectors to 5%; an answer more than
     ``spread`` above the lowest is dropped."""
-    ranked = sorted(answers, key=lambda a: (not a[2], a[1]))
+    ranked = sorted(answers, key=lambda a: feasibility_first(a[2], a[1], a[1]))  # (a node keeps no excess: outside, by energy)
     kept: list[tuple[np.ndarray, float, bool]] = []
     for z, e, ok in ranked:
         if kept and (ok != kept[0][2] or e > kept[0][1] * (1.0 + spread)):

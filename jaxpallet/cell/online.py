@@ -14,10 +14,11 @@ compiled programs; each :meth:`Planner.plan` call
    compiled program (the candidates' fitness, then the refinement of
    ``configs/refine/online.yaml``, under the limits and the cell's clearance), with an
    evaluation budget that the time left to the deadline allows (:class:`Costs`: what an
-   evaluation and the check cost in this planner's calls so far), and measures the
-   lowest on the report grid and against every limit on the dense grid (the next, if it
-   breaks one and another check fits before the deadline); at worst it reports the
-   better polynomial path within the limits;
+   evaluation and the check cost in this planner's calls so far), and reports the answer
+   :func:`jaxpallet.plan.answer.checked_answer` decides, as every run does: the refined
+   candidates, lowest first, measured on the report grid and against every limit on the
+   dense grid until one is within the limits or no further check fits before the
+   deadline; at worst the better polynomial path within the limits;
 4. judges the answer by the warm-start rule (:func:`jaxpallet.cell.warm.judge`: within the
    limits and at most ``accept`` above the atlas's prediction) and returns it whatever the
    verdict: a :class:`~jaxpallet.Result` as :func:`jaxpallet.optimize` gives, whose
@@ -64,19 +65,21 @@ from jaxpallet.io.atlas_files import NodeStore
 from jaxpallet.io.configs import load_preset
 from jaxpallet.io.stores import fingerprint
 from jaxpallet.model.geometry import Box, Cell
-from jaxpallet.model.limits import check_peaks
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, check_ends_clear, joint_boundary, task_from_config
 from jaxpallet.motion.fourier import check_order, samples_for_order
+from jaxpallet.plan.answer import Answer, Candidate, checked_answer, feasibility_first
 from jaxpallet.plan.api import Result, optimize
-from jaxpallet.plan.assess import measures_program, record_of
+from jaxpallet.plan.assess import record_of
 from jaxpallet.plan.execute import execute_fourier
-from jaxpallet.plan.runs import limits_spec, run_plan, search_spec
+from jaxpallet.plan.runs import RunPlan, limits_spec, run_plan, search_spec
 from jaxpallet.records import Fallback, RunRecord, SearchInfo, StopReason, Timing
 from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.problem import Problem, fitness, make_problem, polynomial_starts, retarget
+from jaxpallet.search.objective import fitness
+from jaxpallet.search.problem import Problem, make_problem, retarget
 from jaxpallet.search.programs import compiled
 from jaxpallet.search.refine import UNBUDGETED, RefineResult, RefineSpec, engine_settings, load_refine, refine_program, schedule
+from jaxpallet.search.starts import polynomial_starts
 from jaxpallet.spec import from_config
 
 LAWS = ("poly345", "poly4567")
@@ -296,32 +299,31 @@ class Planner:
         f, refined, best = serve()
         t3 = time.perf_counter()
         costs.refined(t3 - t2, int(np.sum(refined.evaluations)), serve)
-        order = np.argsort(
-            np.asarray(refined.best_energy) + np.where(np.asarray(refined.best_violation) > float(coarse.slack), np.inf, 0.0)
-        )
-        tried = [(np.asarray(refined.best[i]), sources[int(best[i])]) for i in order]
-        choose = lambda by: self._choose(task, boundary, report, cell, tried, starts, sources, by)
-        z, source, measures, fallback = choose(t0 + deadline - costs.check_s)
+        energy, violation = np.asarray(refined.best_energy), np.asarray(refined.best_violation)
+        order = sorted(range(len(energy)), key=lambda i: feasibility_first(violation[i] <= float(coarse.slack), energy[i], violation[i]))
+        tried = [Candidate(np.asarray(refined.best[i]), sources[int(best[i])]) for i in order]
+        plan = run_plan(M=self.M, search=self.online_search, limits=self.limits, samples=self.samples, name=task.name, cell=cell)
+        choose = lambda by: self._choose(plan, report, tried, starts, sources, by)
+        answer = choose(t0 + deadline - costs.check_s)
         t4 = time.perf_counter()
         info = SearchInfo(
             strategy="atlas + optax lbfgs" if self.atlas is not None else "polynomial + optax lbfgs",
             evaluations=int(np.sum(np.asarray(refined.evaluations))) + len(starts),
             stop=StopReason.REFINED,
             start_energy=float(np.min(f)),
-            started_from=source,
-            fallback=fallback,
+            started_from=answer.source,
+            fallback=answer.fallback,
         )
-        plan = run_plan(M=self.M, search=self.online_search, limits=self.limits, samples=self.samples, name=task.name, cell=cell)
-        dense = self.limits.dense_factor * self.samples
+        checked = answer.checked
         record = record_of(
-            plan, self.robot, task, measures, dense + 2, problem=report, info=info, time=Timing(run_s=t3 - t2), boundary=boundary
+            plan, self.robot, task, checked.measures, checked.grid, problem=report, info=info, time=Timing(run_s=t3 - t2), boundary=boundary
         )
         record = self._served(task, record, predicted, inside)
         t5 = time.perf_counter()
         costs.finished(t5 - t3, lambda: choose(np.inf))
         self.last = PlanTiming(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t5 - t0, deadline)
         record = dataclasses.replace(record, time=dataclasses.replace(record.time, wall_s=t5 - t0))
-        return Result(self.robot, task, plan, record, z, boundary=boundary)
+        return Result(self.robot, task, plan, record, answer.z, boundary=boundary)
 
     def _schedule(self, costs: Costs, left: float):
         """The refinement's schedule for a call with ``left`` seconds to its deadline: the
@@ -334,24 +336,14 @@ class Planner:
         cap = self.refine.evaluations or UNBUDGETED  # the candidates are refined one after another: each its share
         return sched.replace(evaluations=np.asarray(min(cap, max(Costs.FLOOR, budget // self.refined)), np.int32))
 
-    def _choose(self, task, boundary, report, cell, tried, starts, sources, deadline: float):
-        """The best refined answer within the limits, checked on the dense grid best first
-        while another check may start (until ``deadline``, a ``perf_counter`` time); where
-        none is, a polynomial path within the limits (:meth:`_polynomial`). Returns (z,
-        source, measures, fallback)."""
-        z, source, measures = None, "", None
-        dense = self.limits.dense_factor * self.samples
-        check = compiled(measures_program, (dense,), report, jnp.asarray(starts[0]))
-        for k, (zk, sk) in enumerate(tried):
-            if k and time.perf_counter() > deadline:
-                break
-            m = jax.device_get(check(report, jnp.asarray(zk)))
-            if self._feasible(task, boundary, m, dense, cell) or k == len(tried) - 1:
-                z, source, measures = zk, sk, m
-                break
-        if self._feasible(task, boundary, measures, dense, cell):
-            return z, source, measures, Fallback.NONE
-        return self._polynomial(task, boundary, report, starts, sources, check, dense, cell, z, source, measures)
+    def _choose(self, plan: RunPlan, report: Problem, tried: list[Candidate], starts, sources, deadline: float) -> Answer:
+        """The call's answer (:func:`~jaxpallet.plan.answer.checked_answer`): the refined
+        candidates, best first, checked on the dense grid until one is within the limits or
+        no further check fits before ``deadline`` (a ``perf_counter`` time); where none is,
+        a polynomial path within the limits (the lower of 3-4-5 and 4-5-6-7); no tightening
+        (no time for one)."""
+        laws = [Candidate(np.asarray(starts[k]), s) for k, s in enumerate(sources) if s in LAWS]
+        return checked_answer(plan, report, tried, fallbacks=laws, fallback=Fallback.POLYNOMIAL, refine=False, deadline=deadline)
 
     def _served(self, task: Task, record: RunRecord, predicted: float | None, inside: bool) -> RunRecord:
         """The record with the warm-start rule's verdict (:func:`~jaxpallet.cell.warm.judge`)
@@ -360,7 +352,7 @@ class Planner:
         if self.atlas is not None and not inside and decision.accepted:  # served, but from outside the region: flagged
             decision = dataclasses.replace(OUTSIDE, excess=decision.excess)
         gap = None if decision.excess is None else 100.0 * decision.excess
-        info = dataclasses.replace(record.search_info, served=decision.verdict.value, expected_gap_pct=gap)
+        info = dataclasses.replace(record.search_info, served=decision.verdict, expected_gap_pct=gap)
         if not decision.accepted and self.learn:
             self.queue.put(task)
         return dataclasses.replace(record, search_info=info)
@@ -373,21 +365,6 @@ class Planner:
             return None
         offered, predicted = self.atlas.candidates(task, count or self.count)
         return [c.z for c in offered], [c.source for c in offered], predicted
-
-    def _feasible(self, task: Task, boundary, measures, dense: int, cell: Cell | None) -> bool:
-        if measures is None:
-            return False
-        q0, qf = boundary
-        return check_peaks(self.robot, self.limits, q0, qf, float(task.duration), measures.peaks, dense + 2, cell).feasible
-
-    def _polynomial(self, task, boundary, report, starts, sources, check, dense, cell, z, source, measures):
-        """The warm answers broke a limit: the polynomial path within the limits (the lower
-        of 3-4-5 and 4-5-6-7), or, when neither is, the warm answer flagged."""
-        for k in [i for i, s in enumerate(sources) if s in LAWS]:
-            m = jax.device_get(check(report, jnp.asarray(starts[k])))
-            if self._feasible(task, boundary, m, dense, cell):
-                return np.asarray(starts[k]), sources[k], m, Fallback.POLYNOMIAL
-        return z, source, measures, Fallback.INFEASIBLE
 
     def _problems(self, task: Task, boundary, cell: Cell | None) -> tuple[Problem, Problem]:
         """The coarse and report problems of a move (built once per duration and kind of

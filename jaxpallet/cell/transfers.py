@@ -35,7 +35,7 @@ from jaxpallet.plan.execute import execute_fourier, problem_of
 from jaxpallet.plan.runs import RunPlan, plan_fingerprint
 from jaxpallet.records import RunRecord
 from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.problem import population_fitness
+from jaxpallet.search.objective import population_fitness
 from jaxpallet.search.refine import RefineSpec, load_refine
 from jaxpallet.spec import Flag, Maybe, Nested, Real, Text, Whole, field
 

@@ -13,19 +13,8 @@ a :class:`Verdict` and in words.
 from __future__ import annotations
 
 import dataclasses
-import enum
 
-from jaxpallet.records import RunRecord
-
-
-class Verdict(enum.Enum):
-    """Why a warm answer stands or does not (its value is the key records store)."""
-
-    ACCEPTED = "accepted"
-    NO_CANDIDATE = "no_candidate"
-    OUTSIDE = "outside"
-    BREAKS_LIMIT = "breaks_limit"
-    ABOVE_PREDICTION = "above_prediction"
+from jaxpallet.records import RunRecord, Verdict
 
 
 @dataclasses.dataclass(frozen=True)

@@ -38,6 +38,7 @@ from jaxpallet.records import (
     StopReason,
     SweepRecord,
     Timing,
+    Verdict,
 )
 
 # ----------------------------------------------------------------------------- parts
@@ -139,6 +140,8 @@ def search_info_to_json(info: SearchInfo, f: Feasibility) -> dict[str, Any]:
         value = getattr(info, field.name)
         if field.name in ENUMS:
             out[field.name] = value.name
+        elif isinstance(value, Verdict):
+            out[field.name] = value.value  # (the text it has always been)
         elif value is not None:
             out[field.name] = list(value) if isinstance(value, tuple) else value
     out["stop_reason"] = info.stop_text(f)
@@ -156,6 +159,8 @@ def search_info_from_json(d: Mapping[str, Any]) -> SearchInfo | None:
     for field in dataclasses.fields(SearchInfo):
         if field.name in enums:
             values[field.name] = enums[field.name]
+        elif field.name == "served":
+            values[field.name] = Verdict(d["served"]) if d.get("served") else None  # ("" before the verdict was typed)
         elif d.get(field.name) is not None:
             value = d[field.name]
             values[field.name] = tuple(value) if isinstance(value, list) else value

@@ -1,14 +1,13 @@
 """Executing one run: a polynomial law, or a search over the Fourier family, its
-feasibility on a dense grid, and its record.
+checked answer, and its record.
 
 A Fourier run starts from the better of the polynomial paths (3-4-5, 4-5-6-7; within the
-limits first), searches, then measures its answer once (:func:`checked`): on its report
-grid and against every limit on a grid ``limits.dense_factor`` times denser. Where a peak
-between the search's samples breaks an enforced bound, that bound is tightened by the
-excess and the answer refined again on the search's own grid (twice at most). A run that
-enforced limits and whose answer is still outside them says so (its search info's
-``fallback``), and reports the start instead when the start is within them; a run that
-enforced none reports its answer, checked (it may break a rating it was not asked to keep). The record is built from the reported
+limits first, :func:`~jaxpallet.plan.answer.feasibility_first`), searches, and reports the
+answer :func:`~jaxpallet.plan.answer.checked_answer` decides: the search's, measured on
+its report grid and against every limit on the dense grid, tightened and refined again
+where a peak between the search's samples breaks an enforced bound, and the start instead
+where the answer is still outside the limits the run enforced and the start is within
+them (its search info's ``fallback`` says so). The record is built from the reported
 answer's measures (:func:`jaxpallet.plan.assess.record_of`); its timing counts what the
 run compiled (:mod:`jaxpallet._compiles`).
 """
@@ -23,20 +22,18 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet._compiles import compile_log
-from jaxpallet.model.limits import Bounds, LimitsSpec, check_peaks
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Boundary, Task
-from jaxpallet.plan.assess import Measures, assess, measure, record_of
+from jaxpallet.plan.answer import Answer, Candidate, checked, checked_answer
+from jaxpallet.plan.assess import assess, record_of
 from jaxpallet.plan.runs import RunPlan
-from jaxpallet.records import LIMITS, Fallback, Feasibility, RunRecord, Timing
+from jaxpallet.records import RunRecord, Timing
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
-from jaxpallet.search.method import Searched, prefetch_method, refine_info, run_method
-from jaxpallet.search.problem import Problem, fit_problem, fitness, make_problem, polynomial_starts, resampled, total_energy
-from jaxpallet.search.refine import run_refine
-
-TIGHTENINGS = 2
-"""Times at most that a run tightens the bounds its dense check found broken and refines again."""
+from jaxpallet.search.method import Searched, prefetch_method, run_method
+from jaxpallet.search.objective import fitness, total_energy
+from jaxpallet.search.problem import Problem, make_problem
+from jaxpallet.search.starts import fit_problem, polynomial_starts
 
 
 def problem_of(
@@ -62,7 +59,7 @@ class Start:
 def start_point(robot: Robot, task: Task, problem: Problem, spec: SearchSpec, plan: RunPlan | None = None) -> Start:
     """Where a search starts: z = 0 (``init: particular``), or the better polynomial path
     (3-4-5, 4-5-6-7; 4-5-6-7 only with zero boundary jerk; fitted by one compiled program,
-    :func:`~jaxpallet.search.problem.polynomial_starts`): under limits the one within them
+    :func:`~jaxpallet.search.starts.polynomial_starts`): under limits the one within them
     on the dense grid, else the lower energy. With ``plan`` (the run's), the paths are
     measured as its answer will be (:func:`checked`) and the start's energy is known."""
     if spec.init == "particular":
@@ -77,84 +74,8 @@ def start_point(robot: Robot, task: Task, problem: Problem, spec: SearchSpec, pl
         best = int(np.argmin([float(fitness(problem, jnp.asarray(x))) for x in z]))
         return Start(z[best], laws[best])
     seen = [checked(plan, problem, x) for x in z]
-    best = min(range(len(laws)), key=lambda k: (not seen[k].feasibility.feasible, seen[k].total))
+    best = min(range(len(laws)), key=lambda k: seen[k].key)
     return Start(z[best], laws[best], seen[best].total)
-
-
-def tighten(problem: Problem, checked: Feasibility, spec: LimitsSpec) -> Problem | None:
-    """The problem with each enforced bound that the dense check found broken (beyond the
-    tolerance) cut by its excess, and the cell's margin raised by the clearance it lacked;
-    None when nothing enforced is broken."""
-    changed, new = False, {}
-    for k in LIMITS:
-        ratio = np.asarray(checked.limits[k].ratio)
-        bound = np.asarray(getattr(problem.bounds, k))
-        broken = (ratio > 1.0 + spec.tolerance) & np.isfinite(bound)  # finite: enforced
-        changed |= bool(np.any(broken))
-        new[k] = jnp.asarray(np.where(broken, bound * (1.0 + 0.25 * spec.tolerance) / np.maximum(ratio, 1.0), bound))
-    problem = problem.replace(bounds=Bounds(**new))
-    clear = checked.limits.get("clearance")
-    if clear is not None and problem.clearance and clear.ratio[0] > 1.0 + spec.tolerance:
-        lacking = float(clear.bound[0]) - float(clear.peak[0])
-        margin = np.asarray(problem.cell.margin) + lacking * (1.0 + 0.25 * spec.tolerance)
-        problem, changed = problem.replace(cell=problem.cell.replace(margin=margin)), True
-    return problem if changed else None
-
-
-@dataclasses.dataclass(frozen=True)
-class Checked:
-    """A decision vector with its :class:`~jaxpallet.plan.assess.Measures` on the report
-    grid (and the dense grid of ``grid`` samples) and its feasibility from them."""
-
-    z: np.ndarray
-    measures: Measures
-    grid: int
-    feasibility: Feasibility
-
-    @property
-    def total(self) -> float:
-        """The total energy W_S on the report grid, J."""
-        return float(np.sum(np.asarray(self.measures.energy.total)))
-
-
-def checked(plan: RunPlan, problem: Problem, z: np.ndarray) -> Checked:
-    """Measure a decision vector once (:func:`~jaxpallet.plan.assess.measure`): what its
-    record reports and its feasibility on the dense grid."""
-    measures, grid = measure(plan, z=z, problem=problem)
-    T = float(problem.family.duration)
-    peaks = check_peaks(problem.robot, plan.limits, problem.q0, problem.qf, T, measures.peaks, grid, plan.cell)
-    return Checked(np.asarray(z), measures, grid, peaks)
-
-
-def within_limits(problem: Problem, z0: jax.Array, searched: Searched, plan: RunPlan) -> tuple[Searched, Checked]:
-    """A search's answer checked on the dense grid: where an enforced bound breaks between
-    the search's samples, tightened and refined again on the search's own grid (up to
-    :data:`TIGHTENINGS` times); an answer of a search that enforced limits and is still
-    outside them is replaced by the start when the start is within them. Returns the search (its info says how many tightenings
-    ran and what was reported) and the reported answer's measures."""
-    spec, search = plan.limits, plan.search
-    info, timing = searched.info, searched.time
-    best = checked(plan, problem, searched.z)
-    target = resampled(problem, search.grid_for(problem.family.bucket, problem.grid.size))
-    while not best.feasibility.feasible and search.refine is not None and problem.constrained and info.tightenings < TIGHTENINGS:
-        tightened = tighten(target, best.feasibility, spec)
-        if tightened is None:
-            break
-        target = tightened
-        result, t = run_refine(search.refine, target, jnp.asarray(best.z))
-        timing = timing + t
-        info = dataclasses.replace(
-            info, tightenings=info.tightenings + 1, evaluations=info.evaluations + refine_info(result, True).evaluations
-        )
-        candidate = checked(plan, problem, np.asarray(result.best))
-        if candidate.feasibility.worst.ratio < best.feasibility.worst.ratio or candidate.feasibility.feasible:
-            best = candidate
-    if not best.feasibility.feasible and problem.constrained:  # (a search that enforced nothing reports its answer)
-        start = checked(plan, problem, np.asarray(z0))
-        if start.feasibility.feasible:
-            return Searched(start.z, dataclasses.replace(info, fallback=Fallback.START), timing), start
-        info = dataclasses.replace(info, fallback=Fallback.INFEASIBLE)
-    return Searched(best.z, info, timing), best
 
 
 def execute_fourier(
@@ -195,8 +116,8 @@ def execute_fourier(
             plan,
             robot,
             task,
-            answer.measures,
-            answer.grid,
+            answer.checked.measures,
+            answer.checked.grid,
             problem=problem,
             info=info,
             time=searched.time,
@@ -204,6 +125,15 @@ def execute_fourier(
         )
     timing = record.time.compiled(log)
     return dataclasses.replace(record, time=dataclasses.replace(timing, wall_s=time.perf_counter() - t_start)), answer.z
+
+
+def within_limits(problem: Problem, z0: jax.Array, searched: Searched, plan: RunPlan) -> tuple[Searched, Answer]:
+    """A search's answer, started from ``z0``, as the run reports it
+    (:func:`~jaxpallet.plan.answer.checked_answer`: the dense check, its tightenings, the
+    start as the fallback), and the search with its info saying how many tightenings ran
+    and what was reported."""
+    answer = checked_answer(plan, problem, [Candidate(np.asarray(searched.z), "search")], fallbacks=[Candidate(np.asarray(z0), "start")])
+    return Searched(answer.z, answer.told(searched.info), searched.time + answer.time), answer
 
 
 def execute_polynomial(plan: RunPlan, robot: Robot, task: Task, boundary: Boundary | None = None) -> RunRecord:

@@ -2,9 +2,9 @@
 
 A trajectory-sample is one time sample of one individual's motion through the whole model
 (synthesis, inverse dynamics, friction, spring, motor, energy integral). The figures are
-those of :func:`~jaxpallet.search.problem.population_fitness` compiled as the searches
+those of :func:`~jaxpallet.search.objective.population_fitness` compiled as the searches
 compile it (:func:`~jaxpallet.search.programs.compiler_options`, in the problem layout's
-precision, the problem cast to it as a search casts it: :func:`~jaxpallet.search.problem.for_population`),
+precision, the problem cast to it as a search casts it: :func:`~jaxpallet.search.objective.for_population`),
 unchunked: a chunked
 program hides its loop body from the analysis. They are properties of the compiled
 program, not timings, so they are the same on every run of a machine and jaxlib:
@@ -20,7 +20,8 @@ import dataclasses
 import jax
 
 from jaxpallet.search.layout import make_layout
-from jaxpallet.search.problem import Problem, for_population, population_fitness
+from jaxpallet.search.objective import for_population, population_fitness
+from jaxpallet.search.problem import Problem
 from jaxpallet.search.programs import compiler_options
 
 COSTS = {"flops": "flops", "transcendentals": "transcendentals", "bytes": "bytes accessed"}

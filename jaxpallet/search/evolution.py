@@ -35,7 +35,8 @@ from evosax.algorithms import CMA_ES, Sep_CMA_ES, SimpleGA
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.records import StopReason, Timing
-from jaxpallet.search.problem import Problem, fitness, for_population, population_fitness, safe_fitness
+from jaxpallet.search.objective import fitness, for_population, population_fitness, safe_fitness
+from jaxpallet.search.problem import Problem
 from jaxpallet.search.programs import compiled, run_program
 from jaxpallet.search.refine import RefineSpec
 from jaxpallet.spec import Choice, Items, Maybe, Nested, Real, Text, Whole, field, invalid

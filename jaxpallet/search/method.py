@@ -13,7 +13,8 @@ import numpy as np
 
 from jaxpallet.records import SearchInfo, StopReason, Timing
 from jaxpallet.search.evolution import SearchResult, SearchSpec, run_search, search_program
-from jaxpallet.search.problem import INFEASIBLE, Problem, at_order, carried, fitness, resampled
+from jaxpallet.search.objective import INFEASIBLE, fitness
+from jaxpallet.search.problem import Problem, at_order, carried, resampled
 from jaxpallet.search.programs import in_parallel, prefetch, run_program
 from jaxpallet.search.refine import RefineResult, check_line_search, engine_settings, refine_program, run_refine, schedule, trimmed
 
@@ -67,7 +68,7 @@ def _portfolio(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, lab
     on the machine's cores: the best answer by the exact fitness (the first among equals)
     on the grid the members ran on (or, when they ran on different grids, on the
     problem's), with the evaluations and run times of all of them."""
-    members = [m for m in spec.portfolio if m.runs_at(problem.dim)]
+    members = [m for m in spec.portfolio if m.runs_at(problem.free_dim)]  # by the order's own dimension, not its bucket's
     found = in_parallel([functools.partial(run_method, m, problem, z0, seed, label) for m in members])
     grids = {f.samples for f in found}
     if len(grids) == 1 and None not in grids and all(f.fitness is not None for f in found):
@@ -88,7 +89,7 @@ def _portfolio(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, lab
 
 
 def _refined_fitness(result: RefineResult, problem: Problem) -> float:
-    """A refinement's answer's exact fitness (:func:`~jaxpallet.search.problem.fitness`)
+    """A refinement's answer's exact fitness (:func:`~jaxpallet.search.objective.fitness`)
     from what the refinement measured."""
     e, v = float(result.best_energy), float(result.best_violation)
     if not problem.constrained or v <= float(problem.slack):
@@ -107,9 +108,9 @@ def run_method(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, lab
     """
     if spec.order is not None and spec.order < problem.order:
         return _lower_order(spec, problem, z0, seed, label)
-    strategy = spec.resolved_strategy(problem.dim)
+    strategy = spec.resolved_strategy(problem.free_dim)
     z, info, timing, score, samples = jnp.asarray(z0), SearchInfo(strategy=strategy), Timing(), None, None
-    if spec.portfolio and any(m.runs_at(problem.dim) for m in spec.portfolio):
+    if spec.portfolio and any(m.runs_at(problem.free_dim) for m in spec.portfolio):
         found = _portfolio(spec, problem, z, seed, label)
         z, info, timing, score, samples = jnp.asarray(found.z), found.info, found.time, found.fitness, found.samples
     on = resampled(problem, spec.grid_for(problem.family.bucket, problem.grid.size))
@@ -133,7 +134,7 @@ def prefetch_method(spec: SearchSpec, problem: Problem) -> None:
         prefetch_method(dataclasses.replace(spec, order=None), at_order(problem, spec.order))
         return
     for member in spec.portfolio or ():
-        if member.runs_at(problem.dim):
+        if member.runs_at(problem.free_dim):
             prefetch_method(member, problem)
     on = resampled(problem, spec.grid_for(problem.family.bucket, problem.grid.size))
     if spec.refine is not None:

@@ -15,7 +15,7 @@ all stages. So refinement never makes a result worse, and the energy it reports 
 the exact model's.
 
 Without limits the joints' ranges add a penalty that is 0 inside them
-(:func:`~jaxpallet.search.problem.penalised_objective`). Under limits (a problem with enforced
+(:func:`~jaxpallet.search.objective.penalised_objective`). Under limits (a problem with enforced
 bounds, or a cell to clear), each stage is a few rounds of an augmented Lagrangian
 (Powell-Hestenes-Rockafellar, for inequalities; the joints' ranges and the clearance are
 constraints like the ratings): L-BFGS minimises
@@ -60,7 +60,8 @@ from optax._src import linesearch as _optax_linesearch
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.io.configs import load_preset
 from jaxpallet.records import Timing
-from jaxpallet.search.problem import Problem, Smoothing, limit_terms, penalised_objective
+from jaxpallet.search.objective import limit_terms, penalised_objective
+from jaxpallet.search.problem import Problem, Smoothing
 from jaxpallet.search.programs import run_program
 from jaxpallet.spec import Choice, Real, Reals, Whole, field, from_config, invalid
 
@@ -212,7 +213,7 @@ class Evaluation:
     """The merit (the energy in units of the start's, plus the joints' range penalty; or
     the augmented Lagrangian under limits) and its gradient at a point, the energy there,
     J, and the constraint values (g (4, 3, N), g_rms (3,), g_cell (R,), as
-    :func:`~jaxpallet.search.problem.limit_terms` gives them; zeros without limits) at the
+    :func:`~jaxpallet.search.objective.limit_terms` gives them; zeros without limits) at the
     widths it was evaluated with."""
 
     merit: jax.Array
@@ -364,28 +365,47 @@ STEPPERS: dict[str, Callable[[int], Stepper]] = {"lbfgs": _lbfgs, "adam": lambda
 
 
 @pytree_dataclass
+class Lagrangian:
+    """The augmented Lagrangian's state: the round of the stage, the multipliers of the
+    constraints (g, g_rms, g_cell), the penalty, and the last round's worst violation (inf
+    at a stage's start)."""
+
+    round: jax.Array
+    lam: tuple[jax.Array, jax.Array, jax.Array]
+    rho: jax.Array
+    worst: jax.Array
+
+
+@pytree_dataclass
+class Best:
+    """The best exact iterate so far (:func:`_better`: within the limits first) and the
+    exact energy and violation at the start and after each stage."""
+
+    x: jax.Array
+    energy: jax.Array
+    violation: jax.Array
+    stage_energy: jax.Array
+    stage_violation: jax.Array
+
+
+@pytree_dataclass
 class Loop:
-    """The refinement's loop state (see :class:`Mode`)."""
+    """The refinement's loop state (see :class:`Mode`): what it does next, the iterate and
+    the optimizer's state, where it is in the schedule, the augmented Lagrangian, the best
+    so far, and the evaluations spent."""
 
     mode: jax.Array
     x: jax.Array  # the iterate
     opt: Any  # the optimizer's state
     iteration: jax.Array  # steps taken in the current minimisation
     stage: jax.Array  # -1 before the start's exact check
-    round: jax.Array
-    lam: tuple[jax.Array, jax.Array, jax.Array]
-    rho: jax.Array
-    worst: jax.Array  # the last round's violation (inf at a stage's start)
-    scale: jax.Array  # the AL's energy unit: the start's exact energy
-    best_x: jax.Array
-    best_energy: jax.Array
-    best_violation: jax.Array
-    stage_energy: jax.Array
-    stage_violation: jax.Array
+    scale: jax.Array  # the merit's energy unit: the start's exact energy
+    al: Lagrangian
+    best: Best
     evaluations: jax.Array
 
 
-def _transitions(stepper: Stepper, problem: Problem, sched: Schedule) -> tuple[Callable, ...]:
+def _transitions(stepper: Stepper, problem: Problem, sched: Schedule) -> dict[Mode, Callable[[Loop, Evaluation], Loop]]:
     """What each :class:`Mode` does with its evaluation: ``(loop, evaluation) -> loop``."""
     constrained = problem.constrained
     steps = jnp.maximum(1, sched.iterations // sched.al_rounds) if constrained else sched.iterations
@@ -414,34 +434,38 @@ def _transitions(stepper: Stepper, problem: Problem, sched: Schedule) -> tuple[C
         return jax.lax.cond(finished, finish, lambda c: c, c.replace(opt=opt))
 
     def round_end(c: Loop, ev: Evaluation) -> Loop:
-        lam = tuple(jnp.maximum(m + c.rho * g, 0.0) for m, g in zip(c.lam, (ev.g, ev.g_rms, ev.g_cell), strict=True))
+        al = c.al
+        lam = tuple(jnp.maximum(m + al.rho * g, 0.0) for m, g in zip(al.lam, (ev.g, ev.g_rms, ev.g_cell), strict=True))
         v = ev.violation()
-        rho = jnp.where(v > 0.25 * c.worst, jnp.minimum(c.rho * sched.penalty_growth, 1e8), c.rho)
-        r = c.round + 1
+        rho = jnp.where(v > 0.25 * al.worst, jnp.minimum(al.rho * sched.penalty_growth, 1e8), al.rho)
+        r = al.round + 1
         mode = jnp.where(r < sched.al_rounds, Mode.FRESH, Mode.EXACT)
-        return c.replace(mode=mode, lam=lam, rho=rho, worst=jnp.maximum(v, 0.0), round=r, iteration=jnp.asarray(0))
+        al = Lagrangian(round=r, lam=lam, rho=rho, worst=jnp.maximum(v, 0.0))
+        return c.replace(mode=mode, al=al, iteration=jnp.asarray(0))
 
     def exact(c: Loop, ev: Evaluation) -> Loop:
         e = jnp.where(jnp.isfinite(ev.energy), ev.energy, jnp.inf)
         v = ev.violation() if constrained else jnp.zeros_like(e)
-        first = c.stage < 0
-        better = first | _better(e, v, c.best_energy, c.best_violation, problem.slack)
+        first, b = c.stage < 0, c.best
+        better = first | _better(e, v, b.energy, b.violation, problem.slack)
         stage = c.stage + 1
+        best = Best(
+            x=jnp.where(better, c.x, b.x),
+            energy=jnp.where(better, e, b.energy),
+            violation=jnp.where(better, v, b.violation),
+            stage_energy=b.stage_energy.at[stage].set(e),
+            stage_violation=b.stage_violation.at[stage].set(v),
+        )
         return c.replace(
             mode=jnp.where((stage < sched.stages) & (c.evaluations < sched.evaluations), Mode.FRESH, Mode.DONE),
-            best_x=jnp.where(better, c.x, c.best_x),
-            best_energy=jnp.where(better, e, c.best_energy),
-            best_violation=jnp.where(better, v, c.best_violation),
+            best=best,
             scale=jnp.where(first, jnp.maximum(e, 1.0), c.scale),
-            stage_energy=c.stage_energy.at[stage].set(e),
-            stage_violation=c.stage_violation.at[stage].set(v),
             stage=stage,
-            round=jnp.asarray(0),
-            worst=jnp.asarray(jnp.inf),
+            al=c.al.replace(round=jnp.asarray(0), worst=jnp.asarray(jnp.inf)),
             iteration=jnp.asarray(0),
         )
 
-    return fresh, step, round_end, exact
+    return {Mode.FRESH: fresh, Mode.STEP: step, Mode.ROUND_END: round_end, Mode.EXACT: exact}
 
 
 def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array, Schedule], RefineResult]:
@@ -457,12 +481,13 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
             lam0 = tuple(jnp.zeros(s.shape, s.dtype) for s in jax.eval_shape(lambda z: limit_terms(problem, z, None)[1:], x0))
         else:
             lam0 = (jnp.zeros(()),) * 3
-        transitions = _transitions(stepper, problem, sched)
+        table = _transitions(stepper, problem, sched)
+        transitions = [table[m] for m in sorted(table)]  # lax.switch's branches, by each mode's index
 
         def body(c: Loop) -> Loop:
             w = jnp.where(c.mode == Mode.EXACT, 0.0, sched.widths[jnp.clip(c.stage, 0, cap - 1)])
             at = jnp.where(c.mode == Mode.STEP, stepper.point(c.opt, c.x), c.x)
-            ev = _evaluate(problem, at, w, c.lam, c.rho, c.scale)
+            ev = _evaluate(problem, at, w, c.al.lam, c.al.rho, c.scale)
             return jax.lax.switch(c.mode, transitions, c.replace(evaluations=c.evaluations + 1), ev)
 
         def spent(c: Loop) -> Loop:  # the budget is spent: the current iterate's exact check ends it
@@ -476,25 +501,18 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
             opt=stepper.init(x0),
             iteration=jnp.asarray(0),
             stage=jnp.asarray(-1),
-            round=jnp.asarray(0),
-            lam=lam0,
-            rho=jnp.asarray(sched.penalty, x0.dtype),
-            worst=inf,
             scale=jnp.ones((), x0.dtype),
-            best_x=x0,
-            best_energy=inf,
-            best_violation=inf,
-            stage_energy=unset,
-            stage_violation=unset,
+            al=Lagrangian(round=jnp.asarray(0), lam=lam0, rho=jnp.asarray(sched.penalty, x0.dtype), worst=inf),
+            best=Best(x=x0, energy=inf, violation=inf, stage_energy=unset, stage_violation=unset),
             evaluations=jnp.asarray(0),
         )
         end = jax.lax.while_loop(lambda c: c.mode != Mode.DONE, lambda c: body(spent(c)), start)
         return RefineResult(
-            best=end.best_x,
-            best_energy=end.best_energy,
-            best_violation=end.best_violation,
-            stage_energy=end.stage_energy,
-            stage_violation=end.stage_violation,
+            best=end.best.x,
+            best_energy=end.best.energy,
+            best_violation=end.best.violation,
+            stage_energy=end.best.stage_energy,
+            stage_violation=end.best.stage_violation,
             evaluations=end.evaluations,
             mismatch=getattr(end.opt, "mismatch", jnp.zeros((), x0.dtype)),
         )

@@ -42,7 +42,8 @@ from jaxpallet.model.limits import DEFAULT, NONE, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
 from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, samples_for_order
-from jaxpallet.plan.assess import assess
+from jaxpallet.plan.answer import Candidate, checked_answer
+from jaxpallet.plan.assess import record_of
 from jaxpallet.plan.best_known import problem_key, propose, read_table, with_gap
 from jaxpallet.plan.execute import start_point
 from jaxpallet.plan.runs import RunPlan, run_plan
@@ -50,7 +51,8 @@ from jaxpallet.records import SweepRecord
 from jaxpallet.search.evolution import STRATEGIES, SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.method import Searched, run_method
-from jaxpallet.search.problem import Problem, fitness_and_energy, make_problem
+from jaxpallet.search.objective import fitness_and_energy
+from jaxpallet.search.problem import Problem, make_problem
 from jaxpallet.search.refine import RefineSpec
 from jaxpallet.spec import Choice, Flag, Maybe, Nested, Whole, Wholes, field, invalid, settings
 
@@ -241,12 +243,17 @@ def sweep_order(
     )
     warm = _warm_start(problem, task, previous, limits)
     found, won, restarts = _best_search(problem, report, _searches(robot, task, problem, search, sweep, M, warm), sweep, seed, label)
-    candidates = {"search": jnp.asarray(found.z)} | ({} if warm is None else {"warm_start": warm})
-    scored = {k: tuple(float(x) for x in fitness_and_energy(report, c)) for k, c in candidates.items()}  # within the limits first
-    chosen = min(scored, key=lambda k: scored[k][0])
+    candidates = [Candidate(np.asarray(found.z), "search")] + ([] if warm is None else [Candidate(np.asarray(warm), "warm_start")])
+    # best first by fitness on the report grid (within its limits first; one program per bucket)
+    candidates.sort(key=lambda c: float(fitness_and_energy(report, jnp.asarray(c.z))[0]))
+    search_energy = float(fitness_and_energy(report, jnp.asarray(found.z))[1])
     t_report = time.perf_counter()
-    plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy)
-    run = assess(plan, robot, task, candidates[chosen], problem=report, info=found.info, time=found.time)
+    plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy, won)
+    fallbacks = [] if warm is None else [Candidate(np.asarray(warm), "warm_start")]
+    answer = checked_answer(plan, report, candidates, fallbacks=fallbacks, target=problem)
+    checked, boundary = answer.checked, (report.q0, report.qf)
+    info, timing = answer.told(found.info), found.time + answer.time
+    run = record_of(plan, robot, task, checked.measures, checked.grid, problem=report, info=info, time=timing, boundary=boundary)
     run = with_gap(run, robot, task, plan, samples=report.grid.size)
     run = dataclasses.replace(run, search={"name": search.name}, samples=problem.grid.size, decision_dim=None, synthesis=None)
     report_s = time.perf_counter() - t_report
@@ -259,10 +266,10 @@ def sweep_order(
         warm_start=warm is not None,
         sweep_warm_starts=sweep.warm_start,
         started_from=previous[0] if previous is not None else "poly345",
-        chosen=chosen,
-        search_energy=scored["search"][1],
-        z=np.asarray(candidates[chosen]).reshape(3, -1)[:, : n_free(M, limits.zero_jerk)],
-        strategy=won.resolved_strategy(problem.dim),
+        chosen=answer.source,
+        search_energy=search_energy,
+        z=np.asarray(answer.z).reshape(3, -1)[:, : n_free(M, limits.zero_jerk)],
+        strategy=won.resolved_strategy(problem.free_dim),
     )
 
 
@@ -300,9 +307,12 @@ class _ETA:
         return time.perf_counter() - self.started, left
 
 
-def _plan(M: int, samples: int, synthesis: str, seed: int, limits: LimitsSpec, energy: EnergySpec) -> RunPlan:
-    """The run plan an order's record is assessed under."""
-    return run_plan(name=f"M = {M}", M=M, samples=samples, synthesis=synthesis, seed=seed, limits=limits, energy=energy)
+def _plan(
+    M: int, samples: int, synthesis: str, seed: int, limits: LimitsSpec, energy: EnergySpec, search: SearchSpec | None = None
+) -> RunPlan:
+    """The run plan an order's answer is checked and recorded under (``search``: the one
+    that found it, whose refinement a tightening runs)."""
+    return run_plan(name=f"M = {M}", M=M, samples=samples, synthesis=synthesis, seed=seed, limits=limits, energy=energy, search=search)
 
 
 def regap(records: list[SweepRecord], robot: Robot, task: Task, limits: LimitsSpec, energy: EnergySpec) -> list[SweepRecord]:
