@@ -227,6 +227,12 @@ class Verdict(str, enum.Enum):
     BREAKS_LIMIT = "breaks_limit"
     ABOVE_PREDICTION = "above_prediction"
 
+    def __str__(self) -> str:
+        return self.value
+
+    def __format__(self, spec: str) -> str:
+        return format(self.value, spec)
+
 
 @dataclasses.dataclass(frozen=True)
 class Timing:
