@@ -152,3 +152,34 @@ def test_a_missing_or_corrupt_atlas_is_one_line(robot, tmp_path, cli):
         jp.load_atlas(bad)
     status = cli("experiment=pallet", f"planning.atlas={bad}", f"output_dir={tmp_path / 'out'}")
     assert status == (2, [f"error: {bad}: not a jaxpallet atlas (not an .npz file)"])
+
+
+def test_the_background_worker_stops_on_close_and_leaves_the_queue(robot, monkeypatch):
+    """close() (or leaving a with block) stops the worker after the move in flight; the
+    moves still queued stay queued for improve()."""
+    import threading
+    import time
+
+    started, release, done = threading.Event(), threading.Event(), []
+
+    def learn(self, task):  # a stand-in for the full search: holds until released
+        started.set()
+        release.wait(5.0)
+        done.append(task)
+
+    monkeypatch.setattr(jp.Planner, "learn_move", learn)
+    with jp.Planner(robot, M=8, background=True, search=QUICK) as planner:
+        worker = planner._worker
+        planner.queue.put("first")
+        assert started.wait(5.0)  # the worker took the first move
+        planner.queue.put("second")
+        planner.queue.put("third")
+        closing = threading.Thread(target=planner.close)
+        closing.start()
+        time.sleep(0.1)
+        assert worker.is_alive()  # it finishes the move in flight
+        release.set()
+        closing.join(5.0)
+    assert not worker.is_alive() and done == ["first"]
+    assert planner.pending == 2 and [planner.queue.get_nowait() for _ in range(2)] == ["second", "third"]
+    planner.close()  # idempotent

@@ -265,3 +265,30 @@ def test_retimed_pallet_keeps_the_time_budget_and_saves_energy(robot, quick_plan
     assert duration(tight) <= 10.8 + 1e-9
     assert energy(tight) > energy(out)  # a second less for the pallet costs energy
     assert tight.retime.multiplier_J_per_s > 0
+
+
+def test_a_transfer_is_read_back_only_under_the_same_atlas_refinement_and_accept(robot, quick_plan, tmp_path):
+    """A move's fingerprint covers everything that changes its answer: a rebuilt atlas (its
+    bytes, not its path), another warm refinement or ``accept`` replans it; the same
+    settings read it back."""
+    from jaxpallet.cell.atlas import PACKAGED
+    from jaxpallet.cell.transfers import PlanningSpec, transfer_fingerprints
+
+    moves = jp.transfers(robot, pallet(layers=1, rows=1, columns=2))[0][:2]
+    atlas = tmp_path / "atlas.npz"
+    atlas.write_bytes(PACKAGED.read_bytes())
+    base = PlanningSpec(atlas=str(atlas))
+    fps = lambda planning: transfer_fingerprints(quick_plan, robot, moves, planning)
+    same = fps(PlanningSpec(atlas=str(atlas)))
+    assert same == fps(base) and len(set(same.values())) == len(moves)  # one per move
+    assert fps(dataclasses.replace(base, atlas="default")) == same  # the same bytes, another path
+    changed = [
+        dataclasses.replace(base, accept=0.01),
+        dataclasses.replace(base, refine=jp.RefineSpec(iterations=7)),
+        dataclasses.replace(base, atlas=None),
+        dataclasses.replace(base, warm=False),
+    ]
+    for planning in changed:
+        assert all(fps(planning)[k] != same[k] for k in same), planning
+    atlas.write_bytes(PACKAGED.read_bytes() + b"\0")  # a rebuilt atlas at the same path
+    assert all(fps(base)[k] != same[k] for k in same)

@@ -83,6 +83,8 @@ from jaxpallet.search.starts import polynomial_starts
 from jaxpallet.spec import from_config
 
 LAWS = ("poly345", "poly4567")
+_STOP = object()
+"""What :meth:`Planner.close` queues to stop the background worker."""
 """The polynomial paths every call also scores (and falls back on)."""
 
 
@@ -214,7 +216,8 @@ class Planner:
       cell_capacity: obstacles a call's cell holds (more are allowed: they compile anew).
       learn: queue the moves the rule rejects for :meth:`improve`.
       background: improve queued moves in a worker thread (it shares the cores with the
-        calls: for a cell's idle time).
+        calls: for a cell's idle time); :meth:`close` stops it, as does leaving a ``with``
+        block (``with Planner(...) as planner:``).
     """
 
     def __init__(
@@ -443,7 +446,34 @@ class Planner:
 
     def _improve_forever(self) -> None:
         while True:
-            self.learn_move(self.queue.get())
+            task = self.queue.get()
+            if task is _STOP:
+                return
+            self.learn_move(task)
+
+    def close(self, timeout: float | None = None) -> None:
+        """Stop the background worker (``background=True``): it finishes the move it is
+        planning, if any, and exits; moves still queued stay queued (:meth:`improve` plans
+        them). Waits up to ``timeout`` seconds (None: until it has stopped). Idempotent."""
+        worker, self._worker = self._worker, None
+        if worker is None:
+            return
+        pending = []
+        while True:  # the stop goes first, ahead of the moves already queued
+            try:
+                pending.append(self.queue.get_nowait())
+            except queue.Empty:
+                break
+        self.queue.put(_STOP)
+        worker.join(timeout)
+        for task in pending:
+            self.queue.put(task)
+
+    def __enter__(self) -> Planner:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
 
     # ------------------------------------------------------------------------- atlas nodes
 

@@ -18,15 +18,18 @@ atlas's prediction). Every record says how its move started (``search_info.start
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
 
+from jaxpallet.cell.atlas import PACKAGED as PACKAGED_ATLAS
 from jaxpallet.cell.online import Planner
 from jaxpallet.cell.warm import NO_CANDIDATE, judge
-from jaxpallet.io.stores import RunStore
+from jaxpallet.io.stores import RunStore, fingerprint
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import joint_boundary
 from jaxpallet.motion.fourier import reverse
@@ -37,7 +40,7 @@ from jaxpallet.records import RunRecord
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.objective import population_fitness
 from jaxpallet.search.refine import RefineSpec, load_refine
-from jaxpallet.spec import Flag, Maybe, Nested, Real, Text, Whole, field
+from jaxpallet.spec import Flag, Maybe, Nested, Real, Text, Whole, field, settings
 
 WARM = load_refine("pallet")
 """The refinement of a warm-started move: a continuation at small widths (configs/refine/pallet.yaml)."""
@@ -141,6 +144,27 @@ def full_move(plan: RunPlan, robot: Robot, move, reason: str):
     ), z
 
 
+def planning_fingerprint(planning: PlanningSpec) -> str:
+    """What of the planning changes a move's answer: warm or not, and for warm planning the
+    atlas (its file's bytes: a rebuilt atlas replans), the warm refinement and ``accept``.
+    Empty for ``warm: false`` (every move by the plan's own search)."""
+    if not planning.warm:
+        return ""
+    atlas = None
+    if planning.atlas is not None:
+        path = PACKAGED_ATLAS if str(planning.atlas) == "default" else Path(planning.atlas)
+        atlas = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else str(path)  # (a missing file fails when loaded)
+    content = {"refine": settings(planning.refine or WARM), "accept": planning.accept, "atlas": atlas}
+    return "warm" + fingerprint(content, ())
+
+
+def transfer_fingerprints(plan: RunPlan, robot: Robot, moves: list, planning: PlanningSpec, tag: str = "") -> dict[str, str]:
+    """Each move's fingerprint (its key + ``tag`` → hash): its run plan, its task, and
+    :func:`planning_fingerprint`; a saved move is read back only under the same one."""
+    how = planning_fingerprint(planning)
+    return {m.key + tag: plan_fingerprint(move_plan(plan, m), robot, m.task) + how for m in moves}
+
+
 def plan_transfers(
     plan: RunPlan,
     robot: Robot,
@@ -154,7 +178,7 @@ def plan_transfers(
     """The optimum of every move (key → record), each saved as it is planned; moves
     already in ``store`` with the same settings are read back. Returns the records and the
     seconds spent planning now."""
-    fps = {m.key + tag: plan_fingerprint(move_plan(plan, m), robot, m.task) + ("warm" if planning.warm else "") for m in moves}
+    fps = transfer_fingerprints(plan, robot, moves, planning, tag)
     records, planned, todo = {}, [], []
     for m in moves:
         found = store.load(m.key + tag, fps[m.key + tag])
