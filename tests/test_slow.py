@@ -12,10 +12,6 @@ from jaxpallet.studies.sweep import RESULTS_FILE
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="issue 28 (open): under the default limits the sweep's E(20) is 822.08 J, +0.66% above the best known 816.709 J",
-)
 def test_default_sweep_reaches_the_targets_up_to_m20(tmp_path, robot, task):
     """The sweep of experiment=sweep_m under the default limits up to M = 20: every order
     within the limits, a non-increasing curve, and each anchor order within 0.5% of the
