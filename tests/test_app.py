@@ -85,6 +85,7 @@ def smoke(tmp_path_factory):
     return out, results
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_smoke_run_writes_valid_results(smoke):
     out, _ = smoke
     results = json.loads((out / "results.json").read_text())
@@ -114,6 +115,7 @@ def test_smoke_run_writes_valid_results(smoke):
     assert '"name":"3-4-5"' in page and '"name":"M0=5 smoke"' in page and '"picker":"run"' in page
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_rerun_resumes(smoke, capsys):
     out, first = smoke
     again = run(compose_config(["experiment=smoke", f"output_dir={out}"]))
@@ -121,6 +123,7 @@ def test_rerun_resumes(smoke, capsys):
     assert [(r.name, r.energy.sum, r.time) for r in first] == [(r.name, r.energy.sum, r.time) for r in again]
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_terminal_table_fits_120_columns(smoke, capsys):
     out, _ = smoke
     run(compose_config(["experiment=smoke", f"output_dir={out}"]))
@@ -130,6 +133,7 @@ def test_terminal_table_fits_120_columns(smoke, capsys):
     assert rows["M0=5 smoke"][2].startswith("-")  # a saving is a negative change, as in every table
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_changed_settings_are_not_resumed(smoke, capsys):
     out, _ = smoke
     run(compose_config(["experiment=smoke", f"output_dir={out}", "seed=1"]))

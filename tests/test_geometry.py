@@ -84,6 +84,7 @@ def column_moves(robot, task):
     return free, checked, clear
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_a_transfer_through_a_case_is_pushed_clear_of_it(column_moves):
     free, checked, clear = column_moves
     assert "clearance" not in free.record.limits.limits  # no cell: nothing to clear, nothing reported
@@ -96,6 +97,7 @@ def test_a_transfer_through_a_case_is_pushed_clear_of_it(column_moves):
     assert np.all(np.isfinite(tool))
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_every_result_reports_the_joints_ranges(column_moves):
     for r in column_moves:
         ranges = r.record.limits.limits["joint_range"]
@@ -122,6 +124,7 @@ def test_a_polynomial_law_through_the_column_is_lifted_by_the_lowest_detour_that
     assert lifted.total > plain.total  # the detour costs energy
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_a_result_with_a_cell_draws_its_obstacles_in_the_tool_path_figure(column_moves, tmp_path, monkeypatch):
     import jaxpallet.report.optimize as report
 

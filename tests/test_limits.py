@@ -107,6 +107,7 @@ def test_each_limit_can_bind(robot, task, unconstrained, limit):
     assert float(np.sum(record.energy.total)) > e_free + 0.1  # ... and it changed the optimum
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_zero_boundary_jerk(robot, task, boundary):
     q0, qf = (x[:3] for x in boundary)
     fam = fourier.make_family(12, T, bucket=16, zero_jerk=True)

@@ -153,6 +153,7 @@ def test_batched_moves_equal_the_same_moves_planned_alone(robot, quick_plan):
         assert record.boundary_error < 1e-9
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_pallet_plan_warm_starts_resumes_and_reports_every_accounting(robot, quick_plan, tmp_path):
     """Without an atlas the first transfer of each leg is a full search and each later one
     starts from the nearest transfer of its leg planned before; a rerun reads them back."""

@@ -121,6 +121,7 @@ def test_gradient_only_needs_a_refinement():
         jp.search_spec({"name": "x", "strategy": "none"})
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_a_line_search_mismatch_fails_loudly(problem8, start, refined, monkeypatch):
     """The engine evaluates each trial step where optax's zoom line search will take it
     (its private rule, copied); if that ever differs (another optax), the run raises
