@@ -87,6 +87,7 @@ def _ipopt_peer():
     return ipopt_peer
 
 
+@pytest.mark.slow  # a whole job, a peer solver or a browser: make test-slow
 def test_the_ipopt_peer_solves_m8(robot, task):
     peer = _ipopt_peer()
     entry = best_known.read_table()[best_known.problem_key(robot, task, 8, 1000, jp.limits_spec("none"))]

@@ -142,6 +142,7 @@ def test_malformed_csv_on_the_command_line_exits_with_one_line(tmp_path, cli):
     )
 
 
+@pytest.mark.slow  # a whole job, a peer solver or a browser: make test-slow
 def test_validate_a_fourier_run_from_an_optimize_folder(robot, task, tmp_path):
     """validate.trajectory = {results, run}: the motion of a searched Fourier run."""
     run(compose_config(["experiment=smoke", f"output_dir={tmp_path}", "figures=false"]))

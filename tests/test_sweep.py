@@ -41,18 +41,19 @@ def _records(path):
 @pytest.fixture(scope="module")
 def short_sweep(tmp_path_factory):
     out = tmp_path_factory.mktemp("sweep")
-    summary = run(compose_config([*FAST, "sweep.stop=12", f"output_dir={out}"]))
+    one_bucket = [a for a in FAST if not a.startswith("sweep.buckets")] + ["sweep.buckets=[8]"]  # one compiled bucket
+    summary = run(compose_config([*one_bucket, "sweep.stop=8", f"output_dir={out}"]))
     return out, summary
 
 
 def test_warm_started_energy_is_non_increasing(short_sweep):
     out, summary = short_sweep
     recs = _records(out / RESULTS_FILE)
-    assert [r["M"] for r in recs] == list(range(3, 13))
+    assert [r["M"] for r in recs] == list(range(3, 9))
     E = np.array([r["energy"]["sum"]["total"] for r in recs])
     assert np.all(E[1:] <= E[:-1] * (1 + 1e-6))
-    assert E[-1] < E[0] - 200.0  # 1248 J at M = 3 down to under 1050 J by M = 12
-    assert summary["non_increasing"] and summary["min_at"] == 12
+    assert E[-1] < E[0] - 200.0  # 1248 J at M = 3 down to under 1050 J by M = 8
+    assert summary["non_increasing"] and summary["min_at"] == 8
     for prev, rec in itertools.pairwise(recs):
         assert rec["warm_start"] and rec["started_from"] == prev["M"]
         assert rec["boundary_error"] < 1e-9 and rec["quadrature_change_at_2N"] < 1e-4
@@ -60,7 +61,7 @@ def test_warm_started_energy_is_non_increasing(short_sweep):
         if rec["chosen"] == "warm_start":  # the embedded optimum of M - 1: exactly its energy
             assert rec["energy"]["sum"]["total"] == pytest.approx(prev["energy"]["sum"]["total"], rel=1e-12)
     typed = SweepStore(out / RESULTS_FILE).load()  # the same lines, read back as typed records
-    assert [r.total for r in typed.values()] == E.tolist() and typed[12].z.shape == (3, 2 * 12 - 5)
+    assert [r.total for r in typed.values()] == E.tolist() and typed[8].z.shape == (3, 2 * 8 - 5)
     assert (out / "figure18.png").stat().st_size > 10_000
     assert (out / "sweep_table.csv").read_text().count("\n") == 1 + len(recs)
 

@@ -161,6 +161,7 @@ def magenta_centre(png: bytes) -> np.ndarray:
     return np.array([xs.mean(), ys.mean()])
 
 
+@pytest.mark.slow  # a whole job, a peer solver or a browser: make test-slow
 @pytest.mark.skipif(CHROMIUM is None, reason="no Chromium here (Debian's chromium package; .ci/run installs it)")
 def test_page_in_headless_chromium(tmp_path, robot, small_pallet):
     playwright = pytest.importorskip("playwright.sync_api", reason="the browser test drives Chromium with playwright")
