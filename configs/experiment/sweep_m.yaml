@@ -12,6 +12,13 @@ defaults:
 
 job: sweep
 
+# Rank populations in float64: the orders with an evolutionary stage are small (M <= 8, and
+# the best preset's CMA-ES member at M <= 4), where float32 saves little, and its rounding
+# sent CMA-ES into higher basins at M = 5 and 6 (922.415 / 885.239 J against 921.557 /
+# 881.881 J in float64, under the default limits).
+evaluator:
+  precision: float64
+
 hydra:
   run:
     dir: outputs/sweep/${search.name}/${now:%Y-%m-%d_%H-%M-%S}
