@@ -83,9 +83,9 @@ from jaxpallet.search.starts import polynomial_starts
 from jaxpallet.spec import from_config
 
 LAWS = ("poly345", "poly4567")
+"""The polynomial paths every call also scores (and falls back on)."""
 _STOP = object()
 """What :meth:`Planner.close` queues to stop the background worker."""
-"""The polynomial paths every call also scores (and falls back on)."""
 
 
 @dataclasses.dataclass(frozen=True)
