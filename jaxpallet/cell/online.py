@@ -319,7 +319,16 @@ class Planner:
         )
         checked = answer.checked
         record = record_of(
-            plan, self.robot, task, checked.measures, checked.grid, problem=report, info=info, time=Timing(run_s=t3 - t2), boundary=boundary
+            plan,
+            self.robot,
+            task,
+            checked.measures,
+            checked.grid,
+            problem=report,
+            info=info,
+            time=Timing(run_s=t3 - t2),
+            boundary=boundary,
+            feasibility=checked.feasibility,
         )
         record = self._served(task, record, predicted, inside)
         t5 = time.perf_counter()

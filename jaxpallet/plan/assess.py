@@ -236,13 +236,16 @@ def record_of(
     info: SearchInfo | None = None,
     time: Timing | None = None,
     boundary: tuple[jax.Array, jax.Array] | None = None,
+    feasibility: Feasibility | None = None,
 ) -> RunRecord:
     """The :class:`~jaxpallet.records.RunRecord` of a plan's motion from its
     :class:`Measures` (host arrays; the dense grid of ``grid`` samples), what its search
     did (``info``) and the time it took; ``boundary``: the task's joint angles at S0 and Sf
-    (None: by inverse kinematics)."""
-    q0, qf = joint_boundary(robot, task) if boundary is None else boundary
-    feasibility: Feasibility = check_peaks(robot, plan.limits, q0, qf, float(task.duration), measures.peaks, grid, plan.cell)
+    (None: by inverse kinematics); ``feasibility``: the measures' check against the plan's
+    limits when the caller has it already (a checked answer's; None: checked here)."""
+    if feasibility is None:
+        q0, qf = joint_boundary(robot, task) if boundary is None else boundary
+        feasibility = check_peaks(robot, plan.limits, q0, qf, float(task.duration), measures.peaks, grid, plan.cell)
     total = float(measures.energy.total.sum())
     return RunRecord(
         name=plan.name,

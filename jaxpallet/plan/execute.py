@@ -122,6 +122,7 @@ def execute_fourier(
             info=info,
             time=searched.time,
             boundary=(problem.q0, problem.qf),
+            feasibility=answer.checked.feasibility,
         )
     timing = record.time.compiled(log)
     return dataclasses.replace(record, time=dataclasses.replace(timing, wall_s=time.perf_counter() - t_start)), answer.z

@@ -245,15 +245,26 @@ def sweep_order(
     found, won, restarts = _best_search(problem, report, _searches(robot, task, problem, search, sweep, M, warm), sweep, seed, label)
     candidates = [Candidate(np.asarray(found.z), "search")] + ([] if warm is None else [Candidate(np.asarray(warm), "warm_start")])
     # best first by fitness on the report grid (within its limits first; one program per bucket)
-    candidates.sort(key=lambda c: float(fitness_and_energy(report, jnp.asarray(c.z))[0]))
-    search_energy = float(fitness_and_energy(report, jnp.asarray(found.z))[1])
+    scores = {c.source: tuple(float(x) for x in fitness_and_energy(report, jnp.asarray(c.z))) for c in candidates}
+    candidates.sort(key=lambda c: scores[c.source][0])
     t_report = time.perf_counter()
     plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy, won)
     fallbacks = [] if warm is None else [Candidate(np.asarray(warm), "warm_start")]
     answer = checked_answer(plan, report, candidates, fallbacks=fallbacks, target=problem)
     checked, boundary = answer.checked, (report.q0, report.qf)
     info, timing = answer.told(found.info), found.time + answer.time
-    run = record_of(plan, robot, task, checked.measures, checked.grid, problem=report, info=info, time=timing, boundary=boundary)
+    run = record_of(
+        plan,
+        robot,
+        task,
+        checked.measures,
+        checked.grid,
+        problem=report,
+        info=info,
+        time=timing,
+        boundary=boundary,
+        feasibility=checked.feasibility,
+    )
     run = with_gap(run, robot, task, plan, samples=report.grid.size)
     run = dataclasses.replace(run, search={"name": search.name}, samples=problem.grid.size, decision_dim=None, synthesis=None)
     report_s = time.perf_counter() - t_report
@@ -267,7 +278,7 @@ def sweep_order(
         sweep_warm_starts=sweep.warm_start,
         started_from=previous[0] if previous is not None else "poly345",
         chosen=answer.source,
-        search_energy=search_energy,
+        search_energy=scores["search"][1],
         z=np.asarray(answer.z).reshape(3, -1)[:, : n_free(M, limits.zero_jerk)],
         strategy=won.resolved_strategy(problem.free_dim),
     )
