@@ -70,7 +70,6 @@ from jaxpallet.model.task import Task, check_ends_clear, joint_boundary, task_fr
 from jaxpallet.motion.fourier import check_order, samples_for_order
 from jaxpallet.plan.answer import Answer, Candidate, checked_answer, feasibility_first
 from jaxpallet.plan.api import Result, optimize
-from jaxpallet.plan.assess import record_of
 from jaxpallet.plan.execute import execute_fourier
 from jaxpallet.plan.runs import RunPlan, limits_spec, run_plan, search_spec
 from jaxpallet.records import Fallback, RunRecord, SearchInfo, StopReason, Timing
@@ -317,19 +316,7 @@ class Planner:
             started_from=answer.source,
             fallback=answer.fallback,
         )
-        checked = answer.checked
-        record = record_of(
-            plan,
-            self.robot,
-            task,
-            checked.measures,
-            checked.grid,
-            problem=report,
-            info=info,
-            time=Timing(run_s=t3 - t2),
-            boundary=boundary,
-            feasibility=checked.feasibility,
-        )
+        record = answer.record(plan, self.robot, task, report, info, Timing(run_s=t3 - t2))
         record = self._served(task, record, predicted, inside)
         t5 = time.perf_counter()
         costs.finished(t5 - t3, lambda: choose(np.inf))

@@ -35,9 +35,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.model.limits import Bounds, LimitsSpec, check_peaks
-from jaxpallet.plan.assess import Measures, measure
+from jaxpallet.plan.assess import Measures, measure, record_of
 from jaxpallet.plan.runs import RunPlan
-from jaxpallet.records import LIMITS, Fallback, Feasibility, SearchInfo, Timing
+from jaxpallet.records import LIMITS, Fallback, Feasibility, RunRecord, SearchInfo, Timing
 from jaxpallet.search.method import refine_info
 from jaxpallet.search.problem import Problem, resampled
 from jaxpallet.search.refine import run_refine
@@ -139,6 +139,16 @@ class Answer:
         evaluations, the fallback taken."""
         return dataclasses.replace(
             info, tightenings=info.tightenings + self.tightenings, evaluations=info.evaluations + self.evaluations, fallback=self.fallback
+        )
+
+    def record(self, plan: RunPlan, robot, task, problem: Problem, info: SearchInfo, time: Timing) -> RunRecord:
+        """The run's :class:`~jaxpallet.records.RunRecord` of this answer, from the measures
+        and feasibility it was decided by (``problem``: the report grid's, whose boundary
+        angles are the task's)."""
+        c = self.checked
+        boundary = (problem.q0, problem.qf)
+        return record_of(
+            plan, robot, task, c.measures, c.grid, problem=problem, info=info, time=time, boundary=boundary, feasibility=c.feasibility
         )
 
 

@@ -25,7 +25,7 @@ from jaxpallet._compiles import compile_log
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Boundary, Task
 from jaxpallet.plan.answer import Answer, Candidate, checked, checked_answer
-from jaxpallet.plan.assess import assess, record_of
+from jaxpallet.plan.assess import assess
 from jaxpallet.plan.runs import RunPlan
 from jaxpallet.records import RunRecord, Timing
 from jaxpallet.search.evolution import SearchSpec
@@ -112,18 +112,7 @@ def execute_fourier(
         searched, answer = within_limits(problem, z0, searched, plan)
         energy = begin.energy if begin.energy is not None else float(total_energy(problem, z0))
         info = dataclasses.replace(searched.info, started_from=begin.name, start_energy=energy)
-        record = record_of(
-            plan,
-            robot,
-            task,
-            answer.checked.measures,
-            answer.checked.grid,
-            problem=problem,
-            info=info,
-            time=searched.time,
-            boundary=(problem.q0, problem.qf),
-            feasibility=answer.checked.feasibility,
-        )
+        record = answer.record(plan, robot, task, problem, info, searched.time)
     timing = record.time.compiled(log)
     return dataclasses.replace(record, time=dataclasses.replace(timing, wall_s=time.perf_counter() - t_start)), answer.z
 

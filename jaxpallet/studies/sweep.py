@@ -43,7 +43,6 @@ from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
 from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, samples_for_order
 from jaxpallet.plan.answer import Candidate, checked_answer
-from jaxpallet.plan.assess import record_of
 from jaxpallet.plan.best_known import problem_key, propose, read_table, with_gap
 from jaxpallet.plan.execute import start_point
 from jaxpallet.plan.runs import RunPlan, run_plan
@@ -251,20 +250,7 @@ def sweep_order(
     plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy, won)
     fallbacks = [] if warm is None else [Candidate(np.asarray(warm), "warm_start")]
     answer = checked_answer(plan, report, candidates, fallbacks=fallbacks, target=problem)
-    checked, boundary = answer.checked, (report.q0, report.qf)
-    info, timing = answer.told(found.info), found.time + answer.time
-    run = record_of(
-        plan,
-        robot,
-        task,
-        checked.measures,
-        checked.grid,
-        problem=report,
-        info=info,
-        time=timing,
-        boundary=boundary,
-        feasibility=checked.feasibility,
-    )
+    run = answer.record(plan, robot, task, report, answer.told(found.info), found.time + answer.time)
     run = with_gap(run, robot, task, plan, samples=report.grid.size)
     run = dataclasses.replace(run, search={"name": search.name}, samples=problem.grid.size, decision_dim=None, synthesis=None)
     report_s = time.perf_counter() - t_report
