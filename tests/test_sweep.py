@@ -83,6 +83,26 @@ def test_store_drops_a_torn_line_and_checks_the_fingerprint(tmp_path, short_swee
         store.load()
 
 
+def test_a_stored_result_is_fingerprinted_with_jax_s_version_a_problem_key_is_not(monkeypatch, robot, task):
+    """One fingerprint policy: a stored result (a run, a sweep order) is reused only under
+    the same JAX; a problem's identity (the best-known table's key) outlives versions; a
+    sweep file of the unversioned fingerprint (jaxpallet < 0.4) resumes under it."""
+    import jax
+
+    from jaxpallet.io.stores import fingerprint, result_fingerprint
+    from jaxpallet.plan.best_known import problem_key
+    from jaxpallet.studies.sweep import SweepSpec, sweep_store
+
+    search, sweep = jp.search_spec("gradient"), SweepSpec()
+    before = (result_fingerprint({"a": 1}, ()), fingerprint({"a": 1}, ()), problem_key(robot, task, 8, 1000, jp.limits_spec(None)))
+    store = sweep_store("s.jsonl", robot, task, search, sweep, 0, jp.limits_spec(None), jp.EnergySpec())
+    monkeypatch.setattr(jax, "__version__", "0.0.1")
+    after = (result_fingerprint({"a": 1}, ()), fingerprint({"a": 1}, ()), problem_key(robot, task, 8, 1000, jp.limits_spec(None)))
+    other = sweep_store("s.jsonl", robot, task, search, sweep, 0, jp.limits_spec(None), jp.EnergySpec())
+    assert before[0] != after[0] and before[1:] == after[1:]
+    assert store.fingerprint != other.fingerprint and store.legacy == other.legacy != store.fingerprint
+
+
 @pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
 def test_killed_sweep_resumes_with_every_order_once(tmp_path):
     out = tmp_path / "killed"

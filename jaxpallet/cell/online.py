@@ -63,7 +63,7 @@ from jaxpallet.cell.atlas import (
 from jaxpallet.cell.warm import OUTSIDE, Decision, judge
 from jaxpallet.io.atlas_files import NodeStore
 from jaxpallet.io.configs import load_preset
-from jaxpallet.io.stores import fingerprint
+from jaxpallet.io.stores import result_fingerprint
 from jaxpallet.model.geometry import Box, Cell
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, check_ends_clear, joint_boundary, task_from_config
@@ -521,7 +521,7 @@ def build_atlas(
     store = None
     if folder is not None:
         content = {"spec": atlas_document(spec), "limits": dataclasses.asdict(planner.limits), "search": dataclasses.asdict(planner.search)}
-        store = NodeStore(Path(folder) / "nodes", fingerprint({**content, "basins": basins}, robot))
+        store = NodeStore(Path(folder) / "nodes", result_fingerprint({**content, "basins": basins}, robot))
     solve = lambda task, neighbour: planner.solve_node(task, neighbour, basins)
     return solve_nodes(robot, spec, limits=planner.limits, solve=solve, store=store, progress=progress)
 

@@ -6,7 +6,13 @@
 - :class:`SweepStore`: one JSON line per finished order of a sweep, ``sweep.jsonl``,
   appended with one ``write`` and an ``fsync``; a torn last line (a kill mid-write) is
   dropped on reading.
-- :func:`fingerprint`: the hash that says whether a record still matches its settings.
+- :func:`fingerprint`, :func:`result_fingerprint`: the one fingerprint policy. A
+  *problem's* identity (a best-known table key, the robot an atlas was built for) is
+  :func:`fingerprint` of its settings and model: it outlives software versions. A *stored
+  result* (a run, a sweep order, an atlas node, a pallet move) is reused only under
+  :func:`result_fingerprint`, which adds JAX's version, because a result is the output of
+  compiled programs and another JAX may round differently: a rerun under another JAX
+  computes anew instead of mixing results of two versions.
 """
 
 from __future__ import annotations
@@ -34,6 +40,14 @@ def fingerprint(content: Mapping[str, Any], model: Any) -> str:
     leaves = [np.asarray(x).tolist() for x in jax.tree_util.tree_leaves(model)]
     text = json.dumps({**content, "model": leaves}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def result_fingerprint(content: Mapping[str, Any], model: Any) -> str:
+    """The fingerprint a stored result is reused under: :func:`fingerprint` of ``content``
+    with JAX's version (the policy of the module docstring)."""
+    import jax
+
+    return fingerprint({**content, "jax": jax.__version__}, model)
 
 
 def run_slug(name: str) -> str:
@@ -96,11 +110,16 @@ class RunStore:
 
 
 class SweepStore:
-    """The per-order records of a sweep: a JSON-lines file, appended atomically."""
+    """The per-order records of a sweep: a JSON-lines file, appended atomically.
 
-    def __init__(self, path: Path, fingerprint: str | None = None):
+    ``legacy``: the fingerprint the same settings had before JAX's version was part of it
+    (jaxpallet < 0.4): a file written under it resumes, and its new lines keep it, so that
+    one file holds one fingerprint."""
+
+    def __init__(self, path: Path, fingerprint: str | None = None, legacy: str | None = None):
         self.path = Path(path)
         self.fingerprint = fingerprint
+        self.legacy = legacy
 
     def load(self, repair: bool = True) -> dict[int, SweepRecord]:
         """Finished orders → record. A torn last line is dropped (and, with ``repair``,
@@ -117,10 +136,12 @@ class SweepStore:
                 rec = json.loads(line)
             except (UnicodeDecodeError, json.JSONDecodeError):
                 raise DataFileError(f"{self.path}: line {len(records) + 1} is not a JSON record") from None
+            if self.legacy and not records and rec.get("fingerprint") == self.legacy:
+                self.fingerprint = self.legacy
             if self.fingerprint and rec.get("fingerprint") != self.fingerprint:
                 raise ConfigError(
                     f"{self.path} holds a sweep of another configuration (fingerprint {rec.get('fingerprint')}, "
-                    f"this one {self.fingerprint}): give another output_dir"
+                    f"this one {self.fingerprint}; it covers the settings, the model and JAX's version): give another output_dir"
                 )
             records[int(rec["M"])] = sweep_from_json(rec)
             good += len(line)

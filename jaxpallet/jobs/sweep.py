@@ -9,7 +9,6 @@ from pathlib import Path
 from typing import Any
 
 from jaxpallet.errors import ConfigError
-from jaxpallet.io.stores import SweepStore
 from jaxpallet.jobs.common import Setup, layout_from_config, load_setup, output_directory, say
 from jaxpallet.model.baseline import polynomial_baseline
 from jaxpallet.model.drive import EnergySpec
@@ -20,7 +19,7 @@ from jaxpallet.records import SweepRecord
 from jaxpallet.report import sweep as report
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.spec import check_value, from_config, plain
-from jaxpallet.studies.sweep import RESULTS_FILE, SweepSpec, propose_records, regap, run_chain, sweep_fingerprint, sweep_order
+from jaxpallet.studies.sweep import RESULTS_FILE, SweepSpec, propose_records, regap, run_chain, sweep_order, sweep_store
 
 
 def _specs(cfg: Any, order: int | None = None) -> tuple[Setup, SearchSpec, SweepSpec, int, LimitsSpec, EnergySpec]:
@@ -41,7 +40,7 @@ def run(cfg: Any) -> dict[str, Any]:
     setup, search, sweep, seed, limits, energy = _specs(cfg)
     robot, task = setup.robot, setup.task
     out = output_directory(cfg)
-    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed, limits, energy))
+    store = sweep_store(out / RESULTS_FILE, robot, task, search, sweep, seed, limits, energy)
     e345 = polynomial_baseline(robot, task, sweep.common_samples).total
     layout = layout_from_config(cfg)
     records = run_chain(robot, task, search, sweep, seed, store, e345, layout=layout, say=say, limits=limits, energy=energy)
@@ -64,7 +63,7 @@ def run_point(cfg: Any) -> SweepRecord:
     setup, search, sweep, seed, limits, energy = _specs(cfg, order=M)
     robot, task = setup.robot, setup.task
     out = output_directory(cfg)
-    store = SweepStore(out / RESULTS_FILE, sweep_fingerprint(robot, task, search, sweep, seed, limits, energy))
+    store = sweep_store(out / RESULTS_FILE, robot, task, search, sweep, seed, limits, energy)
     done = store.load()
     if M in done:
         say(f"M = {M}: already in {store.path}")

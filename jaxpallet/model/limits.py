@@ -124,9 +124,12 @@ NONE = LimitsSpec(speed=False, torque=False, rms=False)
 
 
 def limits_from_config(cfg: Any, prefix: str = "limits") -> LimitsSpec:
-    """A :class:`LimitsSpec` from config; ``none`` (or ``off``) means :data:`NONE`."""
+    """A :class:`LimitsSpec` from config; ``none`` (or ``off``) means :data:`NONE`,
+    ``default`` :data:`DEFAULT` (the names of ``configs/limits/``)."""
     if cfg in ("none", "off", False):
         return NONE
+    if cfg == "default":
+        return DEFAULT
     return from_config(LimitsSpec, cfg, prefix)
 
 

@@ -15,7 +15,7 @@ from typing import Any
 
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.configs import load_preset
-from jaxpallet.io.stores import fingerprint
+from jaxpallet.io.stores import result_fingerprint
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.geometry import Cell
 from jaxpallet.model.limits import DEFAULT, LimitsSpec, limits_from_config
@@ -256,7 +256,6 @@ def plan_runs(cfg: Any) -> list[RunPlan]:
 
 
 def plan_fingerprint(plan: RunPlan, robot, task) -> str:
-    """A hash of everything that determines a run's result (its plan, the model, JAX's version)."""
-    import jax
-
-    return fingerprint({"plan": plan.describe(), "jax": jax.__version__}, (robot, task))
+    """A hash of everything that determines a run's result (its plan and the model:
+    :func:`~jaxpallet.io.stores.result_fingerprint`, which adds JAX's version)."""
+    return result_fingerprint({"plan": plan.describe()}, (robot, task))

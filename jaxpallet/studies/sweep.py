@@ -36,7 +36,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.errors import ConfigError
-from jaxpallet.io.stores import SweepStore, fingerprint
+from jaxpallet.io.stores import SweepStore, fingerprint, result_fingerprint
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, NONE, LimitsSpec
 from jaxpallet.model.robot import Robot
@@ -137,9 +137,19 @@ class SweepSpec:
 
 
 def sweep_fingerprint(
-    robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, seed: int, limits: LimitsSpec, energy: EnergySpec = PAPER
+    robot: Robot,
+    task: Task,
+    search: SearchSpec,
+    sweep: SweepSpec,
+    seed: int,
+    limits: LimitsSpec,
+    energy: EnergySpec = PAPER,
+    *,
+    versioned: bool = True,
 ) -> str:
-    """What determines every order's result (the range aside, so a sweep can be extended)."""
+    """What determines every order's result (the range aside, so a sweep can be extended):
+    a :func:`~jaxpallet.io.stores.result_fingerprint`, JAX's version with the settings
+    (``versioned=False``: without it, the fingerprint of jaxpallet < 0.4)."""
     spec = {k: v for k, v in settings(sweep).items() if k not in ("start", "stop", "step")}
     for key, unset in (("cold_restart", False), ("cold_strategy", None)):
         if spec[key] == unset:  # (so that sweeps from before the setting keep their fingerprint)
@@ -147,7 +157,16 @@ def sweep_fingerprint(
     content = {"search": settings(search), "sweep": spec, "seed": seed, "limits": dataclasses.asdict(limits)}
     if energy != PAPER:  # (so that sweeps from before drive accounting keep their fingerprint)
         content["energy"] = dataclasses.asdict(energy)
-    return fingerprint(content, (robot, task))
+    return (result_fingerprint if versioned else fingerprint)(content, (robot, task))
+
+
+def sweep_store(
+    path, robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, seed: int, limits: LimitsSpec, energy: EnergySpec
+) -> SweepStore:
+    """The store of a sweep's records at ``path`` under its fingerprint (a file of
+    jaxpallet < 0.4, under the unversioned one, resumes)."""
+    fp = lambda versioned: sweep_fingerprint(robot, task, search, sweep, seed, limits, energy, versioned=versioned)
+    return SweepStore(path, fp(True), legacy=fp(False))
 
 
 # ----------------------------------------------------------------------------- one order
@@ -317,7 +336,7 @@ def regap(records: list[SweepRecord], robot: Robot, task: Task, limits: LimitsSp
     added or lowered after an order ran changes that order's gap)."""
     out = []
     for r in records:
-        plan = _plan(r.M, r.run.samples, "auto", 0, limits, energy)
+        plan = _plan(r.M, r.run.samples, r.run.synthesis or "auto", r.run.seed or 0, limits, energy)
         run = with_gap(dataclasses.replace(r.run, gap=None), robot, task, plan, samples=r.report_samples)
         out.append(dataclasses.replace(r, run=run))
     return out
