@@ -22,14 +22,14 @@ import jaxpallet as jp
 assert jax.device_count() == 2, jax.devices()
 robot, task = jp.load_robot(), jp.load_task("paper")
 one = jp.make_problem(robot, task, 8)
-two = jp.make_problem(robot, task, 8, layout=jp.make_layout("all"))
+two = jp.make_layout("all")
 pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.05, size=(50, one.dim)))
 f1, _ = jp.population_fitness(one, pop)
-f2, _ = jp.population_fitness(two, pop)
+f2, _ = jp.population_fitness(one, pop, two)
 spec = dataclasses.replace(jp.load_search("ga_paper"), max_generations=20, progress_every=0)
 z0 = jp.polynomial_start(robot, task, one)
 r1, _ = jp.run_search(spec, one, z0, 0)
-r2, _ = jp.run_search(spec, two, z0, 0)
+r2, _ = jp.run_search(spec, one, z0, 0, layout=two)
 print(json.dumps({
     "devices_used": len(f2.sharding.device_set),
     "fitness_max_rel_diff": float(jnp.max(jnp.abs(f2 / f1 - 1))),
@@ -51,11 +51,11 @@ def test_population_sharded_over_two_host_devices_gives_the_same_results():
 
 
 def test_chunked_evaluation_equals_all_at_once(robot, task):
-    whole = jp.make_problem(robot, task, 8, layout=jp.make_layout(1, chunk_size=None, precision="float64"))
-    chunked = jp.make_problem(robot, task, 8, layout=jp.make_layout(1, chunk_size=7, precision="float64"))
-    pop = jnp.asarray(np.random.default_rng(1).normal(scale=0.05, size=(30, whole.dim)))
+    problem = jp.make_problem(robot, task, 8)
+    whole, chunked = jp.make_layout(1, chunk_size=None, precision="float64"), jp.make_layout(1, chunk_size=7, precision="float64")
+    pop = jnp.asarray(np.random.default_rng(1).normal(scale=0.05, size=(30, problem.dim)))
     np.testing.assert_allclose(
-        np.asarray(jp.population_fitness(chunked, pop)[0]), np.asarray(jp.population_fitness(whole, pop)[0]), rtol=1e-13
+        np.asarray(jp.population_fitness(problem, pop, chunked)[0]), np.asarray(jp.population_fitness(problem, pop, whole)[0]), rtol=1e-13
     )
 
 

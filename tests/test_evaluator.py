@@ -15,20 +15,18 @@ from jaxpallet.search.objective import INFEASIBLE, RANGE_PENALTY, constraint_val
 from jaxpallet.search.problem import motion
 from jaxpallet.search.starts import fit_path
 
-
-def in_float64(problem):
-    """The problem with its population fitness in float64 (the default is float32)."""
-    return dataclasses.replace(problem, layout=make_layout(precision="float64"))
+FLOAT64 = make_layout(precision="float64")
+"""A population's fitness in float64 (the default layout's is float32)."""
 
 
 def test_batched_equals_one_by_one(problem8):
     pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.05, size=(12, problem8.dim)))
-    fitness, valid = jp.population_fitness(in_float64(problem8), pop)
+    fitness, valid = jp.population_fitness(problem8, pop, FLOAT64)
     one_by_one = np.array([float(jp.total_energy(problem8, z)) for z in pop])
     np.testing.assert_allclose(np.asarray(fitness), one_by_one, rtol=1e-12)
     assert bool(np.all(np.asarray(valid))) and np.asarray(fitness).dtype == np.float64
     default, _ = jp.population_fitness(problem8, pop)  # float32 arithmetic, float64 values
-    assert np.asarray(default).dtype == np.float64 and problem8.layout.precision == "float32"
+    assert np.asarray(default).dtype == np.float64 and jp.PopulationLayout().precision == "float32"
     np.testing.assert_allclose(np.asarray(default), one_by_one, rtol=2e-6)
 
 
@@ -49,7 +47,7 @@ def test_float32_fitness_ranks_as_float64(robot, task, M, limited):
             start + rng.normal(scale=0.3, size=(3, problem.dim)),
         ]
     )
-    f64 = np.asarray(jp.population_fitness(in_float64(problem), jnp.asarray(pop))[0])
+    f64 = np.asarray(jp.population_fitness(problem, jnp.asarray(pop), FLOAT64)[0])
     f32 = np.asarray(jp.population_fitness(problem, jnp.asarray(pop))[0])
     np.testing.assert_allclose(f32, f64, rtol=2e-5 if M == 600 else 2e-6)
     i, j = np.triu_indices(len(pop), 1)
@@ -116,12 +114,12 @@ def test_population_fitness_equals_the_numpy_model(robot, task, M, payload, limi
     limits the energy of those within them, and INFEASIBLE x (1 + violation) of the others,
     the violation equal to the worst of the limits' rows as the refinement sees them."""
     loaded = dataclasses.replace(task, payload=jnp.asarray(payload))
-    problem = in_float64(jp.make_problem(robot, loaded, M, limits=DEFAULT if limited else NONE))
+    problem = jp.make_problem(robot, loaded, M, limits=DEFAULT if limited else NONE)
     reference = numpy_model.FourierFitness(robot, problem.family, problem.q0, problem.qf, problem.grid.size, payload=payload)
     rng = np.random.default_rng(M + int(payload))
     small = rng.normal(scale=0.02, size=(2, problem.dim)) / np.sqrt(M)
     pop = np.concatenate([np.zeros((1, problem.dim)), small, 3000.0 * small[:1]])  # the last one far past the limits
-    fitness, valid = (np.asarray(x) for x in jp.population_fitness(problem, jnp.asarray(pop)))
+    fitness, valid = (np.asarray(x) for x in jp.population_fitness(problem, jnp.asarray(pop), FLOAT64))
     assert valid.all()
     energies = np.array([reference(z) for z in pop])
     if not limited:  # the energy, and past the joints' ranges times 1 + their penalty
@@ -166,9 +164,9 @@ what follows it) costs 100 to 800 bytes a sample and fails here."""
 
 @pytest.mark.parametrize(("M", "P", "limits", "precision"), list(BYTES_PER_SAMPLE))
 def test_population_fitness_stays_fused(robot, task, M, P, limits, precision):
-    problem = jp.make_problem(robot, task, M, limits={"none": NONE, "default": DEFAULT}[limits], layout=make_layout(precision=precision))
+    problem = jp.make_problem(robot, task, M, limits={"none": NONE, "default": DEFAULT}[limits])
     pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.02, size=(P, problem.dim)))
-    cost = evaluator_cost(problem, pop)
+    cost = evaluator_cost(problem, pop, precision)
     bound = BYTES_PER_SAMPLE[(M, P, limits, precision)]
     assert cost["bytes"] <= bound, (
         f"M = {M}, population {P}, limits {limits}, {precision}: {cost['bytes']:.0f} bytes per trajectory-sample, over the bound "

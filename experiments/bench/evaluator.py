@@ -32,6 +32,8 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
+import inspect
 import json
 import os
 import subprocess
@@ -72,7 +74,22 @@ def matmul_gflops(repeats: int = 5, n: int = 2048) -> float:
     return 2.0 * n**3 / med / 1e9
 
 
-def cost_per_sample(problem, pop) -> dict[str, float]:
+LAYOUT_ARGUMENT = "layout" in inspect.signature(ev_objective.population_fitness).parameters
+"""Whether this checkout passes the layout to the evaluator (else it is a field of the problem)."""
+
+
+def fitness_program(problem, layout):
+    """(the problem as the population's fitness takes it, the compiled fitness of it)."""
+    if not LAYOUT_ARGUMENT:  # an older checkout: the layout inside the problem
+        if layout is not None:
+            problem = dataclasses.replace(problem, layout=layout)
+        problem = getattr(ev_objective, "for_population", lambda p: p)(problem)
+        return problem, lambda pop: compiled(ev_objective.population_fitness, problem, pop)
+    problem = ev_objective.for_population(problem, layout)
+    return problem, lambda pop: compiled(functools.partial(ev_objective.population_fitness, layout=layout), problem, pop)
+
+
+def cost_per_sample(problem, pop, precision: str) -> dict[str, float]:
     """XLA's cost analysis per trajectory-sample (``jaxpallet.search.cost`` where the
     checkout has it, else the same computation here)."""
     try:
@@ -86,7 +103,7 @@ def cost_per_sample(problem, pop) -> dict[str, float]:
             k: float(cost.get(key, float("nan"))) / n
             for k, key in (("flops", "flops"), ("transcendentals", "transcendentals"), ("bytes", "bytes accessed"))
         }
-    return evaluator_cost(problem, pop)
+    return evaluator_cost(problem, pop, precision) if LAYOUT_ARGUMENT else evaluator_cost(problem, pop)
 
 
 def print_table(label: str, gflops: float, rows: list[dict]) -> None:
@@ -117,21 +134,21 @@ def measure(args) -> dict:
     except ImportError:
         layouts = {"float64": None}
     for M, (precision, layout) in ((M, x) for M in args.orders for x in layouts.items()):
-        full = ev_problem.make_problem(robot, task, M) if layout is None else ev_problem.make_problem(robot, task, M, layout=layout)
-        problem = getattr(ev_objective, "for_population", lambda p: p)(full)  # in its precision, as a search takes it
+        full = ev_problem.make_problem(robot, task, M)
+        problem, program = fitness_program(full, layout)  # in its precision, as a search takes it
         n = problem.grid.size
         fitness_np = RN.FourierFitness(robot, full.family, full.q0, full.qf, n)
         for P in args.populations:
             pop = np.random.default_rng(0).normal(scale=0.02, size=(P, problem.dim))
             pop_j = jnp.asarray(pop)
-            executable = compiled(ev_objective.population_fitness, problem, pop_j)
+            executable = program(pop_j)
             value = np.asarray(block(executable(problem, pop_j))[0])
             med, _ = median_time(lambda: block(executable(problem, pop_j)), args.repeats)
             k = min(P, args.numpy_trajectories)
             t_np, _ = median_time(lambda: [fitness_np(z) for z in pop[:k]], 3, warmup=1)
             reference = np.asarray([fitness_np(z) for z in pop[:2]])
             t_np *= P / k
-            cost = cost_per_sample(problem, pop_j)
+            cost = cost_per_sample(full if LAYOUT_ARGUMENT else problem, pop_j, precision)
             rate = P * n / med
             rows.append({"population": P, "M": M, "precision": precision, "samples": n, "median_s": med, "samples_per_s": rate,
                          "per_gflops": rate / gflops,

@@ -80,8 +80,8 @@ def throughput(robot, task, repeats: int, quick: bool) -> None:
         for P in (50, 1000):
             pop = np.random.default_rng(0).normal(scale=0.02, size=(P, problem.dim))
             pop_j = jnp.asarray(pop)
-            whole = dataclasses.replace(problem, layout=make_layout(1, chunk_size=None))
-            t_whole, _ = median_time(lambda: block(ev_objective.population_fitness(whole, pop_j)), repeats)
+            whole = make_layout(1, chunk_size=None)
+            t_whole, _ = median_time(lambda: block(ev_objective.population_fitness(problem, pop_j, whole)), repeats)
             t_batched, _ = median_time(lambda: block(ev_objective.population_fitness(problem, pop_j)), repeats)  # auto chunks
             k = min(P, 10 if M == 600 else 25)
             sample = [jnp.asarray(z) for z in pop[:k]]
@@ -90,7 +90,7 @@ def throughput(robot, task, repeats: int, quick: bool) -> None:
             k_np = min(P, 3 if M == 600 or quick else 10)
             t_np, _ = median_time(lambda: [fitness_np(z) for z in pop[:k_np]], 3, warmup=1)
             t_np *= P / k_np
-            chunk = problem.layout.chunk_for(P, N)
+            chunk = jp.PopulationLayout().chunk_for(P, N)
             case = f"population {P}, M = {M} ({N} samples)"
             rate = lambda t: f"{P * N / t:.3g}"
             label = f"chunks of {chunk}" if chunk else "all at once"
@@ -275,9 +275,10 @@ from jaxpallet.search import starts as ev_starts
 from jaxpallet.search.layout import make_layout
 chunk = None if sys.argv[1] == "none" else sys.argv[1]
 robot, task = jp.load_robot(), jp.load_task("paper")
-problem = ev_problem.make_problem(robot, task, 600, layout=make_layout(1, chunk_size=chunk))
+problem = ev_problem.make_problem(robot, task, 600)
+layout = make_layout(1, chunk_size=chunk)
 pop = jnp.asarray(np.random.default_rng(0).normal(scale=0.02, size=(1000, problem.dim)))
-compiled = ev_objective.population_fitness.lower(problem, pop).compile()
+compiled = ev_objective.population_fitness.lower(problem, pop, layout).compile()
 stats = compiled.memory_analysis()
 f, _ = compiled(problem, pop)
 f.block_until_ready()

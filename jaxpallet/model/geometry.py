@@ -45,6 +45,12 @@ RANGE_NAMES = ("θ1", "θ2", "θ3", "θ3 − θ2", "θ4")
 
 CLEARANCE_UNIT = 0.1
 """m: a search's clearance constraints are (margin − separation) / this (1 cm = 0.1)."""
+FAR = 1e9
+"""m: the distance to an inactive obstacle (a padding box) and the height of a missing floor:
+farther than anything the robot reaches, so that neither ever binds."""
+PADDING_BOX = (0.0, 0.0, -1e3, 1e-3, 1e-3, 1e-3, 0.0)
+"""The row of an inactive box (centre x, y, z; half-sizes; yaw): tiny, a kilometre below
+the floor, and masked by ``active``."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -204,13 +210,11 @@ class Cell:
         cap = capacity or self.capacity or 8 * max(1, -(-n // 8))
         if n > cap:
             raise ValueError(f"a cell of {n} obstacles does not fit a capacity of {cap}")
-        rows = np.zeros((cap, 7))
-        rows[:, 3:6] = 1e-3  # inactive boxes: tiny, far away, masked
-        rows[:, 2] = -1e3
+        rows = np.tile(np.asarray(PADDING_BOX), (cap, 1))
         if n:
             rows[:n] = np.stack([b.row for b in self.obstacles])
         active = (np.arange(cap) < n).astype(float)
-        floor = -1e9 if self.floor is None else float(self.floor)
+        floor = -FAR if self.floor is None else float(self.floor)
         carried = 0.5 * np.asarray(self.carried, dtype=float)
         return CellArrays(boxes=rows, active=active, carried=carried, margin=np.asarray(float(self.margin)), floor=np.asarray(floor))
 
@@ -318,7 +322,7 @@ def clearances(cell: CellArrays, tool: Sequence[jax.Array], yaw: jax.Array, exac
     else separating-axis values (:func:`separations`, a search's)."""
     box = carried_box(cell, tool, yaw)
     to_boxes = jax.vmap(lambda b: box_distance(box, b))(cell.boxes) if exact else separations(cell.boxes, box)
-    to_boxes = jnp.where(cell.active > 0.5, to_boxes, 1e9)
+    to_boxes = jnp.where(cell.active > 0.5, to_boxes, FAR)
     return jnp.concatenate([to_boxes, (box[2] - box[5] - cell.floor)[None]])
 
 

@@ -44,6 +44,9 @@ from jaxpallet.search.refine import run_refine
 
 TIGHTENINGS = 2
 """Times at most that a run tightens the bounds its dense check found broken and refines again."""
+OVERSHOOT = 0.25
+"""A tightening cuts a broken bound by its excess and by this fraction of the limits'
+tolerance more (so that the refined answer lands inside the tolerance, not on its edge)."""
 
 
 def feasibility_first(feasible: bool, energy: float, excess: float) -> tuple[bool, float]:
@@ -101,12 +104,12 @@ def tighten(problem: Problem, checked: Feasibility, spec: LimitsSpec) -> Problem
         bound = np.asarray(getattr(problem.bounds, k))
         broken = (ratio > 1.0 + spec.tolerance) & np.isfinite(bound)  # finite: enforced
         changed |= bool(np.any(broken))
-        new[k] = jnp.asarray(np.where(broken, bound * (1.0 + 0.25 * spec.tolerance) / np.maximum(ratio, 1.0), bound))
+        new[k] = jnp.asarray(np.where(broken, bound * (1.0 + OVERSHOOT * spec.tolerance) / np.maximum(ratio, 1.0), bound))
     problem = problem.replace(bounds=Bounds(**new))
     clear = checked.limits.get("clearance")
     if clear is not None and problem.clearance and clear.ratio[0] > 1.0 + spec.tolerance:
         lacking = float(clear.bound[0]) - float(clear.peak[0])
-        margin = np.asarray(problem.cell.margin) + lacking * (1.0 + 0.25 * spec.tolerance)
+        margin = np.asarray(problem.cell.margin) + lacking * (1.0 + OVERSHOOT * spec.tolerance)
         problem, changed = problem.replace(cell=problem.cell.replace(margin=margin)), True
     return problem if changed else None
 

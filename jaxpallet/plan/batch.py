@@ -54,14 +54,14 @@ def plan_batch(
         raise ValueError("plan_batch plans Fourier runs; a polynomial law has nothing to search")
     t0 = time.perf_counter()
     plans = [plan if cells is None else dataclasses.replace(plan, cell=c) for c in (cells or [None] * len(tasks))]
-    problems = [problem_of(p, robot, task, layout) for p, task in zip(plans, tasks, strict=True)]
+    problems = [problem_of(p, robot, task) for p, task in zip(plans, tasks, strict=True)]
     starts = starts or [None] * len(tasks)
     named = [
         start_point(robot, task, p, plan.search) if s is None else Start(np.asarray(s), "warm start")
         for task, p, s in zip(tasks, problems, starts, strict=True)
     ]
     z0 = [np.asarray(b.z) for b in named]
-    searched = run_method_batched(plan.search, stack(problems), stack(z0), plan.seed, batch_size=batch_size)
+    searched = run_method_batched(plan.search, stack(problems), stack(z0), plan.seed, batch_size=batch_size, layout=layout)
     out = []
     for one, task, p, b, found in zip(plans, tasks, problems, named, searched, strict=True):
         boundary = (p.q0, p.qf)

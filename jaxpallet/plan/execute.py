@@ -36,13 +36,11 @@ from jaxpallet.search.problem import Problem, make_problem
 from jaxpallet.search.starts import fit_problem, polynomial_starts
 
 
-def problem_of(
-    plan: RunPlan, robot: Robot, task: Task, layout: PopulationLayout = DEFAULT_LAYOUT, boundary: Boundary | None = None
-) -> Problem:
+def problem_of(plan: RunPlan, robot: Robot, task: Task, boundary: Boundary | None = None) -> Problem:
     """The search problem of a Fourier plan: its order, grid, limits and objective;
     ``boundary``: the task's joint angles at S0 and Sf (None: by inverse kinematics)."""
     settings = {"samples": plan.samples, "synthesis": plan.synthesis, "scale_power": plan.scale_power, "cell": plan.cell}
-    return make_problem(robot, task, plan.M, layout=layout, limits=plan.limits, energy=plan.energy, boundary=boundary, **settings)
+    return make_problem(robot, task, plan.M, limits=plan.limits, energy=plan.energy, boundary=boundary, **settings)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -101,14 +99,14 @@ def execute_fourier(
     recorded as if this run had searched it."""
     t_start = time.perf_counter()
     with compile_log() as log:
-        problem = problem_of(plan, robot, task, layout, boundary)
+        problem = problem_of(plan, robot, task, boundary)
         spec = plan.search if progress else plan.search.quiet()
         if searched is None:
-            prefetch_method(spec, problem)  # the search's programs compile while the start is found
+            prefetch_method(spec, problem, layout)  # the search's programs compile while the start is found
         begin = start_point(robot, task, problem, plan.search, plan) if start is None else Start(np.asarray(start), started_from)
         z0 = jnp.asarray(begin.z)
         if searched is None:
-            searched = run_method(spec, problem, z0, plan.seed, label=label or plan.name)
+            searched = run_method(spec, problem, z0, plan.seed, label=label or plan.name, layout=layout)
         searched, answer = within_limits(problem, z0, searched, plan)
         energy = begin.energy if begin.energy is not None else float(total_energy(problem, z0))
         info = dataclasses.replace(searched.info, started_from=begin.name, start_energy=energy)

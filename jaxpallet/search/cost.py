@@ -3,8 +3,8 @@
 A trajectory-sample is one time sample of one individual's motion through the whole model
 (synthesis, inverse dynamics, friction, spring, motor, energy integral). The figures are
 those of :func:`~jaxpallet.search.objective.population_fitness` compiled as the searches
-compile it (:func:`~jaxpallet.search.programs.compiler_options`, in the problem layout's
-precision, the problem cast to it as a search casts it: :func:`~jaxpallet.search.objective.for_population`),
+compile it (:func:`~jaxpallet.search.programs.compiler_options`, in the precision asked
+for, the problem cast to it as a search casts it: :func:`~jaxpallet.search.objective.for_population`),
 unchunked: a chunked
 program hides its loop body from the analysis. They are properties of the compiled
 program, not timings, so they are the same on every run of a machine and jaxlib:
@@ -14,8 +14,6 @@ measured throughput.
 """
 
 from __future__ import annotations
-
-import dataclasses
 
 import jax
 
@@ -28,11 +26,13 @@ COSTS = {"flops": "flops", "transcendentals": "transcendentals", "bytes": "bytes
 """The figures reported, by their name here and in XLA's cost analysis."""
 
 
-def evaluator_cost(problem: Problem, population: jax.Array) -> dict[str, float]:
+def evaluator_cost(problem: Problem, population: jax.Array, precision: str = "float32") -> dict[str, float]:
     """Flops, transcendentals and bytes accessed per trajectory-sample of the population
-    fitness of ``population`` (P, dim), from XLA's cost analysis of the compiled program."""
-    whole = for_population(dataclasses.replace(problem, layout=make_layout(1, chunk_size=None, precision=problem.layout.precision)))
-    executable = jax.jit(population_fitness).lower(whole, population).compile(compiler_options=compiler_options() or None)
+    fitness of ``population`` (P, dim) in ``precision`` (all at once: no chunks), from
+    XLA's cost analysis of the compiled program."""
+    whole = make_layout(1, chunk_size=None, precision=precision)
+    lowered = population_fitness.lower(for_population(problem, whole), population, whole)
+    executable = lowered.compile(compiler_options=compiler_options() or None)
     cost = executable.cost_analysis()
     cost = cost[0] if isinstance(cost, list) else cost
     n = population.shape[0] * problem.grid.size

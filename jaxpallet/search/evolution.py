@@ -35,6 +35,7 @@ from evosax.algorithms import CMA_ES, Sep_CMA_ES, SimpleGA
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.records import StopReason, Timing
+from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.objective import fitness, for_population, population_fitness, safe_fitness
 from jaxpallet.search.problem import Problem
 from jaxpallet.search.programs import compiled, run_program
@@ -280,7 +281,7 @@ def _best(carry: Generation, z0: jax.Array, f0: jax.Array) -> tuple[jax.Array, j
     return jnp.where(better, carry.state.best_solution, z0), jnp.where(better, carry.state.best_fitness, f0)
 
 
-def start_program(spec: SearchSpec, dim: int) -> Callable:
+def start_program(spec: SearchSpec, dim: int, layout: PopulationLayout = DEFAULT_LAYOUT) -> Callable:
     """``(problem, key, z0) -> (carry, f0)``: the first population, evaluated, and the
     start's own fitness (a candidate for a distribution-based strategy; a population-based
     one evaluates the start as member 0 and archives it itself)."""
@@ -292,7 +293,7 @@ def start_program(spec: SearchSpec, dim: int) -> Callable:
         if strategy.population_based:
             f0 = jnp.asarray(jnp.inf)
             pop0 = (z0[None, :] + spec.init_std * jax.random.normal(k_pop, (P, dim))).at[0].set(z0)  # the centre is a member
-            fit0, valid0 = population_fitness(problem, pop0)
+            fit0, valid0 = population_fitness(problem, pop0, layout)
             state = strategy.algorithm.init(k_init, pop0, fit0, strategy.params)  # seeds the archive from pop0
             used0, invalid0 = P, jnp.sum(~valid0)
         else:
@@ -306,7 +307,7 @@ def start_program(spec: SearchSpec, dim: int) -> Callable:
     return start
 
 
-def advance_program(spec: SearchSpec, dim: int) -> Callable:
+def advance_program(spec: SearchSpec, dim: int, layout: PopulationLayout = DEFAULT_LAYOUT) -> Callable:
     """``(problem, carry, z0, f0, until) -> carry``: generations up to ``until`` or a stop
     (the generation limit, a stall, the fitness limit), one ``while_loop``."""
     strategy = make_strategy(spec, dim)
@@ -322,7 +323,7 @@ def advance_program(spec: SearchSpec, dim: int) -> Callable:
             key, k_ask, k_tell = jax.random.split(c.key, 3)
             best_before = _best(c, z0, f0)[1]
             pop, state = algorithm.ask(k_ask, c.state, params)
-            fit, valid = population_fitness(problem, pop)
+            fit, valid = population_fitness(problem, pop, layout)
             state, _ = algorithm.tell(k_tell, pop, fit, state, params)
             gen = c.generation + 1
             improved = jnp.min(fit) < best_before - spec.function_tolerance * jnp.abs(best_before)
@@ -341,7 +342,7 @@ def advance_program(spec: SearchSpec, dim: int) -> Callable:
     return advance
 
 
-def finish_program(spec: SearchSpec, dim: int) -> Callable:
+def finish_program(spec: SearchSpec, dim: int, layout: PopulationLayout = DEFAULT_LAYOUT) -> Callable:
     """``(carry, z0, f0) -> SearchResult``: the best found and how the search stopped."""
 
     def finish(c: Generation, z0: jax.Array, f0: jax.Array) -> SearchResult:
@@ -353,10 +354,12 @@ def finish_program(spec: SearchSpec, dim: int) -> Callable:
     return finish
 
 
-def search_program(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array, jax.Array], SearchResult]:
+def search_program(
+    spec: SearchSpec, dim: int, layout: PopulationLayout = DEFAULT_LAYOUT
+) -> Callable[[Problem, jax.Array, jax.Array], SearchResult]:
     """The whole search ``(problem, key, z0) -> SearchResult``: start, every generation
-    (one ``while_loop``), finish."""
-    start, advance, finish = start_program(spec, dim), advance_program(spec, dim), finish_program(spec, dim)
+    (one ``while_loop``), finish; populations evaluated as ``layout`` says."""
+    start, advance, finish = start_program(spec, dim, layout), advance_program(spec, dim, layout), finish_program(spec, dim)
 
     def run(problem: Problem, key: jax.Array, z0: jax.Array) -> SearchResult:
         carry, f0 = start(problem, key, z0)
@@ -365,25 +368,29 @@ def search_program(spec: SearchSpec, dim: int) -> Callable[[Problem, jax.Array, 
     return run
 
 
-def run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "") -> tuple[SearchResult, Timing]:
+def run_search(
+    spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "", layout: PopulationLayout = DEFAULT_LAYOUT
+) -> tuple[SearchResult, Timing]:
     """Run a search from ``z0``; returns the result (host arrays) and its timing.
 
     The compiled programs are kept per (spec, shapes of the problem); ``run_s`` is the
-    compiled run alone. The population is ranked in ``problem.layout.precision`` (float32 by
+    compiled run alone. The population is ranked in ``layout.precision`` (float32 by
     default); the best individual's fitness is then the float64 one (its ``history`` stays
     the ranking's). With
     ``spec.progress_every``, the loop runs in compiled segments of that many generations
     and the progress is printed between them (no callback from inside the program, so
     the program can be kept in the persistent compilation cache).
     """
-    result, timing = _run_search(spec, problem, z0, seed, label)
-    if problem.layout.precision != "float64":  # the population was ranked in float32: the best's own fitness in float64
+    result, timing = _run_search(spec, problem, z0, seed, label, layout)
+    if layout.precision != "float64":  # the population was ranked in float32: the best's own fitness in float64
         result = result.replace(best_fitness=np.asarray(fitness(problem, jnp.asarray(result.best))))
     return result, timing
 
 
-def _run_search(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str) -> tuple[SearchResult, Timing]:
-    key, settings, problem = jax.random.key(seed), (spec, problem.dim), for_population(problem)
+def _run_search(
+    spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str, layout: PopulationLayout
+) -> tuple[SearchResult, Timing]:
+    key, settings, problem = jax.random.key(seed), (spec, problem.dim, layout), for_population(problem, layout)
     if not spec.progress_every:
         return run_program(search_program, settings, problem, key, z0, rank_promotion=True)
     start = compiled(start_program, settings, problem, key, z0, rank_promotion=True)

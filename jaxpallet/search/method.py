@@ -13,7 +13,8 @@ import numpy as np
 
 from jaxpallet.records import SearchInfo, StopReason, Timing
 from jaxpallet.search.evolution import SearchResult, SearchSpec, run_search, search_program
-from jaxpallet.search.objective import INFEASIBLE, fitness
+from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
+from jaxpallet.search.objective import INFEASIBLE, fitness, for_population
 from jaxpallet.search.problem import Problem, at_order, carried, resampled
 from jaxpallet.search.programs import in_parallel, prefetch, run_program
 from jaxpallet.search.refine import RefineResult, check_line_search, engine_settings, refine_program, run_refine, schedule, trimmed
@@ -55,21 +56,21 @@ def refine_info(result: RefineResult, constrained: bool) -> SearchInfo:
     )
 
 
-def _lower_order(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str) -> Searched:
+def _lower_order(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str, layout: PopulationLayout) -> Searched:
     """``spec`` run at its lower order (``spec.order``), its answer embedded exactly into
     the problem's order (the start projected down first)."""
     low = at_order(problem, spec.order)
-    found = run_method(dataclasses.replace(spec, order=None), low, carried(problem, z0, low), seed, label)
+    found = run_method(dataclasses.replace(spec, order=None), low, carried(problem, z0, low), seed, label, layout)
     return Searched(np.asarray(carried(low, found.z, problem)), found.info, found.time)
 
 
-def _portfolio(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str) -> Searched:
+def _portfolio(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str, layout: PopulationLayout) -> Searched:
     """Every portfolio member that runs at this dimension, each from ``z0``, side by side
     on the machine's cores: the best answer by the exact fitness (the first among equals)
     on the grid the members ran on (or, when they ran on different grids, on the
     problem's), with the evaluations and run times of all of them."""
     members = [m for m in spec.portfolio if m.runs_at(problem.free_dim)]  # by the order's own dimension, not its bucket's
-    found = in_parallel([functools.partial(run_method, m, problem, z0, seed, label) for m in members])
+    found = in_parallel([functools.partial(run_method, m, problem, z0, seed, label, layout) for m in members])
     grids = {f.samples for f in found}
     if len(grids) == 1 and None not in grids and all(f.fitness is not None for f in found):
         scores = [f.fitness for f in found]
@@ -97,25 +98,28 @@ def _refined_fitness(result: RefineResult, problem: Problem) -> float:
     return INFEASIBLE * (1.0 + v)
 
 
-def run_method(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "") -> Searched:
+def run_method(
+    spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, label: str = "", layout: PopulationLayout = DEFAULT_LAYOUT
+) -> Searched:
     """The search a spec describes, from ``z0``: its portfolio (if any: the best of its
-    members' answers), then its evolutionary stage (if any), then its refinement (if any),
-    on its own grid (``min_samples``) and at its own order (``order``).
+    members' answers), then its evolutionary stage (if any, its populations evaluated as
+    ``layout`` says), then its refinement (if any), on its own grid (``min_samples``) and at
+    its own order (``order``).
 
     Each stage starts from the last and never ends worse (the start is always a
     candidate), so the answer's exact fitness on the search's grid is at most that of
     ``z0``.
     """
     if spec.order is not None and spec.order < problem.order:
-        return _lower_order(spec, problem, z0, seed, label)
+        return _lower_order(spec, problem, z0, seed, label, layout)
     strategy = spec.resolved_strategy(problem.free_dim)
     z, info, timing, score, samples = jnp.asarray(z0), SearchInfo(strategy=strategy), Timing(), None, None
     if spec.portfolio and any(m.runs_at(problem.free_dim) for m in spec.portfolio):
-        found = _portfolio(spec, problem, z, seed, label)
+        found = _portfolio(spec, problem, z, seed, label, layout)
         z, info, timing, score, samples = jnp.asarray(found.z), found.info, found.time, found.fitness, found.samples
     on = resampled(problem, spec.grid_for(problem.family.bucket, problem.grid.size))
     if spec.evolutionary:
-        result, t = run_search(spec, on, z, seed, label=label)
+        result, t = run_search(spec, on, z, seed, label=label, layout=layout)
         z, info, timing = jnp.asarray(result.best), info.then(search_info(result)), timing + t
         score, samples = float(result.best_fitness), on.grid.size
     if spec.refine is not None:
@@ -125,22 +129,22 @@ def run_method(spec: SearchSpec, problem: Problem, z0: jax.Array, seed: int, lab
     return Searched(np.asarray(z), dataclasses.replace(info, strategy=strategy), timing, score, samples)
 
 
-def prefetch_method(spec: SearchSpec, problem: Problem) -> None:
+def prefetch_method(spec: SearchSpec, problem: Problem, layout: PopulationLayout = DEFAULT_LAYOUT) -> None:
     """Start compiling, in the background, the programs :func:`run_method` will run for
     ``spec`` on ``problem`` (their shapes are known before the start is): the refinement of
     every stage and member (one program for all their schedules), the evolutionary stages."""
     z = jnp.zeros(problem.dim)
     if spec.order is not None and spec.order < problem.order:
-        prefetch_method(dataclasses.replace(spec, order=None), at_order(problem, spec.order))
+        prefetch_method(dataclasses.replace(spec, order=None), at_order(problem, spec.order), layout)
         return
     for member in spec.portfolio or ():
         if member.runs_at(problem.free_dim):
-            prefetch_method(member, problem)
+            prefetch_method(member, problem, layout)
     on = resampled(problem, spec.grid_for(problem.family.bucket, problem.grid.size))
     if spec.refine is not None:
         prefetch(refine_program, engine_settings(spec.refine), on, z, schedule(spec.refine))
     if spec.evolutionary and not spec.progress_every:
-        prefetch(search_program, (spec, problem.dim), on, jax.random.key(0), z, rank_promotion=True)
+        prefetch(search_program, (spec, problem.dim, layout), for_population(on, layout), jax.random.key(0), z, rank_promotion=True)
 
 
 def stack(trees: list) -> object:
@@ -159,9 +163,9 @@ def _over(fn: Callable, batch_size: int) -> Callable:
     return lambda *args: jax.lax.map(lambda a: fn(*a), args, batch_size=None if batch_size == 1 else batch_size)
 
 
-def batched_search_program(spec: SearchSpec, dim: int, batch_size: int) -> Callable:
+def batched_search_program(spec: SearchSpec, dim: int, batch_size: int, layout: PopulationLayout = DEFAULT_LAYOUT) -> Callable:
     """The evolutionary stage of :func:`run_method_batched`."""
-    return _over(search_program(spec, dim), batch_size)
+    return _over(search_program(spec, dim, layout), batch_size)
 
 
 def batched_refine_program(optimizer: str, memory: int, batch_size: int) -> Callable:
@@ -170,7 +174,9 @@ def batched_refine_program(optimizer: str, memory: int, batch_size: int) -> Call
     return lambda problems, z, sched: _over(lambda p, x: refine(p, x, sched), batch_size)(problems, z)
 
 
-def run_method_batched(spec: SearchSpec, problems: Problem, z0: jax.Array, seed: int, batch_size: int = 1) -> list[Searched]:
+def run_method_batched(
+    spec: SearchSpec, problems: Problem, z0: jax.Array, seed: int, batch_size: int = 1, layout: PopulationLayout = DEFAULT_LAYOUT
+) -> list[Searched]:
     """:func:`run_method` for B problems at once, in one compiled program per stage.
 
     Args:
@@ -190,7 +196,8 @@ def run_method_batched(spec: SearchSpec, problems: Problem, z0: jax.Array, seed:
     infos, timing = [SearchInfo(strategy=spec.resolved_strategy(dim))] * B, Timing()
     if spec.evolutionary:
         keys = jnp.stack([jax.random.key(seed)] * B)
-        result, t = run_program(batched_search_program, (spec, dim, batch_size), problems, keys, z, rank_promotion=True)
+        settings = (spec, dim, batch_size, layout)
+        result, t = run_program(batched_search_program, settings, for_population(problems, layout), keys, z, rank_promotion=True)
         z, timing = jnp.asarray(result.best), timing + t
         infos = [info.then(search_info(_unstack(result, i))) for i, info in enumerate(infos)]
     if spec.refine is not None:

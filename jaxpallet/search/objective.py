@@ -39,6 +39,7 @@ from jaxpallet.model.limits import sample_ratios
 from jaxpallet.motion.grid import sum_and_peak
 from jaxpallet.motion.polynomial import polynomial
 from jaxpallet.motion.synthesis import synthesize_series
+from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.problem import Problem, Smoothing, coefficients
 
 
@@ -279,17 +280,17 @@ def fitness_and_energy(problem: Problem, z: jax.Array) -> tuple[jax.Array, jax.A
     return fitness(problem, z), total_energy(problem, z)
 
 
-@jax.jit
-def population_fitness(problem: Problem, population: jax.Array) -> tuple[jax.Array, jax.Array]:
+@functools.partial(jax.jit, static_argnames="layout")
+def population_fitness(problem: Problem, population: jax.Array, layout: PopulationLayout = DEFAULT_LAYOUT) -> tuple[jax.Array, jax.Array]:
     """:func:`fitness` of every individual: population (P, dim) → (fitness (P,), valid (P,)),
-    float64, computed in ``problem.layout.precision`` (float32 by default: a search ranks
+    float64, computed in ``layout.precision`` (float32 by default: a search ranks
     with it; :class:`~jaxpallet.search.layout.PopulationLayout`).
 
-    With ``problem.layout`` the population is sharded over the devices of its mesh
+    The problem is one instance (as a physics model is); how a population is spread is
+    the ``layout``'s: the population is sharded over the devices of its mesh
     (population size a multiple of the device count) and evaluated in chunks. Compiles once
     per shape; inside a compiled search it is traced in place.
     """
-    layout = problem.layout
     if layout.precision == "float32":  # the whole problem and the population in float32; fitness back in float64
         problem, population = as_float32(problem), population.astype(jnp.float32)
     one = lambda z: fitness(problem, z)
@@ -310,11 +311,11 @@ def population_fitness(problem: Problem, population: jax.Array) -> tuple[jax.Arr
     return safe_fitness(values.astype(jnp.float64))
 
 
-def for_population(problem: Problem) -> Problem:
-    """The problem as :func:`population_fitness` computes with it: in its layout's precision.
+def for_population(problem: Problem, layout: PopulationLayout = DEFAULT_LAYOUT) -> Problem:
+    """The problem as :func:`population_fitness` computes with it: in the layout's precision.
     A compiled search takes it so, cast once outside the program (the fitness would
     otherwise cast the whole problem, the synthesis's basis table included, at every call)."""
-    return as_float32(problem) if problem.layout.precision == "float32" else problem
+    return as_float32(problem) if layout.precision == "float32" else problem
 
 
 def as_float32(problem: Problem) -> Problem:

@@ -36,7 +36,6 @@ from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.sampled import Motion
 from jaxpallet.motion.synthesis import SynthesisBasis, resolve_synthesis, synthesis_basis, synthesize, with_wrist
 from jaxpallet.motion.synthesis import boundary_error as family_boundary_error
-from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.spec import field
 
 
@@ -67,7 +66,6 @@ class Problem:
     efficiency: jax.Array  # η of a regenerative supply (the regenerative accounting)
     cell: CellArrays | None = None  # obstacles to clear (None: none, the paper's task)
     synthesis: str = field(static=True, default="matmul")
-    layout: PopulationLayout = field(static=True, default=DEFAULT_LAYOUT)
     constrained: bool = field(static=True, default=False)  # some limit is enforced (one program serves any of them)
     wrist: str = field(static=True, default="poly345")  # the wrist's law (4-5-6-7 with zero boundary jerk)
     objective: str = field(static=True, default="paper")  # the accounting a search minimises (model.drive)
@@ -104,7 +102,6 @@ def make_problem(
     samples: int | None = None,
     synthesis: str = "auto",
     scale_power: float = 2.0,
-    layout: PopulationLayout = DEFAULT_LAYOUT,
     limits: LimitsSpec = NO_LIMITS,
     energy: EnergySpec = PAPER,
     boundary: tuple[jax.Array, jax.Array] | None = None,
@@ -116,7 +113,6 @@ def make_problem(
       bucket: pad to this order (≥ M) so several M share one compiled program.
       samples: midpoint cells; default :func:`jaxpallet.motion.fourier.samples_for_order` of the bucket.
       synthesis: ``"matmul"``, ``"fft"`` or ``"auto"`` (by the bucket's order).
-      layout: sharding over devices and chunking of populations (:func:`make_layout`).
       limits: which limits the search enforces (default none), and the family's boundary
         jerk (``boundary_jerk: zero`` adds two constraints per joint).
       energy: the accounting the search minimises (:mod:`jaxpallet.model.drive`; default
@@ -145,7 +141,6 @@ def make_problem(
         efficiency=jnp.asarray(energy.efficiency),
         cell=None if cell is None else cell.arrays(),
         synthesis=method,
-        layout=layout,
         constrained=bool(enforced.active()) or (cell is not None and cell.enforce),
         wrist=limits.wrist_law,
         objective=energy.minimised,

@@ -73,6 +73,12 @@ UNBUDGETED = 2**30
 
 MAX_LINESEARCH_STEPS = 20
 """The zoom line search's trials per step (``optax.lbfgs``'s default)."""
+PENALTY_CAP = 1e8
+"""The augmented Lagrangian's penalty ρ grows no further (on energies in units of the
+start's and constraints as ratios − 1: beyond it the merit's curvature swamps the energy's)."""
+PENALTY_PROGRESS = 0.25
+"""A round that leaves the violation above this fraction of the last round's grows ρ (by
+``penalty_growth``): the violation must fall 4x a round for ρ to stay."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -97,7 +103,7 @@ class RefineSpec:
       penalty: the initial penalty ρ of the augmented Lagrangian (on energies scaled by
         the start's, and constraints as ratios − 1).
       penalty_growth: ρ grows by this factor after a round that did not cut the
-        violation by 4x (up to 1e8).
+        violation by 4x (:data:`PENALTY_PROGRESS`; up to :data:`PENALTY_CAP`).
       evaluations: a budget of model evaluations (0: none): where it is spent, the
         refinement evaluates its current iterate exactly and stops (the online planner
         sets it from a call's deadline).
@@ -437,7 +443,7 @@ def _transitions(stepper: Stepper, problem: Problem, sched: Schedule) -> dict[Mo
         al = c.al
         lam = tuple(jnp.maximum(m + al.rho * g, 0.0) for m, g in zip(al.lam, (ev.g, ev.g_rms, ev.g_cell), strict=True))
         v = ev.violation()
-        rho = jnp.where(v > 0.25 * al.worst, jnp.minimum(al.rho * sched.penalty_growth, 1e8), al.rho)
+        rho = jnp.where(v > PENALTY_PROGRESS * al.worst, jnp.minimum(al.rho * sched.penalty_growth, PENALTY_CAP), al.rho)
         r = al.round + 1
         mode = jnp.where(r < sched.al_rounds, Mode.FRESH, Mode.EXACT)
         al = Lagrangian(round=r, lam=lam, rho=rho, worst=jnp.maximum(v, 0.0))

@@ -220,14 +220,16 @@ def _searches(robot: Robot, task: Task, problem: Problem, search: SearchSpec, sw
     return plans
 
 
-def _best_search(problem: Problem, report: Problem, plans, sweep: SweepSpec, seed: int, label: str) -> tuple[Searched, SearchSpec, int]:
+def _best_search(
+    problem: Problem, report: Problem, plans, sweep: SweepSpec, seed: int, label: str, layout: PopulationLayout
+) -> tuple[Searched, SearchSpec, int]:
     """Every search of an order, each evolutionary one with ``evolution_restarts`` seeds:
     the best by fitness on the report grid (the first among equals), the search that found
     it, and how many ran; the evaluations and times of all of them are counted."""
     runs = []
     for z_start, how in plans:
         for r in range(sweep.evolution_restarts if how.evolutionary else 1):
-            found = run_method(how.quiet(), problem, z_start, seed + 1000 * r, label=label)
+            found = run_method(how.quiet(), problem, z_start, seed + 1000 * r, label=label, layout=layout)
             score = float(fitness_and_energy(report, jnp.asarray(found.z))[0])  # on the report grid, one program per bucket
             runs.append((score, len(runs), found, how))
     _, _, best, won = min(runs, key=lambda run: run[:2])
@@ -255,12 +257,13 @@ def sweep_order(
     t_start = time.perf_counter()
     bucket = sweep.bucket(M)
     settings = {"bucket": bucket, "limits": limits, "energy": energy}
-    problem = make_problem(robot, task, M, samples=sweep.samples_for(M), layout=layout, **settings)
+    problem = make_problem(robot, task, M, samples=sweep.samples_for(M), **settings)
     report = make_problem(
         robot, task, M, samples=sweep.common_samples, synthesis=problem.synthesis, boundary=(problem.q0, problem.qf), **settings
     )
     warm = _warm_start(problem, task, previous, limits)
-    found, won, restarts = _best_search(problem, report, _searches(robot, task, problem, search, sweep, M, warm), sweep, seed, label)
+    plans = _searches(robot, task, problem, search, sweep, M, warm)
+    found, won, restarts = _best_search(problem, report, plans, sweep, seed, label, layout)
     candidates = [Candidate(np.asarray(found.z), "search")] + ([] if warm is None else [Candidate(np.asarray(warm), "warm_start")])
     # best first by fitness on the report grid (within its limits first; one program per bucket)
     scores = {c.source: tuple(float(x) for x in fitness_and_energy(report, jnp.asarray(c.z))) for c in candidates}
