@@ -34,6 +34,18 @@ def field_added(version: str, default: Any = None) -> Any:
     return dataclasses.field(default=default, metadata={"added": version})
 
 
+FLAT = "<flat>"
+"""The JSON key of a record field whose own keys sit in its parent's object."""
+
+
+def json_field(key: str | None = None, *, legacy: Any = dataclasses.MISSING, **kwargs: Any) -> Any:
+    """A record field as JSON holds it: under ``key`` (None: its name; :data:`FLAT`: its
+    keys in the parent's object), and ``legacy``: its value when a file of an early version
+    lacks it. ``kwargs`` are :func:`dataclasses.field`'s (``default``)."""
+    metadata = {**({"json": key} if key else {}), **({"legacy": legacy} if legacy is not dataclasses.MISSING else {})}
+    return dataclasses.field(metadata=metadata, **kwargs)
+
+
 JOINT_NAMES = ("waist", "shoulder", "elbow")
 """The three joints that carry energy, in the order of every (..., 3) array."""
 
@@ -359,9 +371,9 @@ class Reduction:
     in ``accounting`` and of the dissipation."""
 
     baseline: str
-    accounting: str
-    total_pct: float
-    dissipation_pct: float
+    accounting: str = json_field(legacy="paper")
+    total_pct: float = json_field()
+    dissipation_pct: float = json_field()
 
 
 @dataclasses.dataclass(frozen=True)
@@ -370,8 +382,8 @@ class Gap:
     (jaxpallet/best_known.csv): that energy, J, and the gap, % (positive:
     above it)."""
 
-    best_known_J: float
-    gap_pct: float
+    best_known_J: float = json_field("energy_J")
+    gap_pct: float = json_field()
     method: str = ""
 
 
@@ -392,23 +404,23 @@ class RunRecord:
     name: str
     law: str
     M: int | None
-    samples: int
-    seed: int | None
-    search: Mapping[str, Any] | None
-    boundary_jerk: str
-    scale_power: float
-    energy: Energy
-    drive: DriveEnergy
-    jerk: JerkSummary
-    boundary_error: float
-    limits: Feasibility
-    time: Timing
+    samples: int = json_field(legacy=1000)
+    seed: int | None = json_field()
+    search: Mapping[str, Any] | None = json_field()
+    boundary_jerk: str = json_field(legacy="free")
+    scale_power: float = json_field(legacy=2.0)
+    energy: Energy = json_field()
+    drive: DriveEnergy = json_field()
+    jerk: JerkSummary = json_field()
+    boundary_error: float = json_field(legacy=0.0)
+    limits: Feasibility = json_field()
+    time: Timing = json_field(legacy=Timing())
     decision_dim: int | None = None
     synthesis: str | None = None
     quadrature_change_at_2N: float | None = None
-    search_info: SearchInfo | None = None
-    reduction: Reduction | None = None
-    gap: Gap | None = None
+    search_info: SearchInfo | None = json_field(FLAT, default=None)
+    reduction: Reduction | None = json_field("reduction_vs_baseline", default=None)
+    gap: Gap | None = json_field("best_known", default=None)
 
     @property
     def total(self) -> float:
@@ -447,14 +459,14 @@ class SweepRecord:
     run: RunRecord
     bucket: int
     report_samples: int
-    restarts: int
-    warm_start: bool
-    sweep_warm_starts: bool
-    started_from: int | str
-    chosen: str
-    search_energy: float
-    z: np.ndarray
-    strategy: str
+    restarts: int = json_field(legacy=1)
+    warm_start: bool = json_field(legacy=False)
+    sweep_warm_starts: bool = json_field()
+    started_from: int | str = json_field(legacy="poly345")
+    chosen: str = json_field(legacy="search")
+    search_energy: float = json_field()
+    z: np.ndarray = json_field()
+    strategy: str = json_field(legacy="")
     fingerprint: str = ""
     energy_345: float | None = None
 
