@@ -86,7 +86,7 @@ def test_store_drops_a_torn_line_and_checks_the_fingerprint(tmp_path, short_swee
 def test_a_stored_result_is_fingerprinted_with_jax_s_version_a_problem_key_is_not(monkeypatch, robot, task):
     """One fingerprint policy: a stored result (a run, a sweep order) is reused only under
     the same JAX; a problem's identity (the best-known table's key) outlives versions; a
-    sweep file of the unversioned fingerprint (jaxpallet < 0.4) resumes under it."""
+    sweep file of the unversioned fingerprint (written before this policy) resumes under it."""
     import jax
 
     from jaxpallet.io.stores import fingerprint, result_fingerprint

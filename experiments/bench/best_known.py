@@ -2,6 +2,7 @@
 
     .venv/bin/python experiments/bench/best_known.py --task paper --limits none --orders 3 4 5 8 20 50
     .venv/bin/python experiments/bench/best_known.py --task heavy --limits default --orders 8 20 50 --effort 2
+    .venv/bin/python experiments/bench/best_known.py --task paper --limits none --cross
 
 For every order M, several searches with far more effort than any preset, each a candidate:
 
@@ -18,6 +19,12 @@ offered to the table (:func:`jaxpallet.plan.best_known.propose`) for the order's
 (max(1000, 8 M) samples) and for the sweep's report grid (4800 samples): an entry is only
 ever lowered. Every candidate is printed with its energy and time; the table of what changed
 is printed at the end. Rerunning costs the same and can only lower the table.
+
+``--cross`` searches nothing: it offers what the table holds to the table's other entries
+of the task and limits (each on both grids, checked as above): every entry's vector on the
+other grid of its order, every lower order's embedded exactly into each higher one (the
+family of M holds that of M - 1: no entry should be above a lower order's), and with
+``--limits none`` the default limits' vectors too (a motion within the limits is a motion).
 """
 
 from __future__ import annotations
@@ -106,6 +113,20 @@ def offer(robot, task, limits, M: int, z: np.ndarray, method: str) -> list[str]:
     return changed
 
 
+def cross(robot, task, limits) -> list[str]:
+    """``--cross``: the table's vectors offered to its other entries (module docstring)."""
+    labels = {best_known.limits_label(limits)} | ({"default"} if limits == jp.limits_spec("none") else set())
+    held = [e for e in best_known.read_table().values() if e.task == task.name and e.limits in labels]
+    changed = []
+    for M in sorted({e.M for e in held if e.limits == best_known.limits_label(limits)}):
+        problem = jp.make_problem(robot, task, M, limits=limits)
+        for e in (e for e in held if e.M <= M):
+            z = best_known.vector(e)
+            z = z if e.M == M else embedded(robot, task, problem, e.M, z, limits)
+            changed += offer(robot, task, limits, M, z, f"the table's M = {e.M}, {e.samples} samples, {e.limits} limits ({e.method[:40]})")
+    return changed
+
+
 def run_order(robot, task, limits, M: int, effort: float, seed: int = 0) -> list[str]:
     problem = jp.make_problem(robot, task, M, limits=limits)
     best = None
@@ -129,13 +150,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--task", default="paper", help="a task config name (configs/task/)")
     ap.add_argument("--limits", default="none", choices=("none", "default"))
-    ap.add_argument("--orders", type=int, nargs="+", required=True)
+    ap.add_argument("--orders", type=int, nargs="+", default=[])
+    ap.add_argument("--cross", action="store_true", help="offer the table's vectors to its other entries; no search")
     ap.add_argument("--effort", type=float, default=1.0, help="steps per stage: 3000 x effort")
     args = ap.parse_args()
     robot, task = jp.load_robot(), task_of(args)
     limits = jp.limits_spec("none" if args.limits == "none" else None)
     print(f"machine: {machine()}; task {task.name}; limits {args.limits}; effort {args.effort:g}; table {best_known.table_path()}")
-    changed = []
+    changed = cross(robot, task, limits) if args.cross else []
     for M in sorted(args.orders):
         changed += run_order(robot, task, limits, M, args.effort)
         print(f"M = {M}: {n_free(M) * 3} free values; table now {len(best_known.read_table())} entries", flush=True)

@@ -113,7 +113,7 @@ class SweepStore:
     """The per-order records of a sweep: a JSON-lines file, appended atomically.
 
     ``legacy``: the fingerprint the same settings had before JAX's version was part of it
-    (jaxpallet < 0.4): a file written under it resumes, and its new lines keep it, so that
+    (sweeps written before this policy): a file written under it resumes, and its new lines keep it, so that
     one file holds one fingerprint."""
 
     def __init__(self, path: Path, fingerprint: str | None = None, legacy: str | None = None):

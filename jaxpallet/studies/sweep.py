@@ -149,7 +149,7 @@ def sweep_fingerprint(
 ) -> str:
     """What determines every order's result (the range aside, so a sweep can be extended):
     a :func:`~jaxpallet.io.stores.result_fingerprint`, JAX's version with the settings
-    (``versioned=False``: without it, the fingerprint of jaxpallet < 0.4)."""
+    (``versioned=False``: without it, the fingerprint sweeps had before this policy)."""
     spec = {k: v for k, v in settings(sweep).items() if k not in ("start", "stop", "step")}
     for key, unset in (("cold_restart", False), ("cold_strategy", None)):
         if spec[key] == unset:  # (so that sweeps from before the setting keep their fingerprint)
@@ -163,8 +163,8 @@ def sweep_fingerprint(
 def sweep_store(
     path, robot: Robot, task: Task, search: SearchSpec, sweep: SweepSpec, seed: int, limits: LimitsSpec, energy: EnergySpec
 ) -> SweepStore:
-    """The store of a sweep's records at ``path`` under its fingerprint (a file of
-    jaxpallet < 0.4, under the unversioned one, resumes)."""
+    """The store of a sweep's records at ``path`` under its fingerprint (a file written
+    before this policy, under the unversioned one, resumes)."""
     fp = lambda versioned: sweep_fingerprint(robot, task, search, sweep, seed, limits, energy, versioned=versioned)
     return SweepStore(path, fp(True), legacy=fp(False))
 
