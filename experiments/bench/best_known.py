@@ -100,14 +100,22 @@ def candidates(robot, task, problem, limits, M: int, effort: float):
     return out
 
 
+GAIN = 1e-9
+"""An offer replaces an entry only when lower by more than this (relative): the same motion
+embedded into a higher order, or read back, differs from the entry by rounding alone."""
+
+
 def offer(robot, task, limits, M: int, z: np.ndarray, method: str) -> list[str]:
     """Offer z to the table on the default grid and the sweep's report grid."""
     changed = []
     for samples in sorted({samples_for_order(M), SWEEP_GRID}):
         problem = jp.make_problem(robot, task, M, samples=samples, limits=limits)
+        held = best_known.read_table().get(best_known.problem_key(robot, task, M, samples, limits))
+        energy = float(jp.total_energy(problem, jnp.asarray(z)))
+        if held is not None and energy >= held.energy_J * (1.0 - GAIN):
+            continue
         if limits != jp.limits_spec("none") and not jp.feasibility(problem, z, limits).feasible:
             continue
-        energy = float(jp.total_energy(problem, jnp.asarray(z)))
         if best_known.propose(robot, task, M, samples, limits, energy, z, method):
             changed.append(f"M = {M}, {samples} samples: {energy:.4f} J")
     return changed
