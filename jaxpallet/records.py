@@ -454,6 +454,9 @@ class SweepRecord:
       z: (3, 2M − 5) the decision vector of order M (2M − 7 with zero boundary jerk).
       fingerprint: the sweep's configuration fingerprint; energy_345: the 3-4-5 total, J.
       strategy: the search whose result was kept.
+      reached: how the order was reached (``searched``, ``refined from M = k``,
+        ``carried from M = k``, ``truncated from M = k``: the sweep's pass down; empty in
+        records of earlier versions).
     """
 
     run: RunRecord
@@ -469,6 +472,7 @@ class SweepRecord:
     strategy: str = json_field(legacy="")
     fingerprint: str = ""
     energy_345: float | None = None
+    reached: str = field_added("0.3.0", "")
 
     @property
     def M(self) -> int:

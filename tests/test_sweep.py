@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -221,3 +222,43 @@ def test_cold_strategy_adds_seeded_evolutionary_searches_and_can_only_lower_the_
     assert [c[M]["restarts"] for M in (3, 4)] == [3, 4] and [g[M]["restarts"] for M in (3, 4)] == [1, 2]
     assert c[3]["energy"]["sum"]["total"] <= g[3]["energy"]["sum"]["total"] * (1 + 1e-9)
     assert all(c[M]["strategy"] in ("optax lbfgs", "CMA_ES + optax lbfgs") for M in (3, 4))
+
+
+def test_an_answer_truncated_down_is_exact_where_the_higher_answer_came_from_below(robot, task):
+    """The pass down's truncation (:func:`jaxpallet.search.problem.carried` to a lower order)
+    is the family's projection: an order-8 motion embedded into order 10 comes back as
+    itself, and any order-10 motion truncated to 8 meets the rest-to-rest constraints."""
+    from jaxpallet.search.problem import boundary_error, carried
+
+    p8, p10 = jp.make_problem(robot, task, 8), jp.make_problem(robot, task, 10)
+    z8 = jnp.asarray(np.random.default_rng(3).normal(scale=0.05, size=p8.dim))
+    back = carried(p10, carried(p8, z8, p10), p8)
+    np.testing.assert_allclose(np.asarray(back), np.asarray(z8), atol=1e-12)
+    z10 = jnp.asarray(np.random.default_rng(4).normal(scale=0.05, size=p10.dim))
+    assert boundary_error(p8, carried(p10, z10, p8)) < 1e-9
+
+
+def test_the_pass_down_and_the_carry_up(tmp_path):
+    """With ``sweep.descend``: an order's answer is replaced only by a better one, truncated
+    from the order above and refined; every order says how it was reached; the curve is
+    non-increasing by construction; a rerun of the finished sweep appends nothing."""
+    one_bucket = [a for a in FAST if not a.startswith("sweep.buckets")] + ["sweep.buckets=[8]", "sweep.stop=8", "sweep.descend=true"]
+    cfg = compose_config([*one_bucket, f"output_dir={tmp_path}"])
+    run(cfg)
+    path = tmp_path / RESULTS_FILE
+    lines = _records(path)
+    first, last = {}, {}
+    for r in lines:
+        first.setdefault(r["M"], r)
+        last[r["M"]] = r  # the file's last record of an order is the order's
+    kinds = ("searched", "refined from M = ", "carried from M = ", "truncated from M = ")
+    assert sorted(last) == list(range(3, 9)) and all(r["reached"].startswith(kinds) for r in last.values())
+    truncated = [M for M, r in last.items() if r["reached"].startswith("truncated")]
+    assert truncated, [r["reached"] for r in lines]
+    for M in truncated:
+        assert last[M]["started_from"] == M + 1 and last[M]["energy"]["sum"]["total"] < first[M]["energy"]["sum"]["total"]
+    E = [last[M]["energy"]["sum"]["total"] for M in range(3, 9)]
+    assert all(b <= a * (1 + 1e-12) for a, b in itertools.pairwise(E)), E
+    before = path.read_text()
+    run(cfg)
+    assert path.read_text() == before

@@ -1,8 +1,11 @@
 # The sweep of experiment=sweep_m: sweep=fast, and at the anchor orders (those the
 # best-known table holds: jaxpallet/best_known.csv) more effort: the best preset
 # from the 3-4-5 path beside the warm chain up to M = 20, and a longer refinement of the warm
-# start (5 stages, widths 5 -> 0.01, 400 steps) at every anchor; the better answer is kept,
-# and as everywhere in the chain the reported curve cannot rise.
+# start (5 stages, widths 5 -> 0.01, 400 steps) at every anchor; the better answer is kept.
+# Then the pass down: from each anchor towards the one below, every order refined from the
+# answer of the order above truncated to it (3 stages, widths 0.25 -> 0.01, 150 steps) until
+# two orders in a row gain nothing; last, an order above the one below it carries that one
+# up, so the reported curve cannot rise.
 defaults:
   - fast
   - /search@anchor_search: best
@@ -17,3 +20,13 @@ anchor_refine:
   iterations: 400
   memory: 200
   tolerance: 1.0e-10  # on |∇ merit|, merit = E / E0 (+ penalties): energy in units of the start's, per unit of z
+descend: true
+descend_misses: 2
+descend_refine:
+  optimizer: lbfgs
+  sign_widths: [0.25, 0.05, 0.01]
+  abs_widths: [0.25, 0.05, 0.01]
+  iterations: 150
+  memory: 200
+  tolerance: 1.0e-10
+  al_rounds: 3

@@ -10,6 +10,9 @@ evolution_restarts: 1        # seeds of the evolutionary stage per order (best k
 cold_restart: false          # up to evolution_max_order also search warm orders from the 3-4-5 path
 cold_strategy: null          # with cold_restart, also run this evolutionary strategy (e.g. auto_cma) from the 3-4-5 path
 warm_refine: null            # the refinement of warm-started orders (null: the search's own)
+descend: false               # after the chain, the pass down from each anchor (and the top) and the carry up
+descend_misses: 2            # the pass down leaves a segment after this many orders in a row that gain nothing
+descend_refine: null         # the pass down's refinement of a truncated answer (null: warm_refine, else the search's)
 samples_per_harmonic: 4      # optimisation grid: max(min_samples, 4 x bucket)
 min_samples: 500
 report_samples: 4800         # one report grid for every order (8 per half-period at M = 600)

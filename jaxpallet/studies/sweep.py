@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import time
 from collections.abc import Callable, Sequence
 
@@ -46,7 +47,7 @@ from jaxpallet.plan.answer import Candidate, checked_answer
 from jaxpallet.plan.best_known import problem_key, propose, read_table, with_gap
 from jaxpallet.plan.execute import start_point
 from jaxpallet.plan.runs import RunPlan, run_plan
-from jaxpallet.records import SweepRecord
+from jaxpallet.records import SearchInfo, SweepRecord, Timing
 from jaxpallet.search.evolution import STRATEGIES, SearchSpec
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.method import Searched, run_method
@@ -84,6 +85,14 @@ class SweepSpec:
         path; the better answer is kept (None: no anchors).
       anchor_search, anchor_refine, anchor_max_order: as above (``anchor_search`` None: the
         sweep's search).
+      descend: after the chain, the pass down: from each anchor (and the top order) down to
+        the anchor below (that one included), each order is refined from the answer of the order above it
+        truncated to it (:func:`descend_order`), until ``descend_misses`` orders in a row
+        gain nothing; an order's answer is replaced where that is better. Then every order
+        whose answer is above the order below it carries that one up (:func:`carry_order`),
+        so the curve is non-increasing by construction.
+      descend_refine: the refinement of the pass down (None: ``warm_refine``, else the
+        search's own).
       samples_per_harmonic, min_samples: the optimisation grid, max(min_samples,
         samples_per_harmonic x bucket) samples.
       report_samples: the common report grid of every order (None: that of the stop).
@@ -105,6 +114,9 @@ class SweepSpec:
     anchor_search: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)), added="0.2.0")
     anchor_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.2.0")
     anchor_max_order: int = field(52, rule=Whole(min=3), added="0.2.0")
+    descend: bool = field(False, rule=Flag(), added="0.3.0")
+    descend_misses: int = field(2, rule=Whole(min=1), added="0.3.0")
+    descend_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.3.0")
     samples_per_harmonic: int = field(8, rule=Whole(min=1))
     min_samples: int = field(1000, rule=Whole(min=1))
     report_samples: int | None = field(None, rule=Maybe(Whole(min=1)))
@@ -188,14 +200,17 @@ def method_for(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool) -> Sear
 
 
 def _warm_start(problem: Problem, task: Task, previous: tuple[int, np.ndarray] | None, limits: LimitsSpec) -> jax.Array | None:
-    """The previous order's optimum embedded exactly into this order's bucket (one
-    compiled embedding per bucket: the smaller family is padded to the same bucket)."""
+    """Another order's answer as a decision vector of this order's bucket: a lower order's
+    embedded exactly (one compiled embedding per bucket: the smaller family is padded to
+    the same bucket), a higher order's truncated and projected onto this family (the pass
+    down, :func:`descend_order`)."""
     if previous is None:
         return None
     M_prev, z_prev = previous
-    fam, K = problem.family, problem.family.dim_per_joint
-    small = make_family(M_prev, float(task.duration), bucket=fam.bucket, scale_power=fam.scale_power, zero_jerk=limits.zero_jerk)
-    z_prev = np.pad(np.asarray(z_prev), ((0, 0), (0, K - np.shape(z_prev)[1])))
+    fam = problem.family
+    bucket = max(fam.bucket, M_prev)  # (an order above the bucket: its answer truncated to this family, :func:`carried`)
+    small = make_family(M_prev, float(task.duration), bucket=bucket, scale_power=fam.scale_power, zero_jerk=limits.zero_jerk)
+    z_prev = np.pad(np.asarray(z_prev), ((0, 0), (0, small.dim_per_joint - np.shape(z_prev)[1])))
     return embed(small, fam, jnp.asarray(z_prev), problem.q0[:3], problem.qf[:3]).reshape(-1)
 
 
@@ -220,22 +235,88 @@ def _searches(robot: Robot, task: Task, problem: Problem, search: SearchSpec, sw
     return plans
 
 
+@dataclasses.dataclass(frozen=True)
+class _Found:
+    """What an order's searches found: the best (with the evaluations and times of all of
+    them), the search that found it, how many ran, and whether it started from the warm
+    start (the order below's answer)."""
+
+    searched: Searched
+    won: SearchSpec
+    runs: int
+    from_warm: bool
+
+
 def _best_search(
-    problem: Problem, report: Problem, plans, sweep: SweepSpec, seed: int, label: str, layout: PopulationLayout
-) -> tuple[Searched, SearchSpec, int]:
+    problem: Problem, report: Problem, plans, sweep: SweepSpec, seed: int, label: str, layout: PopulationLayout, warm: jax.Array | None
+) -> _Found:
     """Every search of an order, each evolutionary one with ``evolution_restarts`` seeds:
-    the best by fitness on the report grid (the first among equals), the search that found
-    it, and how many ran; the evaluations and times of all of them are counted."""
+    the best by fitness on the report grid (the first among equals)."""
     runs = []
     for z_start, how in plans:
         for r in range(sweep.evolution_restarts if how.evolutionary else 1):
             found = run_method(how.quiet(), problem, z_start, seed + 1000 * r, label=label, layout=layout)
             score = float(fitness_and_energy(report, jnp.asarray(found.z))[0])  # on the report grid, one program per bucket
-            runs.append((score, len(runs), found, how))
-    _, _, best, won = min(runs, key=lambda run: run[:2])
+            runs.append((score, len(runs), found, how, z_start is warm))
+    _, _, best, won, from_warm = min(runs, key=lambda run: run[:2])
     timing = functools.reduce(lambda a, b: a + b, (run[2].time for run in runs))
     info = dataclasses.replace(best.info, evaluations=sum(run[2].info.evaluations for run in runs))
-    return Searched(best.z, info, timing), won, len(runs)
+    return _Found(Searched(best.z, info, timing), won, len(runs), from_warm and warm is not None)
+
+
+def _order_problems(robot: Robot, task: Task, sweep: SweepSpec, M: int, limits: LimitsSpec, energy: EnergySpec) -> tuple[Problem, Problem]:
+    """Order M's problem on its search grid (its bucket's) and on the common report grid."""
+    settings = {"bucket": sweep.bucket(M), "limits": limits, "energy": energy}
+    problem = make_problem(robot, task, M, samples=sweep.samples_for(M), **settings)
+    report = make_problem(
+        robot, task, M, samples=sweep.common_samples, synthesis=problem.synthesis, boundary=(problem.q0, problem.qf), **settings
+    )
+    return problem, report
+
+
+def _order_record(
+    robot: Robot,
+    task: Task,
+    search: SearchSpec,
+    M: int,
+    seed: int,
+    problems: tuple[Problem, Problem],
+    found: _Found,
+    candidates: list[Candidate],
+    fallbacks: list[Candidate],
+    reached: Callable[[str], str],
+    limits: LimitsSpec,
+    energy: EnergySpec,
+    **fields,
+) -> SweepRecord:
+    """Order M's record: its candidates checked (:func:`~jaxpallet.plan.answer.checked_answer`,
+    best first by fitness on the report grid, the first listed first among equals, so that
+    an answer the search did not improve is reported as what it started from), measured on
+    the report grid, its gap; ``reached`` says, from the source of the answer, how the order
+    was reached."""
+    t_report = time.perf_counter()
+    problem, report = problems
+    scores = {c.source: tuple(float(x) for x in fitness_and_energy(report, jnp.asarray(c.z))) for c in candidates}
+    ordered = sorted(candidates, key=lambda c: scores[c.source][0])  # one program per bucket
+    plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy, found.won)
+    answer = checked_answer(plan, report, ordered, fallbacks=fallbacks, target=problem)
+    searched = found.searched
+    run = answer.record(plan, robot, task, report, answer.told(searched.info), searched.time + answer.time)
+    run = with_gap(run, robot, task, plan, samples=report.grid.size)
+    run = dataclasses.replace(run, search={"name": search.name}, samples=problem.grid.size, decision_dim=None, synthesis=None)
+    run = dataclasses.replace(run, time=dataclasses.replace(run.time, report_s=time.perf_counter() - t_report))
+    return SweepRecord(
+        run=run,
+        bucket=problem.family.bucket,
+        report_samples=report.grid.size,
+        restarts=found.runs,
+        chosen=answer.source,
+        search_energy=scores["search" if "search" in scores else candidates[0].source][1],
+        z=np.asarray(answer.z).reshape(3, -1)[:, : n_free(M, limits.zero_jerk)],
+        strategy=found.won.resolved_strategy(problem.free_dim),
+        reached=reached(answer.source),
+        **fields,
+    )
 
 
 def sweep_order(
@@ -255,41 +336,97 @@ def sweep_order(
     return its record (assessed on the common report grid, with its feasibility on the
     dense grid)."""
     t_start = time.perf_counter()
-    bucket = sweep.bucket(M)
-    settings = {"bucket": bucket, "limits": limits, "energy": energy}
-    problem = make_problem(robot, task, M, samples=sweep.samples_for(M), **settings)
-    report = make_problem(
-        robot, task, M, samples=sweep.common_samples, synthesis=problem.synthesis, boundary=(problem.q0, problem.qf), **settings
-    )
+    problem, report = _order_problems(robot, task, sweep, M, limits, energy)
     warm = _warm_start(problem, task, previous, limits)
-    plans = _searches(robot, task, problem, search, sweep, M, warm)
-    found, won, restarts = _best_search(problem, report, plans, sweep, seed, label, layout)
-    candidates = [Candidate(np.asarray(found.z), "search")] + ([] if warm is None else [Candidate(np.asarray(warm), "warm_start")])
-    # best first by fitness on the report grid (within its limits first; one program per bucket)
-    scores = {c.source: tuple(float(x) for x in fitness_and_energy(report, jnp.asarray(c.z))) for c in candidates}
-    candidates.sort(key=lambda c: scores[c.source][0])
-    t_report = time.perf_counter()
-    plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy, won)
+    found = _best_search(problem, report, _searches(robot, task, problem, search, sweep, M, warm), sweep, seed, label, layout, warm)
     fallbacks = [] if warm is None else [Candidate(np.asarray(warm), "warm_start")]
-    answer = checked_answer(plan, report, candidates, fallbacks=fallbacks, target=problem)
-    run = answer.record(plan, robot, task, report, answer.told(found.info), found.time + answer.time)
-    run = with_gap(run, robot, task, plan, samples=report.grid.size)
-    run = dataclasses.replace(run, search={"name": search.name}, samples=problem.grid.size, decision_dim=None, synthesis=None)
-    report_s = time.perf_counter() - t_report
-    run = dataclasses.replace(run, time=dataclasses.replace(run.time, report_s=report_s, wall_s=time.perf_counter() - t_start))
-    return SweepRecord(
-        run=run,
-        bucket=bucket,
-        report_samples=report.grid.size,
-        restarts=restarts,
-        warm_start=warm is not None,
-        sweep_warm_starts=sweep.warm_start,
-        started_from=previous[0] if previous is not None else "poly345",
-        chosen=answer.source,
-        search_energy=scores["search"][1],
-        z=np.asarray(answer.z).reshape(3, -1)[:, : n_free(M, limits.zero_jerk)],
-        strategy=won.resolved_strategy(problem.free_dim),
+    candidates = [*fallbacks, Candidate(np.asarray(found.searched.z), "search")]
+    below = previous[0] if previous is not None else None
+    how = lambda source: f"{CARRIED} {below}" if source == "warm_start" else (f"{REFINED} {below}" if found.from_warm else SEARCHED)
+    record = _order_record(
+        robot, task, search, M, seed, (problem, report), found, candidates, fallbacks, how, limits, energy,
+        warm_start=warm is not None, sweep_warm_starts=sweep.warm_start, started_from=below if below is not None else "poly345",
+    )  # fmt: skip
+    return _timed(record, t_start)
+
+
+def _timed(record: SweepRecord, t_start: float) -> SweepRecord:
+    run = record.run
+    return dataclasses.replace(
+        record, run=dataclasses.replace(run, time=dataclasses.replace(run.time, wall_s=time.perf_counter() - t_start))
     )
+
+
+SEARCHED, REFINED, CARRIED, TRUNCATED = "searched", "refined from M =", "carried from M =", "truncated from M ="
+"""How an order was reached (a record's ``reached``): its own search from the polynomial
+path (or by an evolutionary strategy) won; the order below's answer refined won; the order
+below's answer, embedded exactly, was kept; the order above's answer truncated to this
+order and refined (the pass down) beat what the order had."""
+
+
+def descend_order(
+    robot: Robot,
+    task: Task,
+    search: SearchSpec,
+    sweep: SweepSpec,
+    M: int,
+    seed: int,
+    above: SweepRecord,
+    current: SweepRecord,
+    label: str = "",
+    layout: PopulationLayout = DEFAULT_LAYOUT,
+    limits: LimitsSpec = DEFAULT,
+    energy: EnergySpec = PAPER,
+) -> SweepRecord | None:
+    """The pass down at order M: the answer of the order above truncated to M (its
+    coefficients cut at M and projected back onto M's rest-to-rest family, :func:`carried`)
+    and refined by ``sweep.descend_refine``; the new record of M when that (or the
+    truncation itself) beats M's ``current`` answer, else None."""
+    t_start = time.perf_counter()
+    problem, report = _order_problems(robot, task, sweep, M, limits, energy)
+    truncated = _warm_start(problem, task, (above.M, above.z), limits)
+    kept = _warm_start(problem, task, (M, current.z), limits)
+    refine = sweep.descend_refine or sweep.warm_refine or search.refine
+    how = dataclasses.replace(search, name=search.name, strategy="none", refine=refine, portfolio=None).quiet()
+    searched = run_method(how, problem, truncated, seed, label=label, layout=layout)
+    found = _Found(searched, how, 1, False)
+    candidates = [
+        Candidate(np.asarray(kept), "kept"),
+        Candidate(np.asarray(searched.z), "search"),
+        Candidate(np.asarray(truncated), "truncated"),
+    ]
+    record = _order_record(
+        robot, task, search, M, seed, (problem, report), found, candidates, candidates[:1], lambda source: f"{TRUNCATED} {above.M}",
+        limits, energy,
+        warm_start=True, sweep_warm_starts=sweep.warm_start, started_from=above.M,
+    )  # fmt: skip
+    return None if record.chosen == "kept" else _timed(record, t_start)
+
+
+def carry_order(
+    robot: Robot,
+    task: Task,
+    search: SearchSpec,
+    sweep: SweepSpec,
+    M: int,
+    seed: int,
+    below: SweepRecord,
+    limits: LimitsSpec,
+    energy: EnergySpec,
+) -> SweepRecord:
+    """Order M's record of the order below's answer embedded exactly (the same motion: the
+    curve cannot rise)."""
+    t_start = time.perf_counter()
+    problem, report = _order_problems(robot, task, sweep, M, limits, energy)
+    warm = _warm_start(problem, task, (below.M, below.z), limits)
+    how = dataclasses.replace(search, strategy="none", refine=None, portfolio=None)
+    found = _Found(Searched(np.asarray(warm), SearchInfo(strategy="none"), Timing()), how, 0, True)
+    record = _order_record(
+        robot, task, search, M, seed, (problem, report), found, [Candidate(np.asarray(warm), "warm_start")], [],
+        lambda source: f"{CARRIED} {below.M}", limits, energy,
+        warm_start=True, sweep_warm_starts=sweep.warm_start, started_from=below.M,
+    )  # fmt: skip
+    return _timed(record, t_start)
 
 
 # ----------------------------------------------------------------------------- the chain
@@ -389,7 +526,9 @@ def run_chain(
 ) -> list[SweepRecord]:
     """Optimise every order of the sweep not yet in ``store`` (each warm-started from the
     highest finished order below it, when ``sweep.warm_start``), appending each record as
-    it finishes; returns the records of all orders of the range, in order."""
+    it finishes; with ``sweep.descend`` then the pass down and the carry up (each new
+    record appended too: the file's last record of an order is the order's); returns the
+    records of all orders of the range, in order."""
     done = store.load()
     orders = sweep.orders()
     todo = [M for M in orders if M not in done]
@@ -399,6 +538,12 @@ def run_chain(
         f"buckets {list(sweep.buckets)}, report grid {sweep.common_samples} samples; records in {store.path}"
     )
     eta = _ETA(search, sweep, todo)
+
+    def keep(record: SweepRecord) -> None:
+        record = dataclasses.replace(record, fingerprint=store.fingerprint, energy_345=energy_345)
+        store.append(record)
+        done[record.M] = record
+
     for i, M in enumerate(todo, 1):
         previous = None
         if sweep.warm_start:
@@ -407,14 +552,59 @@ def run_chain(
                 k = max(lower)
                 previous = (k, done[k].z)
         record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout, limits=limits, energy=energy)
-        record = dataclasses.replace(record, fingerprint=store.fingerprint, energy_345=energy_345)
-        store.append(record)
-        done[M] = record
+        keep(record)
         elapsed, left = eta.update(M, record.run.time.wall_s)
-        e = record.total
-        say(
-            f"[{i:3d}/{len(todo)}] M = {M:3d}  E = {e:8.3f} J ({100 * (e / energy_345 - 1):+.1f}% vs 3-4-5)  "
-            f"{'feasible' if record.run.feasible else 'INFEASIBLE'}  {record.run.time.wall_s:5.2f} s ({record.chosen})  "
-            f"elapsed {clock(elapsed)}  ETA {clock(left)}"
-        )
+        say(_line(f"[{i:3d}/{len(todo)}]", record, energy_345) + f"  elapsed {clock(elapsed)}  ETA {clock(left)}")
+    if sweep.descend:
+        descend = functools.partial(descend_order, robot, task, search, sweep, layout=layout, limits=limits, energy=energy)
+        _pass_down(sweep, done, lambda M, above, current: descend(M, seed, above, current, label=f"M = {M} (down)"), keep, say, energy_345)
+        carry = lambda M, below: carry_order(robot, task, search, sweep, M, seed, below, limits, energy)
+        _carry_up(orders, done, carry, keep, say, energy_345)
     return [done[M] for M in orders]
+
+
+def _line(head: str, record: SweepRecord, energy_345: float) -> str:
+    """An order's line of the sweep's progress."""
+    e = record.total
+    return (
+        f"{head} M = {record.M:3d}  E = {e:8.3f} J ({100 * (e / energy_345 - 1):+.1f}% vs 3-4-5)  "
+        f"{'feasible' if record.run.feasible else 'INFEASIBLE'}  {record.run.time.wall_s:5.2f} s ({record.reached or record.chosen})"
+    )
+
+
+def _pass_down(sweep: SweepSpec, done: dict, descend: Callable, keep: Callable, say: Callable, energy_345: float) -> None:
+    """The pass down (``sweep.descend``): from each anchor of the range, and its top order,
+    down to the anchor below (itself included), each order refined from the order above's answer
+    truncated to it (:func:`descend_order`) until ``descend_misses`` orders in a row gain
+    nothing. An order already reached so (a resumed run) counts as a gain and is not redone."""
+    orders = sweep.orders()
+    tops = sorted({M for M in (sweep.anchors or ()) if M in done} | {orders[-1]}, reverse=True)
+    for top in tops:
+        floor = max([a for a in tops if a < top], default=orders[0])
+        misses = 0
+        for M in range(top - sweep.step, floor - 1, -sweep.step):  # (the anchor below too: its own walk starts from what it has then)
+            if done[M].reached.startswith(TRUNCATED):
+                misses = 0
+                continue
+            record = descend(M, done[M + sweep.step], done[M])
+            if record is None:
+                misses += 1
+                if misses >= sweep.descend_misses:
+                    break
+                continue
+            misses = 0
+            keep(record)
+            say(_line("[down]", record, energy_345))
+
+
+def _carry_up(orders: list[int], done: dict, carry: Callable, keep: Callable, say: Callable, energy_345: float) -> None:
+    """Every order whose answer ranks below the order beneath it (feasibility first, then
+    energy) takes that one's answer, embedded exactly (:func:`carry_order`): the curve is
+    non-increasing by construction."""
+    rank = lambda r: (not r.run.feasible, r.total)
+    for below, M in itertools.pairwise(orders):
+        a, b = rank(done[below]), rank(done[M])
+        if b[0] > a[0] or (b[0] == a[0] and b[1] > a[1] * (1.0 + 1e-12)):
+            record = carry(M, done[below])
+            keep(record)
+            say(_line("[carry]", record, energy_345))
