@@ -540,6 +540,13 @@ def run_chain(
     eta = _ETA(search, sweep, todo)
 
     def keep(record: SweepRecord) -> None:
+        if record.M in done:  # a later pass's record of an order: its time and evaluations add to the order's
+            before, run = done[record.M].run, record.run
+            timing = dataclasses.replace(run.time, wall_s=run.time.wall_s + before.time.wall_s)
+            info = run.search_info and dataclasses.replace(
+                run.search_info, evaluations=run.search_info.evaluations + before.search_info.evaluations
+            )
+            record = dataclasses.replace(record, run=dataclasses.replace(run, time=timing, search_info=info))
         record = dataclasses.replace(record, fingerprint=store.fingerprint, energy_345=energy_345)
         store.append(record)
         done[record.M] = record
