@@ -63,6 +63,7 @@ def test_propose_only_ever_lowers_an_entry(robot, task, tmp_path):
     assert best_known.propose(robot, task, 4, 1000, limits, 1000.0, z, "first", path=path)
     assert not best_known.propose(robot, task, 4, 1000, limits, 1001.0, z, "worse", path=path)
     assert best_known.propose(robot, task, 4, 1000, limits, 999.0, z + 0.01, "better", path=path)
+    assert not best_known.propose(robot, task, 4, 1000, limits, 999.0 * (1 - 1e-12), z, "rounding", path=path)  # (GAIN)
     [entry] = best_known.read_table(path).values()
     assert (entry.energy_J, entry.method) == (999.0, "better") and np.allclose(best_known.vector(entry, path), 0.01)
 

@@ -100,11 +100,6 @@ def candidates(robot, task, problem, limits, M: int, effort: float):
     return out
 
 
-GAIN = 1e-9
-"""An offer replaces an entry only when lower by more than this (relative): the same motion
-embedded into a higher order, or read back, differs from the entry by rounding alone."""
-
-
 def offer(robot, task, limits, M: int, z: np.ndarray, method: str) -> list[str]:
     """Offer z to the table on the default grid and the sweep's report grid."""
     changed = []
@@ -112,7 +107,7 @@ def offer(robot, task, limits, M: int, z: np.ndarray, method: str) -> list[str]:
         problem = jp.make_problem(robot, task, M, samples=samples, limits=limits)
         held = best_known.read_table().get(best_known.problem_key(robot, task, M, samples, limits))
         energy = float(jp.total_energy(problem, jnp.asarray(z)))
-        if held is not None and energy >= held.energy_J * (1.0 - GAIN):
+        if held is not None and energy >= held.energy_J * (1.0 - best_known.GAIN):  # (rounding: not worth the dense check)
             continue
         if limits != jp.limits_spec("none") and not jp.feasibility(problem, z, limits).feasible:
             continue

@@ -133,6 +133,12 @@ def with_gap(record: RunRecord, robot: Robot, task: Task, plan: RunPlan, samples
     return record if entry is None else dataclasses.replace(record, gap=gap(record.total, entry))
 
 
+GAIN = 1e-9
+"""An offer replaces an entry only when it is lower by more than this (relative): the same
+motion found again, embedded into a higher order or read back on another machine, differs
+from the entry by rounding alone, and the table keeps who found it first."""
+
+
 def propose(
     robot: Robot,
     task: Task,
@@ -147,14 +153,14 @@ def propose(
 ) -> bool:
     """Offer a result (energy J on that problem's grid, within the limits, and its flat
     decision vector of order M) to the table: it becomes the entry when it is lower than
-    the entry or the table has none. Returns whether it did. Processes that propose at the
+    the entry (by more than :data:`GAIN`) or the table has none. Returns whether it did. Processes that propose at the
     same time take turns (a lock file beside the table), so none loses another's entry."""
     path = table_path() if path is None else Path(path)
     key = problem_key(robot, task, M, samples, limits, objective)
     with _locked(path):
         entries = dict(read_table(path))
         old = entries.get(key)
-        if old is not None and energy >= old.energy_J:
+        if old is not None and energy >= old.energy_J * (1.0 - GAIN):
             return False
         file = f"best_known/{task.name}_{limits_label(limits)}_M{M}_N{samples}_{key[:8]}.npz"
         atomic_savez(path.parent / file, z=np.asarray(z, dtype=float))
