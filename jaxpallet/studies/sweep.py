@@ -364,68 +364,61 @@ below's answer, embedded exactly, was kept; the order above's answer truncated t
 order and refined (the pass down) beat what the order had."""
 
 
-def descend_order(
-    robot: Robot,
-    task: Task,
-    search: SearchSpec,
-    sweep: SweepSpec,
-    M: int,
-    seed: int,
-    above: SweepRecord,
-    current: SweepRecord,
-    label: str = "",
-    layout: PopulationLayout = DEFAULT_LAYOUT,
-    limits: LimitsSpec = DEFAULT,
-    energy: EnergySpec = PAPER,
-) -> SweepRecord | None:
+@dataclasses.dataclass(frozen=True)
+class SweepRun:
+    """What every order of one sweep shares: the robot and task, the search and the sweep's
+    settings, the seed, the population layout, the limits and the accounting."""
+
+    robot: Robot
+    task: Task
+    search: SearchSpec
+    sweep: SweepSpec
+    seed: int
+    layout: PopulationLayout = DEFAULT_LAYOUT
+    limits: LimitsSpec = DEFAULT
+    energy: EnergySpec = PAPER
+
+    def problems(self, M: int) -> tuple[Problem, Problem]:
+        """Order M's problem on its search grid and on the report grid."""
+        return _order_problems(self.robot, self.task, self.sweep, M, self.limits, self.energy)
+
+    def record(self, M: int, problems, found: _Found, candidates, fallbacks, reached: str, started_from: int) -> SweepRecord:
+        """Order M's record of a later pass (started from ``started_from``'s answer)."""
+        r = self
+        fields = {"warm_start": True, "sweep_warm_starts": r.sweep.warm_start, "started_from": started_from}
+        how = lambda source: reached
+        return _order_record(
+            r.robot, r.task, r.search, M, r.seed, problems, found, candidates, fallbacks, how, r.limits, r.energy, **fields
+        )
+
+
+def descend_order(run: SweepRun, M: int, above: SweepRecord, current: SweepRecord, label: str = "") -> SweepRecord | None:
     """The pass down at order M: the answer of the order above truncated to M (its
     coefficients cut at M and projected back onto M's rest-to-rest family, :func:`carried`)
     and refined by ``sweep.descend_refine``; the new record of M when that (or the
     truncation itself) beats M's ``current`` answer, else None."""
     t_start = time.perf_counter()
-    problem, report = _order_problems(robot, task, sweep, M, limits, energy)
-    truncated = _warm_start(problem, task, (above.M, above.z), limits)
-    kept = _warm_start(problem, task, (M, current.z), limits)
-    refine = sweep.descend_refine or sweep.warm_refine or search.refine
-    how = dataclasses.replace(search, name=search.name, strategy="none", refine=refine, portfolio=None).quiet()
-    searched = run_method(how, problem, truncated, seed, label=label, layout=layout)
+    problem, report = run.problems(M)
+    truncated = _warm_start(problem, run.task, (above.M, above.z), run.limits)
+    kept = _warm_start(problem, run.task, (M, current.z), run.limits)
+    refine = run.sweep.descend_refine or run.sweep.warm_refine or run.search.refine
+    how = dataclasses.replace(run.search, strategy="none", refine=refine, portfolio=None).quiet()
+    searched = run_method(how, problem, truncated, run.seed, label=label, layout=run.layout)
+    candidates = [Candidate(np.asarray(z), source) for z, source in ((kept, "kept"), (searched.z, "search"), (truncated, "truncated"))]
     found = _Found(searched, how, 1, False)
-    candidates = [
-        Candidate(np.asarray(kept), "kept"),
-        Candidate(np.asarray(searched.z), "search"),
-        Candidate(np.asarray(truncated), "truncated"),
-    ]
-    record = _order_record(
-        robot, task, search, M, seed, (problem, report), found, candidates, candidates[:1], lambda source: f"{TRUNCATED} {above.M}",
-        limits, energy,
-        warm_start=True, sweep_warm_starts=sweep.warm_start, started_from=above.M,
-    )  # fmt: skip
+    record = run.record(M, (problem, report), found, candidates, candidates[:1], f"{TRUNCATED} {above.M}", above.M)
     return None if record.chosen == "kept" else _timed(record, t_start)
 
 
-def carry_order(
-    robot: Robot,
-    task: Task,
-    search: SearchSpec,
-    sweep: SweepSpec,
-    M: int,
-    seed: int,
-    below: SweepRecord,
-    limits: LimitsSpec,
-    energy: EnergySpec,
-) -> SweepRecord:
+def carry_order(run: SweepRun, M: int, below: SweepRecord) -> SweepRecord:
     """Order M's record of the order below's answer embedded exactly (the same motion: the
     curve cannot rise)."""
     t_start = time.perf_counter()
-    problem, report = _order_problems(robot, task, sweep, M, limits, energy)
-    warm = _warm_start(problem, task, (below.M, below.z), limits)
-    how = dataclasses.replace(search, strategy="none", refine=None, portfolio=None)
+    problem, report = run.problems(M)
+    warm = _warm_start(problem, run.task, (below.M, below.z), run.limits)
+    how = dataclasses.replace(run.search, strategy="none", refine=None, portfolio=None)
     found = _Found(Searched(np.asarray(warm), SearchInfo(strategy="none"), Timing()), how, 0, True)
-    record = _order_record(
-        robot, task, search, M, seed, (problem, report), found, [Candidate(np.asarray(warm), "warm_start")], [],
-        lambda source: f"{CARRIED} {below.M}", limits, energy,
-        warm_start=True, sweep_warm_starts=sweep.warm_start, started_from=below.M,
-    )  # fmt: skip
+    record = run.record(M, (problem, report), found, [Candidate(np.asarray(warm), "warm_start")], [], f"{CARRIED} {below.M}", below.M)
     return _timed(record, t_start)
 
 
@@ -563,10 +556,10 @@ def run_chain(
         elapsed, left = eta.update(M, record.run.time.wall_s)
         say(_line(f"[{i:3d}/{len(todo)}]", record, energy_345) + f"  elapsed {clock(elapsed)}  ETA {clock(left)}")
     if sweep.descend:
-        descend = functools.partial(descend_order, robot, task, search, sweep, layout=layout, limits=limits, energy=energy)
-        _pass_down(sweep, done, lambda M, above, current: descend(M, seed, above, current, label=f"M = {M} (down)"), keep, say, energy_345)
-        carry = lambda M, below: carry_order(robot, task, search, sweep, M, seed, below, limits, energy)
-        _carry_up(orders, done, carry, keep, say, energy_345)
+        context = SweepRun(robot, task, search, sweep, seed, layout, limits, energy)
+        descend = lambda M, above, current: descend_order(context, M, above, current, label=f"M = {M} (down)")
+        _pass_down(sweep, done, descend, keep, say, energy_345)
+        _carry_up(orders, done, functools.partial(carry_order, context), keep, say, energy_345)
     return [done[M] for M in orders]
 
 
