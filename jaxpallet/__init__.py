@@ -29,8 +29,8 @@ from jaxpallet._compiles import report_at_exit  # noqa: E402
 report_at_exit()  # JAXPALLET_COMPILE_REPORT=<file>: this process's compiles, appended at exit
 
 from jaxpallet._version import __version__  # noqa: E402
-from jaxpallet.cell.atlas import Atlas, AtlasSpec, load_atlas  # noqa: E402
-from jaxpallet.cell.online import Planner, PlanTiming, build_atlas  # noqa: E402
+from jaxpallet.cell.atlas import Atlas, AtlasSpec, build_atlas, load_atlas  # noqa: E402
+from jaxpallet.cell.online import Planner, PlanTiming  # noqa: E402
 from jaxpallet.cell.pallet import PalletPlan, plan_pallet  # noqa: E402
 from jaxpallet.errors import ConfigError, DataFileError, JaxpalletError, UnreachablePoseError  # noqa: E402
 from jaxpallet.model.api import inverse_dynamics, mass_matrix, potential_energy  # noqa: E402

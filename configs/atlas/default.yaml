@@ -13,5 +13,5 @@ payload_high: 120.0
 duration: 3.0
 M: 8
 points: [1, 1, 1, 4, 3, 3, 4]   # start X, Y, Z; end X, Y, Z; payload
-tolerance: 1.0e-6  # on |∇ merit|, merit = E / E0 (+ penalties): energy in units of the start's, per unit of z
+tolerance: 1.0e-6               # m and kg: how far outside the region a move still counts as inside
 basins: 3                       # distinct answers a node keeps (its basins), at most

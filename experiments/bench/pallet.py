@@ -1,31 +1,41 @@
-"""A whole pallet planned warm, against every transfer planned alone with the best preset.
+"""A whole pallet planned, against every transfer planned alone by ``jaxpallet.optimize``.
 
     .venv/bin/python experiments/bench/pallet.py [--atlas default] [--references-only]
+    .venv/bin/python experiments/bench/pallet.py --pallet pallet.layers=3 pallet.yaw=30 pallet.case=[0.5,0.35,0.3] \
+        --reference experiments/results/pallet_reference_own --out experiments/results/pallet_bench_own.json
 
-Runs ``experiment=pallet`` (the default pattern: 80 transfers, the robot's default limits,
-M = 8; each transfer from the nearest transfer planned before or from the atlas, the best
-preset as the fallback) into a fresh folder, with the compilation cache as it is (run it
-twice for the warm-cache figure), and reports its planning time, how each transfer
-started, and each transfer's energy against ``jaxpallet.optimize(..., search="best")`` on
-the same move (those references are kept in ``--reference`` and read back on a rerun;
-``--references-only`` computes them and stops).
+Runs ``experiment=pallet`` (the default pattern: 80 transfers with the cell, the robot's
+default limits, M = 8; ``--pallet`` overrides another pattern) into a fresh folder, with
+the compilation cache as it is (run it twice for the warm-cache figure), and reports the
+whole command's wall clock, its planning time, how each transfer was served, and each
+transfer's energy against ``jaxpallet.optimize`` (its default search, the ``best``
+preset) on the same move with the same cell and limits, and the price-of-clearance
+moves (planned without the cell) against the same move planned alone without it. The
+references are kept in ``--reference`` (``cell/`` and ``free/``) and read back on a
+rerun; ``--references-only`` computes them and stops (``--shard K/N``: every N-th move,
+for parallel processes).
 """
 
 from __future__ import annotations
 
 import argparse
 import collections
+import dataclasses
 import json
 import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
 from common import machine
 
 import jaxpallet as jp
+from jaxpallet.cell.pallet import clears
 from jaxpallet.cli import compose_config, run
-from jaxpallet.io.stores import RunStore
+from jaxpallet.io.stores import RunStore, fingerprint
+from jaxpallet.model.geometry import CellSpec
+from jaxpallet.model.load import robot_from_config
 from jaxpallet.spec import from_config
 
 
@@ -36,17 +46,31 @@ def _start_kind(started_from: str) -> str:
     return "the atlas" if started_from.startswith("atlas") else "a move planned before"
 
 
-def references(robot, moves, store: RunStore) -> dict[str, float]:
+def references(robot, moves, store: RunStore, tag: str) -> dict[str, float]:
+    """Each move planned alone by ``optimize`` (its default search) with the move's own
+    cell (None: without one), kept in ``store`` under its fingerprint."""
     out = {}
     for i, m in enumerate(moves):
-        found = store.load(m.key, with_z=False)
+        fp = fingerprint({"reference": "optimize, its default search"}, (m.task, m.cell))
+        found = store.load(m.key, fp, with_z=False)
         if found is None:
-            r = jp.optimize(robot, m.task, M=8, search="best", name=m.key)
-            store.save(m.key, "best", r.record, r.z)
+            t = time.perf_counter()
+            r = jp.optimize(robot, m.task, M=8, name=m.key, cell=m.cell)
+            store.save(m.key, fp, r.record, r.z)
             found = (r.record, None)
-            print(f"  reference {i + 1}/{len(moves)} {m.key}: {r.total:.3f} J", flush=True)
+            print(f"  reference{tag} {i + 1}/{len(moves)} {m.key}: {r.total:.3f} J ({time.perf_counter() - t:.1f} s)", flush=True)
         out[m.key] = found[0].total
     return out
+
+
+def pattern(overrides: list[str]):
+    """The robot, the pattern's transfers with its cell and without (the experiment's config)."""
+    cfg = compose_config(["experiment=pallet", *overrides])
+    robot = robot_from_config(cfg.robot)
+    spec = from_config(jp.PalletSpec, cfg.get("pallet"), "pallet")
+    cell = from_config(CellSpec, cfg.get("cell"), "cell")
+    moves = jp.transfers(robot, spec, cell)[0]
+    return robot, moves, [dataclasses.replace(m, cell=None) for m in moves]
 
 
 def main() -> None:
@@ -56,43 +80,62 @@ def main() -> None:
     ap.add_argument("--references-only", action="store_true")
     ap.add_argument("--shard", default="0/1", help="K/N: with --references-only, every N-th move from the K-th (parallel processes)")
     ap.add_argument("--out", default="experiments/results/pallet_bench.json")
+    ap.add_argument("--pallet", nargs="*", default=[], help="config overrides of the pattern (pallet.layers=3 ...)")
     args = ap.parse_args()
-    robot = jp.load_robot()
-    moves, _ = jp.transfers(robot, from_config(jp.PalletSpec, {}, "pallet"))
-    store = RunStore(Path(args.reference))
+    robot, moves, free_moves = pattern(args.pallet)
+    stores = RunStore(Path(args.reference) / "cell"), RunStore(Path(args.reference) / "free")
     if args.references_only:
         k, n = (int(x) for x in args.shard.split("/"))
-        references(robot, moves[k::n], store)
+        references(robot, moves[k::n], stores[0], "")
+        references(robot, free_moves[k::n], stores[1], "@free")
         return
     folder = Path(tempfile.mkdtemp(prefix="pallet_bench_"))
-    overrides = ["experiment=pallet", f"output_dir={folder}", "figures=false"] + ([f"planning.atlas={args.atlas}"] if args.atlas else [])
+    overrides = ["experiment=pallet", f"output_dir={folder}", "figures=false", *args.pallet]
+    overrides += [f"planning.atlas={args.atlas}"] if args.atlas else []
+    t0 = time.perf_counter()
     result = run(compose_config(overrides))
+    wall = time.perf_counter() - t0
     shutil.rmtree(folder, ignore_errors=True)
-    ref = references(robot, moves, store)
+    ref, ref_free = references(robot, moves, stores[0], ""), references(robot, free_moves, stores[1], "@free")
     gaps = {m.transfer.key: 100.0 * (m.optimum.total / ref[m.transfer.key] - 1.0) for m in result.moves}
+    free_gaps = {m.transfer.key: 100.0 * (m.free.total / ref_free[m.transfer.key] - 1.0) for m in result.moves if m.free is not None}
     starts = collections.Counter(_start_kind(m.optimum.search_info.started_from) for m in result.moves)
-    fallbacks = sum("full search" in m.optimum.search_info.started_from for m in result.moves)
     summary = {
         "machine": machine(),
+        "pattern": args.pallet,
+        "wall_s": wall,
         "planning_s": result.planning_s,
         "transfers": len(result.moves),
         "within_limits": sum(m.optimum.feasible for m in result.moves),
-        "full_searches": fallbacks,
-        "gap_median_pct": float(np.median(list(gaps.values()))),
-        "gap_worst_pct": max(gaps.values()),
-        "worst": max(gaps, key=gaps.get),
-        "above_0.1pct": sum(g > 0.1 for g in gaps.values()),
+        "collisions": sum(not clears(m.optimum) for m in result.moves),
+        "full_searches": sum("full search" in m.optimum.search_info.started_from for m in result.moves),
+        "cell": _gaps(gaps),
+        "free": _gaps(free_gaps),
         "started": dict(starts),
         "gaps": gaps,
+        "free_gaps": free_gaps,
     }
     Path(args.out).write_text(json.dumps(summary, indent=1))
-    print(f"\n{machine()}")
-    print("| transfers | planning s | within limits | full searches | gap to alone: median | worst | above 0.1% |")
-    print("|---:|---:|---:|---:|---:|---:|---:|")
     s = summary
-    print(f"| {s['transfers']} | {s['planning_s']:.1f} | {s['within_limits']} | {s['full_searches']} | {s['gap_median_pct']:+.3f}% | "
-          f"{s['gap_worst_pct']:+.3f}% ({s['worst']}) | {s['above_0.1pct']} |")  # fmt: skip
+    print(f"\n{machine()}; the whole command {s['wall_s']:.1f} s (planning {s['planning_s']:.1f} s)")
+    print("| transfers | with | within limits | collisions | full searches | gap to alone: median | worst | above 0.1% | above 1% |")
+    print("|---:|---|---:|---:|---:|---:|---:|---:|---:|")
+    for what, g in (("the cell", s["cell"]), ("no cell (price of clearance)", s["free"])):
+        print(f"| {s['transfers']} | {what} | {s['within_limits']} | {s['collisions']} | {s['full_searches']} | {g['median_pct']:+.3f}% | "
+              f"{g['worst_pct']:+.3f}% ({g['worst']}) | {g['above_0.1pct']} | {g['above_1pct']} |")  # fmt: skip
     print("started from: " + ", ".join(f"{k}: {v}" for k, v in starts.items()))
+
+
+def _gaps(gaps: dict[str, float]) -> dict:
+    worst = max(gaps, key=gaps.get)
+    values = list(gaps.values())
+    return {
+        "median_pct": float(np.median(values)),
+        "worst_pct": gaps[worst],
+        "worst": worst,
+        "above_0.1pct": sum(g > 0.1 for g in values),
+        "above_1pct": sum(g > 1.0 for g in values),
+    }
 
 
 if __name__ == "__main__":

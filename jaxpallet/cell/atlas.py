@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -35,11 +35,18 @@ import numpy as np
 from jaxpallet._version import __version__
 from jaxpallet.errors import ConfigError, DataFileError
 from jaxpallet.io.atlas_files import NodeStore, read_atlas, write_atlas
-from jaxpallet.io.stores import fingerprint
+from jaxpallet.io.configs import load_preset
+from jaxpallet.io.stores import fingerprint, result_fingerprint
 from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import RATED_PAYLOAD, Task
+from jaxpallet.motion.fourier import samples_for_order
 from jaxpallet.plan.answer import feasibility_first
+from jaxpallet.plan.api import Result, optimize
+from jaxpallet.plan.execute import execute_fourier
+from jaxpallet.plan.runs import limits_spec, run_plan, search_spec
+from jaxpallet.search.evolution import SearchSpec
+from jaxpallet.search.refine import load_refine
 from jaxpallet.spec import Array, Real, Whole, Wholes, field, from_config, invalid
 
 COORDINATES = ("start X", "start Y", "start Z", "end X", "end Y", "end Z", "payload")
@@ -233,6 +240,9 @@ def robot_key(robot: Robot) -> str:
 PACKAGED = Path(__file__).resolve().parents[1] / "atlas_default.npz"
 """The default pallet's atlas (configs/atlas/default.yaml, built by experiment=atlas) as it
 ships in the package."""
+PACKAGED_RETURN = Path(__file__).resolve().parents[1] / "atlas_return.npz"
+"""The atlas of the default pallet's return moves (configs/atlas/return.yaml: from above
+any case of the pallet back to above the pick point, empty) as it ships in the package."""
 
 
 def load_atlas(path: str | Path) -> Atlas:
@@ -333,3 +343,67 @@ def solve_nodes(
     energy = np.stack([pad(solved[i][1], lambda a: np.full(1, np.inf)) for i in range(len(nodes))])
     feasible = np.stack([pad(solved[i][2], lambda a: np.zeros(1, bool)) for i in range(len(nodes))])
     return Atlas(spec, z, energy, feasible, dataclasses.asdict(limits), robot_key(robot), earlier_s + time.perf_counter() - t0)
+
+
+def optimize_from(robot: Robot, task: Task, M: int, search: SearchSpec, limits, samples: int, start: np.ndarray) -> Result:
+    """:func:`jaxpallet.optimize`'s run from a given start (a warm start of the same family)."""
+    plan = run_plan(M=M, search=search, limits=limits, samples=samples, name=task.name)
+    record, z = execute_fourier(plan, robot, task, start=start, started_from="a neighbouring atlas node")
+    return Result(robot, task, plan, record, z)
+
+
+@dataclasses.dataclass(frozen=True)
+class NodeSolver:
+    """How a node is solved: the order, the full search, the limits, the report grid and
+    the basins kept."""
+
+    M: int
+    search: SearchSpec
+    limits: LimitsSpec
+    samples: int
+    basins: int
+
+    def __call__(self, robot: Robot, task: Task, neighbour: Node | None) -> Node:
+        """A node's distinct answers (:func:`distinct`): the full search, and a refinement
+        (``configs/refine/atlas.yaml``) from each answer of the nearest node solved before
+        (a neighbour's basin is not always the node's best, and the full search alone may
+        land in another basin than its neighbours)."""
+        full = optimize(robot, task, M=self.M, search=self.search, limits=self.limits, samples=self.samples)
+        answers = [(np.asarray(full.z), full.total, full.feasible)]
+        if neighbour is not None:
+            warm = SearchSpec(name="atlas build", strategy="none", refine=load_refine("atlas"))
+            for zb, eb in zip(neighbour[0], neighbour[1], strict=True):
+                if np.isfinite(eb):
+                    r = optimize_from(robot, task, self.M, warm, self.limits, self.samples, zb)
+                    answers.append((np.asarray(r.z), r.total, r.feasible))
+        return distinct(answers, self.basins)
+
+
+def build_atlas(
+    robot: Robot,
+    region: AtlasSpec | Mapping | None = None,
+    *,
+    limits: Any = None,
+    search: str | Mapping | SearchSpec = "best",
+    basins: int | None = None,
+    folder: str | Path | None = None,
+    progress: Callable[[str], None] = lambda line: None,
+) -> Atlas:
+    """The atlas of a region (None: ``configs/atlas/default.yaml``, the default pallet's
+    volume, payloads 0 to 120 kg): every node solved as :func:`solve_nodes` says, by a
+    :class:`NodeSolver`, keeping up to ``basins`` (None: the region's ``basins``) distinct
+    answers a node. ``folder``: keep each solved node there, so that an interrupted build
+    resumes (several processes may build into one folder)."""
+    spec = (
+        region
+        if isinstance(region, AtlasSpec)
+        else from_config(AtlasSpec, load_preset("atlas", "default") if region is None else region, "atlas")
+    )
+    basins = spec.basins if basins is None else int(basins)
+    solver = NodeSolver(spec.M, search_spec(search), limits_spec(limits), samples_for_order(spec.M), basins)
+    store = None
+    if folder is not None:
+        content = {"spec": atlas_document(spec), "limits": dataclasses.asdict(solver.limits), "search": dataclasses.asdict(solver.search)}
+        store = NodeStore(Path(folder) / "nodes", result_fingerprint({**content, "basins": basins}, robot))
+    solve = lambda task, neighbour: solver(robot, task, neighbour)
+    return solve_nodes(robot, spec, limits=solver.limits, solve=solve, store=store, progress=progress)

@@ -49,40 +49,22 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet.cell.atlas import (
-    Atlas,
-    AtlasSpec,
-    Node,
-    atlas_document,
-    check_atlas,
-    coordinates,
-    distinct,
-    load_atlas,
-    solve_nodes,
-)
-from jaxpallet.cell.warm import OUTSIDE, Decision, judge
-from jaxpallet.io.atlas_files import NodeStore
-from jaxpallet.io.configs import load_preset
-from jaxpallet.io.stores import result_fingerprint
+from jaxpallet.cell.atlas import Atlas, check_atlas, coordinates, load_atlas
+from jaxpallet.cell.serve import LAWS, Call, answer_of, record_of, refined_of, serve_program, verdict
+from jaxpallet.cell.warm import OUTSIDE, Decision
 from jaxpallet.model.geometry import Box, Cell
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, check_ends_clear, joint_boundary, task_from_config
 from jaxpallet.motion.fourier import check_order, samples_for_order
-from jaxpallet.plan.answer import Answer, Candidate, checked_answer, feasibility_first
 from jaxpallet.plan.api import Result, optimize
-from jaxpallet.plan.execute import execute_fourier
-from jaxpallet.plan.runs import RunPlan, limits_spec, run_plan, search_spec
-from jaxpallet.records import Fallback, RunRecord, SearchInfo, StopReason, Timing
+from jaxpallet.plan.runs import limits_spec, run_plan, search_spec
+from jaxpallet.records import RunRecord, Timing
 from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.objective import fitness
 from jaxpallet.search.problem import Problem, make_problem, retarget
 from jaxpallet.search.programs import compiled
-from jaxpallet.search.refine import UNBUDGETED, RefineResult, RefineSpec, engine_settings, load_refine, refine_program, schedule
+from jaxpallet.search.refine import UNBUDGETED, RefineSpec, engine_settings, load_refine, schedule
 from jaxpallet.search.starts import polynomial_starts
-from jaxpallet.spec import from_config
 
-LAWS = ("poly345", "poly4567")
-"""The polynomial paths every call also scores (and falls back on)."""
 _STOP = object()
 """What :meth:`Planner.close` queues to stop the background worker."""
 
@@ -168,20 +150,6 @@ class Learned:
     x: np.ndarray
     z: np.ndarray
     energy: float
-
-
-def serve_program(optimizer: str, memory: int, refined: int):
-    """``(problem, candidates (k, dim), schedule) -> (fitness (k,), refinements of the
-    ``refined`` best, their indices)``: every candidate scored, the best refined one after
-    another in one program."""
-    refine = refine_program(optimizer, memory)
-
-    def run(problem: Problem, candidates: jax.Array, sched) -> tuple[jax.Array, RefineResult, jax.Array]:
-        f = jax.vmap(lambda z: fitness(problem, z))(candidates)
-        best = jnp.argsort(f)[:refined]
-        return f, jax.lax.map(lambda z: refine(problem, z, sched), candidates[best]), best
-
-    return run
 
 
 def _cell_of(obstacles: Cell | Sequence[Box] | None, capacity: int) -> Cell | None:
@@ -296,28 +264,19 @@ class Planner:
         t2 = time.perf_counter()
         costs = self._costs.setdefault(cell is not None, Costs())
         sched = self._schedule(costs, t0 + deadline - t2)
+        plan = run_plan(M=self.M, search=self.online_search, limits=self.limits, samples=self.samples, name=task.name, cell=cell)
+        call = Call(task, plan, coarse, report, starts, tuple(sources), predicted, inside)
         program = compiled(serve_program, (*engine_settings(self.refine), self.refined), coarse, jnp.asarray(starts), sched)
         serve = lambda: jax.device_get(program(coarse, jnp.asarray(starts), sched))
-        f, refined, best = serve()
+        f, result, best = serve()
         t3 = time.perf_counter()
-        costs.refined(t3 - t2, int(np.sum(refined.evaluations)), serve)
-        energy, violation = np.asarray(refined.best_energy), np.asarray(refined.best_violation)
-        order = sorted(range(len(energy)), key=lambda i: feasibility_first(violation[i] <= float(coarse.slack), energy[i], violation[i]))
-        tried = [Candidate(np.asarray(refined.best[i]), sources[int(best[i])]) for i in order]
-        plan = run_plan(M=self.M, search=self.online_search, limits=self.limits, samples=self.samples, name=task.name, cell=cell)
-        choose = lambda by: self._choose(plan, report, tried, starts, sources, by)
+        costs.refined(t3 - t2, int(np.sum(result.evaluations)), serve)
+        refined = refined_of(call, f, result, best)
+        choose = lambda by: answer_of(call, refined.tried, tighten=False, deadline=by)  # (no time for a tightening)
         answer = choose(t0 + deadline - costs.check_s)
         t4 = time.perf_counter()
-        info = SearchInfo(
-            strategy="atlas + optax lbfgs" if self.atlas is not None else "polynomial + optax lbfgs",
-            evaluations=int(np.sum(np.asarray(refined.evaluations))) + len(starts),
-            stop=StopReason.REFINED,
-            start_energy=float(np.min(f)),
-            started_from=answer.source,
-            fallback=answer.fallback,
-        )
-        record = answer.record(plan, self.robot, task, report, info, Timing(run_s=t3 - t2))
-        record = self._served(task, record, predicted, inside)
+        strategy = "atlas + optax lbfgs" if self.atlas is not None else "polynomial + optax lbfgs"
+        record = self._served(call, record_of(self.robot, call, refined, answer, strategy, Timing(run_s=t3 - t2)))
         t5 = time.perf_counter()
         costs.finished(t5 - t3, lambda: choose(np.inf))
         self.last = PlanTiming(t1 - t0, t2 - t1, t3 - t2, t4 - t3, t5 - t4, t5 - t0, deadline)
@@ -335,26 +294,17 @@ class Planner:
         cap = self.refine.evaluations or UNBUDGETED  # the candidates are refined one after another: each its share
         return sched.replace(evaluations=np.asarray(min(cap, max(Costs.FLOOR, budget // self.refined)), np.int32))
 
-    def _choose(self, plan: RunPlan, report: Problem, tried: list[Candidate], starts, sources, deadline: float) -> Answer:
-        """The call's answer (:func:`~jaxpallet.plan.answer.checked_answer`): the refined
-        candidates, best first, checked on the dense grid until one is within the limits or
-        no further check fits before ``deadline`` (a ``perf_counter`` time); where none is,
-        a polynomial path within the limits (the lower of 3-4-5 and 4-5-6-7); no tightening
-        (no time for one)."""
-        laws = [Candidate(np.asarray(starts[k]), s) for k, s in enumerate(sources) if s in LAWS]
-        return checked_answer(plan, report, tried, fallbacks=laws, fallback=Fallback.POLYNOMIAL, refine=False, deadline=deadline)
-
-    def _served(self, task: Task, record: RunRecord, predicted: float | None, inside: bool) -> RunRecord:
-        """The record with the warm-start rule's verdict (:func:`~jaxpallet.cell.warm.judge`)
-        and expected gap; a rejected move is queued for :meth:`improve` (when learning)."""
-        decision = judge(record, predicted, self.accept)
-        if self.atlas is not None and not inside and decision.accepted:  # served, but from outside the region: flagged
-            decision = dataclasses.replace(OUTSIDE, excess=decision.excess)
-        gap = None if decision.excess is None else 100.0 * decision.excess
-        info = dataclasses.replace(record.search_info, served=decision.verdict, expected_gap_pct=gap)
+    def _served(self, call: Call, record: RunRecord) -> RunRecord:
+        """The record with the warm-start rule's verdict (:func:`~jaxpallet.cell.serve.verdict`)
+        and expected gap; a move served from outside the atlas's region is flagged so; a
+        rejected move is queued for :meth:`improve` (when learning)."""
+        record, decision = verdict(call, record, self.accept)
+        if self.atlas is not None and not call.inside and decision.accepted:  # served, but from outside the region: flagged
+            info = dataclasses.replace(record.search_info, served=OUTSIDE.verdict)
+            record, decision = dataclasses.replace(record, search_info=info), OUTSIDE
         if not decision.accepted and self.learn:
-            self.queue.put(task)
-        return dataclasses.replace(record, search_info=info)
+            self.queue.put(call.task)
+        return record
 
     def warm_starts(self, task: Task, count: int | None = None) -> tuple[list[np.ndarray], list[str], float] | None:
         """The atlas's warm starts for a move in its region (:meth:`Atlas.candidates`, up to
@@ -471,59 +421,5 @@ class Planner:
     def __exit__(self, *exc) -> None:
         self.close()
 
-    # ------------------------------------------------------------------------- atlas nodes
 
-    def solve_node(self, task: Task, neighbour: Node | None, basins: int = 3) -> Node:
-        """An atlas node's distinct answers (:func:`~jaxpallet.cell.atlas.distinct`): the
-        full search, and a refinement (``configs/refine/atlas.yaml``) from each answer of
-        the nearest node solved before (a neighbour's basin is not always the node's best,
-        and the full search alone may land in another basin than its neighbours)."""
-        full = optimize(self.robot, task, M=self.M, search=self.search, limits=self.limits, samples=self.samples)
-        answers = [(np.asarray(full.z), full.total, full.feasible)]
-        if neighbour is not None:
-            warm = SearchSpec(name="atlas build", strategy="none", refine=load_refine("atlas"))
-            for zb, eb in zip(neighbour[0], neighbour[1], strict=True):
-                if np.isfinite(eb):
-                    r = optimize_from(self.robot, task, self.M, warm, self.limits, self.samples, zb)
-                    answers.append((np.asarray(r.z), r.total, r.feasible))
-        return distinct(answers, basins)
-
-
-def optimize_from(robot: Robot, task: Task, M: int, search: SearchSpec, limits, samples: int, start: np.ndarray) -> Result:
-    """:func:`jaxpallet.optimize`'s run from a given start (a warm start of the same family)."""
-    plan = run_plan(M=M, search=search, limits=limits, samples=samples, name=task.name)
-    record, z = execute_fourier(plan, robot, task, start=start, started_from="a neighbouring atlas node")
-    return Result(robot, task, plan, record, z)
-
-
-def build_atlas(
-    robot: Robot,
-    region: AtlasSpec | Mapping | None = None,
-    *,
-    limits: Any = None,
-    search: str | Mapping | SearchSpec = "best",
-    basins: int | None = None,
-    folder: str | Path | None = None,
-    progress: Callable[[str], None] = lambda line: None,
-) -> Atlas:
-    """The atlas of a region (None: ``configs/atlas/default.yaml``, the default pallet's
-    volume, payloads 0 to 120 kg): every node solved as :func:`jaxpallet.cell.atlas.solve_nodes`
-    says, by :meth:`Planner.solve_node`, keeping up to ``basins`` (None: the region's
-    ``basins``) distinct answers a node.
-    ``folder``: keep each solved node there, so that an interrupted build resumes."""
-    spec = (
-        region
-        if isinstance(region, AtlasSpec)
-        else from_config(AtlasSpec, load_preset("atlas", "default") if region is None else region, "atlas")
-    )
-    planner = Planner(robot, M=spec.M, limits=limits, search=search, learn=False)
-    basins = spec.basins if basins is None else int(basins)
-    store = None
-    if folder is not None:
-        content = {"spec": atlas_document(spec), "limits": dataclasses.asdict(planner.limits), "search": dataclasses.asdict(planner.search)}
-        store = NodeStore(Path(folder) / "nodes", result_fingerprint({**content, "basins": basins}, robot))
-    solve = lambda task, neighbour: planner.solve_node(task, neighbour, basins)
-    return solve_nodes(robot, spec, limits=planner.limits, solve=solve, store=store, progress=progress)
-
-
-__all__ = ["LAWS", "Decision", "Learned", "PlanTiming", "Planner", "build_atlas", "optimize_from", "serve_program"]
+__all__ = ["LAWS", "Decision", "Learned", "PlanTiming", "Planner"]

@@ -23,12 +23,14 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet.cell.transfers import DEFAULT_PLANNING, PlanningSpec, plan_transfers
+from jaxpallet.cell.serve import cores
+from jaxpallet.cell.transfers import DEFAULT_PLANNING, Hint, PlanningSpec, plan_transfers
 from jaxpallet.errors import ConfigError, UnreachablePoseError
 from jaxpallet.io.stores import RunStore
 from jaxpallet.model.cycle import line_energy
@@ -272,41 +274,47 @@ def plan_pallet(
     With a ``cell`` every transfer clears the stack as it stands when its case is placed,
     the board, the conveyor and the cell's boxes (:func:`~jaxpallet.model.pallet.transfers`);
     the polynomial laws are checked against the same obstacles and, where they collide,
-    made collision-free by a detour; and (``planning.free_reference``) every move is planned
-    again without the cell, for the price of clearance."""
+    made collision-free by a detour; and (``planning.free_reference``) every move is also
+    planned without the cell, for the price of clearance, first: a move's answer without
+    the cell is its first warm start with the cell, and the energy the rule holds it to
+    (the clearance only adds constraints, so that energy is a lower bound)."""
     moves, skipped = transfers(robot, spec, cell)
     for reason in skipped:
         progress(f"[pallet] skipped: {reason}")
     store = RunStore(Path(folder) / "moves")
     progress(f"[pallet] {spec.name}: {len(moves) // 2} cases, {len(moves)} transfers of T = {spec.cycle.transfer:g} s, M = {plan.M}")
 
-    def plan_at(timed: list[Transfer], tag: str = "") -> tuple[dict[str, RunRecord], float]:
-        return plan_transfers(plan, robot, timed, store, planning, progress=progress, tag=tag)
+    def plan_at(timed: list[Transfer], tag: str = "", hints=None) -> tuple[dict[str, RunRecord], float]:
+        return plan_transfers(plan, robot, timed, store, planning, progress=progress, tag=tag, hints=hints)
 
-    records, planning_s = plan_at(moves)
     free: dict[str, RunRecord] = {}
-    if cell is not None and planning.free_reference:
-        free_moves = [dataclasses.replace(m, cell=None) for m in moves]
-        found, _ = plan_at(free_moves, "@free")
+    planning_s, hints = 0.0, None
+    if cell is not None and planning.free_reference:  # first: each move's answer without the cell starts it with the cell
+        found, planning_s = plan_at([dataclasses.replace(m, cell=None) for m in moves], "@free")
         free = {m.key: found[m.key + "@free"] for m in moves}
+        if planning.warm:
+            zs = {m.key: store.load(m.key + "@free") for m in moves}
+            hints = {k: Hint(np.asarray(zs[k][1]), r.total, f"{k} without the cell") for k, r in free.items() if r.feasible and zs[k]}
+    records, seconds = plan_at(moves, hints=hints)
+    planning_s += seconds
     chosen, retiming = {m.key: m for m in moves}, None
     if spec.retime == "energy_per_cycle_time":
         chosen, records, retiming, seconds = retimed_transfers(plan, robot, spec, moves, records, plan_at)
         planning_s += seconds
-    planned = []
-    for m in moves:
+
+    def baselines(m: Transfer) -> Move:  # the move's polynomial laws beside its optimum (and their detours)
         t = chosen[m.key]
         p345, p4567 = (baseline(plan, robot, t, law) for law in ("poly345", "poly4567"))
         clear = [clear_polynomial(plan, robot, t, law, r) for law, r in (("poly345", p345), ("poly4567", p4567))]
         found = None if retiming is not None else store.load(m.key)
-        z = None if found is None else found[1]
-        planned.append(Move(t, records[m.key], p345, p4567, *clear, free=free.get(m.key), z=z))
+        return Move(t, records[m.key], p345, p4567, *clear, free=free.get(m.key), z=None if found is None else found[1])
+
     efficiency = float(plan.energy.efficiency)
-    segments: dict[str, dict[str, Segment]] = {}
-    for m in moves:
-        case = f"L{m.placement.layer:02d}-C{m.placement.case:02d}"
-        if case not in segments:
-            segments[case] = vertical_segments(robot, spec, m.placement, efficiency)
+    cases = {f"L{m.placement.layer:02d}-C{m.placement.case:02d}": m.placement for m in moves}
+    with ThreadPoolExecutor(cores()) as pool:  # each is its own small program: the cores run two at once
+        planned = list(pool.map(baselines, moves))
+        done = pool.map(lambda place: vertical_segments(robot, spec, place, efficiency), cases.values())
+        segments = dict(zip(cases, done, strict=True))
     return PalletPlan(moves=planned, segments=segments, skipped=skipped, planning_s=planning_s, retime=retiming)
 
 

@@ -1,18 +1,21 @@
-"""Planning many moves of one kind (a pallet's transfers): each warm-started from the
-nearest move planned before or from an atlas, with the full search as the fallback; or
-batched cold searches.
+"""Planning many moves of one kind (a pallet's transfers): all served at once from warm
+starts, the full search for what the warm-start rule rejects; or batched cold searches.
 
-Neighbouring moves of a pallet differ by a case width, so their minima are close: a move
-whose start is a neighbour's answer needs a short refinement, not a search
-(:data:`WARM`, on a coarse grid, then the dense check and its tightenings on the full grid).
-Its candidates: the atlas's interpolation (:mod:`jaxpallet.cell.atlas`) when the move lies
-in the atlas's region, or the reverse of the atlas's answer when its reverse does (a return
-leg run backwards), and the answer of the nearest move of the same leg planned before
-(nearest in joint angles and payload); the better by fitness is refined. The full search
-(the plan's own search: the ``best`` preset) runs for a move with no candidate (the first of
-its leg without an atlas), and for an answer the warm-start rule rejects
-(:func:`jaxpallet.cell.warm.judge`: it breaks a limit, or is more than ``accept`` above the
-atlas's prediction). Every record says how its move started (``search_info.started_from``).
+Neighbouring moves of a pallet differ by a case width, so their minima are close, and an
+atlas of solved moves holds starts near most of them. :func:`plan_transfers` serves every
+move the way the online planner serves one (:mod:`jaxpallet.cell.serve`): its candidates
+are the starts of the atlases (:func:`atlas_starts`: the atlas whose region holds the move,
+the loaded moves' and the return moves' atlases of the default pallet; a return leg
+without one runs the loaded atlas's answers backwards), the answers of the nearest moves
+of its leg planned before, and the polynomial paths; the best few are refined (:data:`WARM`,
+on a coarse grid), every move in one compiled program, the moves split over the cores;
+each answer is measured on the dense grid and judged by the warm-start rule
+(:func:`jaxpallet.cell.warm.judge`: within the limits, at most ``accept`` above the atlas's
+prediction). A move it rejects is served again from its own and its neighbours' answers
+with a wider continuation (:data:`RESCUE`), and where it is still rejected the plan's full
+search (the ``best`` preset, what ``optimize`` runs) plans it and the better answer stands.
+Every record says how its move started (``search_info.started_from``) and how it was
+served (``served``, ``expected_gap_pct``).
 """
 
 from __future__ import annotations
@@ -20,30 +23,41 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.cell.atlas import PACKAGED as PACKAGED_ATLAS
-from jaxpallet.cell.online import Planner
-from jaxpallet.cell.warm import NO_CANDIDATE, judge
+from jaxpallet.cell.atlas import PACKAGED_RETURN, Atlas, check_atlas, load_atlas
+from jaxpallet.cell.serve import LAWS, Call, Served, cores, serve_calls
+from jaxpallet.cell.warm import NO_CANDIDATE
 from jaxpallet.io.stores import RunStore, fingerprint
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import joint_boundary
 from jaxpallet.motion.fourier import reverse
+from jaxpallet.plan.answer import feasibility_first
 from jaxpallet.plan.batch import plan_batch
 from jaxpallet.plan.execute import execute_fourier, problem_of
 from jaxpallet.plan.runs import RunPlan, plan_fingerprint
 from jaxpallet.records import RunRecord
 from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.objective import population_fitness
+from jaxpallet.search.problem import resampled
 from jaxpallet.search.refine import RefineSpec, load_refine
-from jaxpallet.spec import Flag, Maybe, Nested, Real, Text, Whole, field, settings
+from jaxpallet.search.starts import polynomial_starts
+from jaxpallet.spec import Flag, Maybe, Nested, Real, Text, Whole, field, invalid, settings
 
 WARM = load_refine("pallet")
 """The refinement of a warm-started move: a continuation at small widths (configs/refine/pallet.yaml)."""
+RESCUE = load_refine("pallet_rescue")
+"""The refinement of a move the warm-start rule rejected: a continuation from wider widths
+(configs/refine/pallet_rescue.yaml)."""
+NEIGHBOURS = 2
+"""The answers of the nearest moves of its leg accepted so far a move is served from."""
+SERVING = 2
+"""The version of how moves are served (a stored move served otherwise is planned anew)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,6 +74,20 @@ class PlanningSpec:
         the full search runs (relative).
       chunk, vmap: the batches of ``warm: false``.
       free_reference: with a cell, also plan every move without it (the price of clearance).
+      candidates: the warm starts a move is served from (the atlas's, the nearest moves
+        accepted before, the polynomial paths); refined: how many of the best are refined.
+      rounds: times the moves the rule rejected are served again from their neighbours'
+        answers.
+      threads: the moves are served in this many slices side by side (None: the
+        machine's cores, at most 4).
+      return_atlas: an atlas of the return moves (the pallet to the pick point, empty);
+        ``default``: the packaged one; None: the return legs start from the atlas's
+        answers run backwards.
+      improve: after the rounds, the moves the rule still rejects are planned by the plan's
+        full search, batched (split over the cores), and keep the better answer; false:
+        they keep their served answer, flagged (``served``, ``expected_gap_pct``).
+      coarse: the midpoint cells of the grid a move is refined on (its answer is
+        measured and checked on the plan's own grid and the dense grid).
     """
 
     SETTING = "pallet planning setting"
@@ -71,6 +99,29 @@ class PlanningSpec:
     chunk: int = field(16, rule=Whole(min=1))
     vmap: int = field(1, rule=Whole(min=1))
     free_reference: bool = field(True, rule=Flag(), added="0.3.0")
+    candidates: int = field(6, rule=Whole(min=3, max=32), added="0.3.0")
+    refined: int = field(2, rule=Whole(min=1, max=32), added="0.3.0")
+    rounds: int = field(1, rule=Whole(min=0, max=10), added="0.3.0")
+    threads: int | None = field(None, rule=Maybe(Whole(min=1, max=64)), added="0.3.0")
+    return_atlas: str | None = field(None, rule=Maybe(Text()), added="0.3.0")
+    improve: bool = field(True, rule=Flag(), added="0.3.0")
+    coarse: int = field(150, rule=Whole(min=50, max=10000), added="0.3.0")
+
+    def check(self, prefix: str) -> None:
+        """Rules between fields (``spec.from_config`` calls this last)."""
+        if self.refined > self.candidates:
+            raise invalid(prefix, self, "refined", f"refines more candidates than a move has ({self.candidates})")
+
+
+@dataclasses.dataclass(frozen=True)
+class Hint:
+    """What is known of a move before it is served: an answer of the same move planned
+    without its cell (its first warm start), that answer's energy (J: the rule's
+    prediction, a lower bound of the optimum with the cell) and where it comes from."""
+
+    z: np.ndarray
+    energy: float
+    source: str
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,28 +140,40 @@ def _features(robot: Robot, task) -> np.ndarray:
     return np.concatenate([np.asarray(q0)[:3], np.asarray(qf)[:3], [float(task.payload) / 120.0]])
 
 
-def candidates(
-    robot: Robot, move, planned: list[Planned], planner: Planner | None, family
-) -> tuple[list[np.ndarray], list[str], float | None]:
-    """A move's warm starts (decision vectors of ``family``), where each comes from, and
-    the atlas's prediction (J; None when the atlas does not predict this move)."""
-    starts, sources, predicted = [], [], None
-    warm = None if planner is None else planner.warm_starts(move.task)
-    if warm is not None:
-        starts, sources, predicted = warm
-    elif planner is not None:
-        back = planner.warm_starts(move.task.replace(start=move.task.end, end=move.task.start))
-        if back is not None:
+def _nearest(robot: Robot, move, planned: list[Planned], count: int) -> list[Planned]:
+    """The ``count`` moves of ``move``'s leg planned so far nearest to it (joint angles and payload)."""
+    x = _features(robot, move.task)
+    same = [p for p in planned if p.leg == move.leg and p.key != move.key]
+    return sorted(same, key=lambda p: float(np.sum((p.features - x) ** 2)))[:count]
+
+
+def atlas_starts(
+    robot: Robot, move, atlases: Sequence[Atlas], family, count: int
+) -> tuple[list[np.ndarray], list[str], float | None, bool]:
+    """A move's starts from the atlases (decision vectors of ``family``, up to ``count``),
+    where each comes from, the prediction (J; None where none predicts the move) and whether
+    the move lies in a region: the candidates of the first atlas whose region holds the
+    move, or where none does but one holds its reverse (a return leg without an atlas of
+    its own), the reverses of that one's (run backwards; no prediction: a motion run
+    backwards costs another energy)."""
+    for atlas in atlases:
+        if atlas.covers(move.task):
+            offered, predicted = atlas.candidates(move.task, count)
+            return [c.z for c in offered], [c.source for c in offered], predicted, True
+    back = move.task.replace(start=move.task.end, end=move.task.start)
+    for atlas in atlases:
+        if atlas.covers(back):
             q0, qf = (np.asarray(b)[:3] for b in joint_boundary(robot, move.task))
-            starts = [np.asarray(reverse(family, jnp.asarray(z).reshape(3, -1), qf, q0)).reshape(-1) for z in back[0]]
-            sources = [f"{s} (its reverse, run backwards)" for s in back[1]]
-    same = [p for p in planned if p.leg == move.leg]
-    if same:
-        x = _features(robot, move.task)
-        near = min(same, key=lambda p: float(np.sum((p.features - x) ** 2)))
-        starts.append(near.z)
-        sources.append(f"{near.key} (the nearest move planned before)")
-    return starts, sources, predicted
+            offered, _ = atlas.candidates(back, count)
+            flipped = [np.asarray(reverse(family, jnp.asarray(c.z).reshape(3, -1), qf, q0)).reshape(-1) for c in offered]
+            return flipped, [f"{c.source} (its reverse, run backwards)" for c in offered], None, True
+    return [], [], None, False
+
+
+def in_region(atlases: Sequence[Atlas], task) -> bool:
+    """Whether an atlas offers starts for a move: it lies in a region, or its reverse does."""
+    back = task.replace(start=task.end, end=task.start)
+    return any(a.covers(task) or a.covers(back) for a in atlases)
 
 
 def move_plan(plan: RunPlan, move) -> RunPlan:
@@ -118,30 +181,73 @@ def move_plan(plan: RunPlan, move) -> RunPlan:
     return dataclasses.replace(plan, cell=move.cell)
 
 
-def warm_move(plan: RunPlan, robot: Robot, move, planned: list[Planned], planner: Planner | None, planning: PlanningSpec):
-    """One move: the better candidate refined, or the full search where there is none or
-    the warm answer is not good enough. Returns (record, z)."""
-    plan = move_plan(plan, move)
-    search = SearchSpec(name=f"{plan.search.name} warm", strategy="none", min_samples=300, refine=planning.refine or WARM)
-    warm_plan = dataclasses.replace(plan, search=search)
-    problem = problem_of(warm_plan, robot, move.task)
-    starts, sources, predicted = candidates(robot, move, planned, planner, problem.family)
-    if not starts:
-        return full_move(plan, robot, move, NO_CANDIDATE.reason)
-    f = np.asarray(population_fitness(problem, jnp.asarray(np.stack(starts)))[0])
-    best = int(np.argmin(f))
-    record, z = execute_fourier(warm_plan, robot, move.task, start=starts[best], started_from=sources[best])
-    decision = judge(record, predicted, planning.accept)
-    return (record, z) if decision.accepted else full_move(plan, robot, move, decision.reason)
+@dataclasses.dataclass(frozen=True)
+class WarmMoves:
+    """What serving a pallet's moves shares: the robot, the plan, the warm plan (the plan
+    with the serving refinement as its search), the atlas and the planning settings."""
+
+    robot: Robot
+    plan: RunPlan
+    warm: RunPlan
+    atlases: tuple[Atlas, ...]
+    planning: PlanningSpec
+
+    @property
+    def refine(self) -> RefineSpec:
+        return self.planning.refine or WARM
+
+    def call(self, move, warm: list[tuple[np.ndarray, str]], hint: Hint | None = None) -> Call:
+        """A move's :class:`~jaxpallet.cell.serve.Call`: the atlas's starts, then ``warm``
+        (answers of moves planned before, nearest first), then the polynomial paths, the
+        list cut or padded (with its first entry) to ``planning.candidates``."""
+        plan = move_plan(self.warm, move)
+        report = problem_of(plan, self.robot, move.task)
+        coarse = resampled(report, plan.search.grid_for(report.family.bucket, report.grid.size))
+        k = self.planning.candidates
+        starts, sources, predicted, inside = atlas_starts(self.robot, move, self.atlases, report.family, k)
+        if hint is not None:  # the same move without the cell: the first start, and a lower bound of the optimum
+            warm, predicted, inside = [(hint.z, hint.source), *warm], hint.energy, True
+        keep = max(0, k - len(LAWS) - len(warm))
+        starts, sources = starts[:keep] + [z for z, _ in warm], sources[:keep] + [s for _, s in warm]
+        starts, sources = starts[: k - len(LAWS)], sources[: k - len(LAWS)]
+        starts += list(np.asarray(polynomial_starts(report, None, LAWS)))
+        sources += list(LAWS)
+        while len(starts) < k:
+            starts.append(starts[0])
+            sources.append(sources[0])
+        return Call(move.task, plan, coarse, report, np.stack(starts), tuple(sources), predicted, inside)
+
+    def serve(self, calls: list[Call], spec: RefineSpec) -> list[Served]:
+        """Serve calls side by side (:func:`~jaxpallet.cell.serve.serve_calls`) with the
+        refinement ``spec``, grouped by shape (with a cell or without)."""
+        out: dict[int, Served] = {}
+        for kind in (True, False):
+            index = [i for i, c in enumerate(calls) if (c.plan.cell is not None) is kind]
+            group = [calls[i] for i in index]
+            served = serve_calls(self.robot, group, spec, self.planning.refined, self.planning.accept, STRATEGY, self.planning.threads)
+            out.update(zip(index, served, strict=True))
+        return [out[i] for i in range(len(calls))]
 
 
-def full_move(plan: RunPlan, robot: Robot, move, reason: str):
-    """A move by the plan's full search, its record saying why."""
-    record, z = execute_fourier(move_plan(plan, move), robot, move.task)
-    info = record.search_info
-    return dataclasses.replace(
-        record, search_info=dataclasses.replace(info, started_from=f"{info.started_from}: full search ({reason})")
-    ), z
+STRATEGY = "atlas + optax lbfgs"
+"""What a served transfer's record names as its strategy."""
+
+
+def _better(a: Served, b: Served) -> Served:
+    """The better of two answers of one move (:func:`~jaxpallet.plan.answer.feasibility_first`;
+    ties keep the first)."""
+    key = lambda s: feasibility_first(s.record.feasible, s.record.total, s.record.limits.worst.ratio)
+    return b if key(b) < key(a) else a
+
+
+def _atlas_path(name: str, packaged: Path) -> Path:
+    return packaged if str(name) == "default" else Path(name)
+
+
+def planning_atlases(planning: PlanningSpec) -> tuple[Atlas, ...]:
+    """The atlases a pallet's moves start from: ``planning.atlas`` and ``planning.return_atlas``."""
+    names = [(planning.atlas, PACKAGED_ATLAS), (planning.return_atlas, PACKAGED_RETURN)]
+    return tuple(load_atlas(_atlas_path(name, packaged)) for name, packaged in names if name is not None)
 
 
 def planning_fingerprint(planning: PlanningSpec) -> str:
@@ -150,11 +256,13 @@ def planning_fingerprint(planning: PlanningSpec) -> str:
     Empty for ``warm: false`` (every move by the plan's own search)."""
     if not planning.warm:
         return ""
-    atlas = None
-    if planning.atlas is not None:
-        path = PACKAGED_ATLAS if str(planning.atlas) == "default" else Path(planning.atlas)
-        atlas = hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else str(path)  # (a missing file fails when loaded)
-    content = {"refine": settings(planning.refine or WARM), "accept": planning.accept, "atlas": atlas}
+    digest = lambda p: hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else str(p)  # (a missing file fails when loaded)
+    names = ((planning.atlas, PACKAGED_ATLAS), (planning.return_atlas, PACKAGED_RETURN))
+    atlas, back = (None if name is None else digest(_atlas_path(name, packaged)) for name, packaged in names)
+    content = {"refine": settings(planning.refine or WARM), "accept": planning.accept, "atlas": atlas, "serve": SERVING}
+    content |= {"candidates": planning.candidates, "refined": planning.refined, "rounds": planning.rounds, "coarse": planning.coarse}
+    content |= {} if back is None else {"return_atlas": back}
+    content |= {} if planning.improve else {"improve": False}
     return "warm" + fingerprint(content, ())
 
 
@@ -174,11 +282,16 @@ def plan_transfers(
     *,
     progress: Callable[[str], None] = lambda line: None,
     tag: str = "",
+    hints: Mapping[str, Hint] | None = None,
 ) -> tuple[dict[str, RunRecord], float]:
     """The optimum of every move (key → record), each saved as it is planned; moves
-    already in ``store`` with the same settings are read back. Returns the records and the
-    seconds spent planning now."""
+    already in ``store`` with the same settings are read back. ``hints``: per move key, the
+    same move planned without its cell (warm planning serves the move from it first, and
+    holds its answer to that energy). Returns the records and the seconds spent planning now."""
     fps = transfer_fingerprints(plan, robot, moves, planning, tag)
+    if hints is not None:  # (an answer then depends on its hint: the move planned without the cell)
+        hinted = {m.key + tag: hints[m.key] for m in moves if m.key in hints}
+        fps = {k: fp + ("+" + fingerprint({}, np.asarray(hinted[k].z)) if k in hinted else "") for k, fp in fps.items()}
     records, planned, todo = {}, [], []
     for m in moves:
         found = store.load(m.key + tag, fps[m.key + tag])
@@ -189,29 +302,110 @@ def plan_transfers(
         planned.append(Planned(m.key, m.leg, _features(robot, m.task), np.asarray(found[1])))
     if records:
         progress(f"[pallet] {len(records)} of {len(moves)} transfers{tag} read back from {store.folder}")
-    plan_some = _warm_plan if planning.warm else _batched_plan
     t0 = time.perf_counter()
-    for key, record, z in plan_some(plan, robot, todo, planned, planning, progress, tag):
+    some = (
+        _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints or {})
+        if planning.warm
+        else _batched_plan(plan, robot, todo, planning, progress, tag)
+    )
+    for key, record, z in some:
         record = dataclasses.replace(record, name=key)
         store.save(key, fps[key], record, z)
         records[key] = record
     return records, time.perf_counter() - t0
 
 
-def _warm_plan(plan, robot, todo, planned, planning, progress, tag):
-    planner = None if planning.atlas is None else Planner(robot, M=plan.M, limits=plan.limits, atlas=planning.atlas, search=plan.search)
+def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
+    """Serve every move at once (:class:`WarmMoves`): round 1 from the atlas (and the moves
+    read back); then, up to ``planning.rounds`` times, the moves the warm-start rule rejected
+    (or that had no warm start) again, from the answers of the nearest moves of their leg
+    accepted so far and their own answer; without an atlas the first move of each leg
+    without a warm start by the full search, batched. A move still rejected keeps its better
+    answer and its record says why (``served``, ``expected_gap_pct``)."""
+    atlases = planning_atlases(planning)
+    for atlas in atlases:
+        check_atlas(atlas, robot, plan.limits, plan.M)
+    search = SearchSpec(name=f"{plan.search.name} warm", strategy="none", min_samples=planning.coarse, refine=planning.refine or WARM)
+    moves = WarmMoves(robot, plan, dataclasses.replace(plan, search=search), atlases, planning)
     t0 = time.perf_counter()
-    for i, m in enumerate(todo, 1):
-        t1 = time.perf_counter()
-        record, z = warm_move(plan, robot, m, planned, planner, planning)
-        record = dataclasses.replace(record, time=dataclasses.replace(record.time, wall_s=time.perf_counter() - t1))
-        planned.append(Planned(m.key, m.leg, _features(robot, m.task), np.asarray(z)))
-        yield m.key + tag, record, z
-        if i % 10 == 0 or i == len(todo):
-            progress(f"[pallet] {i}/{len(todo)} transfers{tag} planned, {time.perf_counter() - t0:.1f} s")
+    served: dict[str, Served] = {}
+    accepted = list(planned)  # (moves read back count as accepted)
+    pending = list(todo)
+    for round_ in range(1 + planning.rounds):
+        if not pending:
+            break
+        warm = {m.key: _warm_starts(robot, m, accepted, served.get(m.key)) for m in pending}
+        ready = [m for m in pending if warm[m.key] or m.key in hints or in_region(atlases, m.task)]
+        if not ready:  # no atlas, nothing planned yet: the first move of each leg by the full search, batched
+            for m, record, z in _first_of_each_leg(plan, robot, pending):
+                accepted.append(Planned(m.key, m.leg, _features(robot, m.task), np.asarray(z)))
+                pending.remove(m)
+                yield m.key + tag, record, z
+            continue
+        calls = [moves.call(m, warm[m.key], hints.get(m.key)) for m in ready]
+        for m, one in zip(ready, moves.serve(calls, moves.refine if not round_ else RESCUE), strict=True):
+            served[m.key] = one if m.key not in served else _better(served[m.key], one)
+            if served[m.key].decision.accepted:
+                accepted.append(Planned(m.key, m.leg, _features(robot, m.task), np.asarray(served[m.key].answer.z)))
+        pending = [m for m in pending if m.key not in served or not served[m.key].decision.accepted]
+        done = f"{len(todo) - len(pending)}/{len(todo)}"
+        progress(f"[pallet] round {round_ + 1}: {done} transfers{tag} accepted, {time.perf_counter() - t0:.1f} s")
+    improved = _improved(plan, robot, pending, served, planning.threads) if planning.improve and pending else {}
+    if improved:
+        progress(f"[pallet] {len(improved)} transfers{tag} improved by the full search, batched, {time.perf_counter() - t0:.1f} s")
+    for m in todo:
+        if m.key in improved:
+            yield m.key + tag, *improved[m.key]
+        elif m.key in served:
+            yield m.key + tag, served[m.key].record, served[m.key].answer.z
 
 
-def _batched_plan(plan, robot, todo, planned, planning, progress, tag):
+def _improved(plan: RunPlan, robot: Robot, moves: list, served: dict[str, Served], threads: int | None) -> dict[str, tuple]:
+    """The moves the warm-start rule still rejects, each by the plan's full search (what
+    ``optimize`` runs; the moves split over the cores, one search a thread), each keeping
+    the better of that and its served answer (:func:`~jaxpallet.plan.answer.feasibility_first`):
+    key -> (record, z); the record says what it was improved from and why."""
+    moves = [m for m in moves if m.key in served]
+    if not moves:
+        return {}
+    search = lambda m: execute_fourier(move_plan(plan, m), robot, m.task)
+    with ThreadPoolExecutor(min(len(moves), threads or cores())) as pool:
+        answers = dict(zip((m.key for m in moves), pool.map(search, moves), strict=True))
+    out = {}
+    for m in moves:
+        (record, z), before = answers[m.key], served[m.key]
+        key = lambda r: feasibility_first(r.feasible, r.total, r.limits.worst.ratio)
+        why = f"full search ({before.decision.reason}; served {before.record.total:.3f} J from {before.answer.source})"
+        if key(record) < key(before.record):
+            info = dataclasses.replace(
+                record.search_info,
+                started_from=f"{record.search_info.started_from}: {why}",
+                served=before.decision.verdict,
+                expected_gap_pct=before.record.search_info.expected_gap_pct,
+            )
+            out[m.key] = (dataclasses.replace(record, search_info=info), z)
+        else:
+            out[m.key] = (before.record, before.answer.z)
+    return out
+
+
+def _warm_starts(robot: Robot, move, accepted: list[Planned], before: Served | None) -> list[tuple[np.ndarray, str]]:
+    """A move's warm starts besides the atlas's: its own answer of the round before (if
+    any), then the answers of the :data:`NEIGHBOURS` nearest moves of its leg accepted so far."""
+    own = [] if before is None else [(before.answer.z, before.answer.source)]
+    return own + [(p.z, f"{p.key} (the nearest move planned before)") for p in _nearest(robot, move, accepted, NEIGHBOURS)]
+
+
+def _first_of_each_leg(plan: RunPlan, robot: Robot, pending: list):
+    """The first pending move of each leg by the plan's full search, batched: (move, record, z)."""
+    firsts = list({m.leg: m for m in reversed(pending)}.values())[::-1]
+    answers = plan_batch(plan, robot, [m.task for m in firsts], cells=[m.cell for m in firsts])
+    for m, (record, z) in zip(firsts, answers, strict=True):
+        why = f"{record.search_info.started_from}: full search ({NO_CANDIDATE.reason})"
+        yield m, dataclasses.replace(record, search_info=dataclasses.replace(record.search_info, started_from=why)), z
+
+
+def _batched_plan(plan, robot, todo, planning, progress, tag):
     t0 = time.perf_counter()
     for i in range(0, len(todo), planning.chunk):
         part = todo[i : i + planning.chunk]

@@ -9,8 +9,7 @@ from typing import Any
 
 import numpy as np
 
-from jaxpallet.cell.atlas import Atlas, AtlasSpec
-from jaxpallet.cell.online import build_atlas
+from jaxpallet.cell.atlas import Atlas, AtlasSpec, build_atlas
 from jaxpallet.jobs.common import output_directory, say
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.model.load import robot_from_config

@@ -275,6 +275,19 @@ def fitness(problem: Problem, z: jax.Array) -> jax.Array:
 
 
 @jax.jit
+def start_score(problem: Problem, z: jax.Array) -> jax.Array:
+    """How a warm start is ranked before a refinement (J): the objective times (1 + its
+    worst violation), with no cliff at the limits. A refinement leaves a start that breaks
+    a limit by a little (an answer without the cell that grazes the stack) at about its
+    energy, so such a start must not rank behind every start within the limits, as it does
+    by :func:`fitness`."""
+    if not problem.constrained:
+        return fitness(problem, z)
+    value, v = _value_and_violation(problem, z)
+    return value * (1.0 + jnp.maximum(v, 0.0))
+
+
+@jax.jit
 def fitness_and_energy(problem: Problem, z: jax.Array) -> tuple[jax.Array, jax.Array]:
     """:func:`fitness` and :func:`total_energy` of a decision vector, from one program."""
     return fitness(problem, z), total_energy(problem, z)

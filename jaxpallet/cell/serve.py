@@ -1,0 +1,229 @@
+"""Serving a move from warm starts: the one way the online planner
+(:class:`~jaxpallet.cell.online.Planner`) and a pallet's transfers
+(:mod:`jaxpallet.cell.transfers`) answer a move.
+
+A :class:`Call` is one move to serve: its task, the plan its answer is checked and recorded
+under (order, report grid, limits, cell), its problems on the refinement's grid and on the
+report grid, its candidates (decision vectors, where each comes from) and the atlas's
+prediction of its minimum. Serving it is
+
+1. every candidate scored and the ``refined`` best (by energy times one plus the worst
+   violation: a start that grazes a limit still ranks by its energy) refined one after another (a
+   continuation at small smoothing widths, a :class:`~jaxpallet.search.refine.RefineSpec`),
+   in one compiled program (:func:`serve_program`); calls of one shape are served in one
+   program (:func:`calls_program`, one after another inside it: on a CPU a ``vmap`` of
+   these loops costs more than running them in turn), split over the machine's cores in
+   threads (:func:`serve_calls`);
+2. the answer :func:`~jaxpallet.plan.answer.checked_answer` decides (:func:`answer_of`):
+   the refined candidates in feasibility-first order on the refinement's grid, each
+   measured on the report grid and against every limit on the dense grid until one is
+   within them, a broken bound tightened and refined again where the caller has the time,
+   the lower polynomial path within the limits as the fallback;
+3. the warm-start rule's verdict (:func:`~jaxpallet.cell.warm.judge`): within the limits and
+   at most ``accept`` above the prediction.
+
+The online planner serves one call within its deadline (its evaluation budget in the
+schedule, no tightening); a pallet serves all its transfers at once, then serves the
+moves the rule rejected again from their neighbours' answers.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import time
+from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxpallet.cell.warm import Decision, judge
+from jaxpallet.model.robot import Robot
+from jaxpallet.model.task import Task
+from jaxpallet.plan.answer import Answer, Candidate, checked_answer, feasibility_first
+from jaxpallet.plan.runs import RunPlan
+from jaxpallet.records import Fallback, RunRecord, SearchInfo, StopReason, Timing
+from jaxpallet.search.method import stack
+from jaxpallet.search.objective import fitness, start_score
+from jaxpallet.search.problem import Problem
+from jaxpallet.search.programs import compiled
+from jaxpallet.search.refine import RefineResult, RefineSpec, Schedule, engine_settings, refine_program, schedule
+
+LAWS = ("poly345", "poly4567")
+"""The polynomial paths every call also scores (and falls back on)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Call:
+    """One move to serve.
+
+    Attributes:
+      task: the move.
+      plan: what its answer is checked and recorded under (order, report grid, limits,
+        cell; its search: the serving refinement, which a tightening runs).
+      coarse: the move's problem on the refinement's grid; report: on the report grid.
+      starts: (k, dim) its candidates; sources: where each comes from (the polynomial
+        paths named as in :data:`LAWS`).
+      predicted: the atlas's prediction of its minimum, J (None: none).
+      inside: whether the move lies in the atlas's region.
+    """
+
+    task: Task
+    plan: RunPlan
+    coarse: Problem
+    report: Problem
+    starts: np.ndarray
+    sources: tuple[str, ...]
+    predicted: float | None = None
+    inside: bool = True
+
+    @property
+    def laws(self) -> list[Candidate]:
+        """The polynomial paths among the candidates (the fallbacks)."""
+        return [Candidate(np.asarray(self.starts[k]), s) for k, s in enumerate(self.sources) if s in LAWS]
+
+
+@dataclasses.dataclass(frozen=True)
+class Refined:
+    """What the serving program gave for one call: every candidate's fitness, the refined
+    candidates (lowest first by :func:`~jaxpallet.plan.answer.feasibility_first` on the
+    refinement's grid) and the evaluations spent."""
+
+    fitness: np.ndarray
+    tried: list[Candidate]
+    evaluations: int
+
+
+@dataclasses.dataclass(frozen=True)
+class Served:
+    """A served call: the answer, its record (its search info saying where it started, the
+    verdict and the expected gap) and the warm-start rule's decision."""
+
+    answer: Answer
+    record: RunRecord
+    decision: Decision
+
+
+def serve_program(optimizer: str, memory: int, refined: int):
+    """``(problem, candidates (k, dim), schedule) -> (fitness (k,), refinements of the
+    ``refined`` best, their indices)``: every candidate scored, the ``refined`` best by
+    :func:`~jaxpallet.search.objective.start_score` refined one after another in one program."""
+    refine = refine_program(optimizer, memory)
+
+    def run(problem: Problem, candidates: jax.Array, sched: Schedule) -> tuple[jax.Array, RefineResult, jax.Array]:
+        f = jax.vmap(lambda z: fitness(problem, z))(candidates)
+        best = jnp.argsort(jax.vmap(lambda z: start_score(problem, z))(candidates))[:refined]
+        return f, jax.lax.map(lambda z: refine(problem, z, sched), candidates[best]), best
+
+    return run
+
+
+def calls_program(optimizer: str, memory: int, refined: int):
+    """:func:`serve_program` over a leading axis of problems and candidates, one call after
+    another in one program."""
+    one = serve_program(optimizer, memory, refined)
+    return lambda problems, candidates, sched: jax.lax.map(lambda a: one(a[0], a[1], sched), (problems, candidates))
+
+
+def refined_of(call: Call, f, result: RefineResult, best) -> Refined:
+    """One call's :class:`Refined` from the serving program's output (its own slice)."""
+    energy, violation = np.asarray(result.best_energy), np.asarray(result.best_violation)
+    slack = float(call.coarse.slack)
+    order = sorted(range(len(energy)), key=lambda i: feasibility_first(violation[i] <= slack, energy[i], violation[i]))
+    tried = [Candidate(np.asarray(result.best[i]), call.sources[int(best[i])]) for i in order]
+    return Refined(np.asarray(f), tried, int(np.sum(np.asarray(result.evaluations))))
+
+
+def answer_of(call: Call, tried: Sequence[Candidate], *, tighten: bool, deadline: float = math.inf) -> Answer:
+    """The call's answer (:func:`~jaxpallet.plan.answer.checked_answer`): the refined
+    candidates, best first, checked on the dense grid until one is within the limits (or
+    ``deadline``, a ``perf_counter`` time, has passed); ``tighten``: a broken bound tightened
+    and refined again on the refinement's grid; where none is within the limits, the lower
+    polynomial path within them."""
+    laws = call.laws
+    return checked_answer(
+        call.plan, call.report, tried, fallbacks=laws, fallback=Fallback.POLYNOMIAL, refine=tighten, target=call.coarse, deadline=deadline
+    )
+
+
+def verdict(call: Call, record: RunRecord, accept: float) -> tuple[RunRecord, Decision]:
+    """The record with the warm-start rule's verdict (:func:`~jaxpallet.cell.warm.judge`)
+    and expected gap in its search info, and the decision."""
+    decision = judge(record, call.predicted, accept)
+    gap = None if decision.excess is None else 100.0 * decision.excess
+    info = dataclasses.replace(record.search_info, served=decision.verdict, expected_gap_pct=gap)
+    return dataclasses.replace(record, search_info=info), decision
+
+
+def record_of(robot: Robot, call: Call, refined: Refined, answer: Answer, strategy: str, seconds: Timing) -> RunRecord:
+    """The call's run record of ``answer``."""
+    info = SearchInfo(
+        strategy=strategy,
+        evaluations=refined.evaluations + len(refined.fitness) + answer.evaluations,
+        stop=StopReason.REFINED,
+        start_energy=float(np.min(refined.fitness)),
+        started_from=answer.source,
+        fallback=answer.fallback,
+        tightenings=answer.tightenings,
+    )
+    return answer.record(call.plan, robot, call.task, call.report, info, seconds)
+
+
+def cores() -> int:
+    """The threads :func:`serve_calls` splits its calls over: the machine's cores (at most 4)."""
+    return max(1, min(4, os.cpu_count() or 1))
+
+
+def serve_calls(
+    robot: Robot, calls: Sequence[Call], spec: RefineSpec, refined: int, accept: float, strategy: str, threads: int | None = None
+) -> list[Served]:
+    """Serve calls of one shape (their problems stack: one order, grid and cell capacity;
+    as many candidates each): one compiled program per thread, ``threads`` (None:
+    :func:`cores`) slices of the calls side by side, each answer checked, tightened where
+    need be and judged (``accept``). A served record's time is its share of its slice's."""
+    if not calls:
+        return []
+    threads = max(1, min(threads or cores(), len(calls)))
+    size = -(-len(calls) // threads)
+    slices = [list(calls[i : i + size]) for i in range(0, len(calls), size)]
+    sched = schedule(spec)
+    settings = (*engine_settings(spec), int(refined))
+    padded = lambda part: part + [part[-1]] * (size - len(part))  # one shape: one program
+    inputs = [(stack([c.coarse for c in padded(p)]), jnp.asarray(np.stack([c.starts for c in padded(p)]))) for p in slices]
+    program = compiled(calls_program, settings, *inputs[0], sched)
+
+    def serve(part: list[Call], problems, candidates) -> list[Served]:
+        t0 = time.perf_counter()
+        f, result, best = jax.device_get(program(problems, candidates, sched))
+        run_s = (time.perf_counter() - t0) / len(part)
+        out = []
+        for i, call in enumerate(part):
+            mine = refined_of(call, f[i], jax.tree_util.tree_map(lambda a, i=i: a[i], result), best[i])
+            t1 = time.perf_counter()
+            answer = answer_of(call, mine.tried, tighten=True)
+            record = record_of(robot, call, mine, answer, strategy, Timing(run_s=run_s + time.perf_counter() - t1))
+            record, decision = verdict(call, record, accept)
+            out.append(Served(answer, record, decision))
+        return out
+
+    with ThreadPoolExecutor(len(slices)) as pool:
+        parts = list(pool.map(lambda a: serve(*a), [(p, *x) for p, x in zip(slices, inputs, strict=True)]))
+    return [s for part in parts for s in part]
+
+
+__all__ = [
+    "LAWS",
+    "Call",
+    "Refined",
+    "Served",
+    "answer_of",
+    "calls_program",
+    "record_of",
+    "refined_of",
+    "serve_calls",
+    "serve_program",
+    "verdict",
+]

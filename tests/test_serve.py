@@ -1,0 +1,109 @@
+"""Serving a move from warm starts (jaxpallet.cell.serve), the one path of the online planner
+and a pallet's transfers: a candidate outside the limits leads to the next, the fallback is
+a polynomial path within them, a budget is honoured, calls served side by side in threads
+give the answers each gives alone; a pallet's return legs start from the return atlas."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+import jaxpallet as jp
+from jaxpallet.cell.atlas import PACKAGED, PACKAGED_RETURN, load_atlas
+from jaxpallet.cell.serve import LAWS, Call, answer_of, serve_calls
+from jaxpallet.cell.transfers import PlanningSpec, atlas_starts, planning_atlases, transfer_fingerprints
+from jaxpallet.plan.answer import Candidate
+from jaxpallet.plan.execute import problem_of
+from jaxpallet.records import Fallback, Verdict
+from jaxpallet.search.problem import resampled
+from jaxpallet.search.refine import RefineSpec
+from jaxpallet.search.starts import polynomial_starts
+from jaxpallet.spec import from_config
+
+SHORT = RefineSpec(sign_widths=(0.1, 0.01), abs_widths=(0.1, 0.01), iterations=30, memory=20)
+
+
+def pallet(**settings) -> jp.PalletSpec:
+    return from_config(jp.PalletSpec, settings, "pallet")
+
+
+@pytest.fixture(scope="module")
+def moves(robot):
+    return jp.transfers(robot, pallet(layers=1, rows=1, columns=2))[0]
+
+
+def _call(robot, move, starts, sources, predicted=None) -> Call:
+    plan = jp.run_plan(name=move.key, M=8, search={"name": "serve", "strategy": "none", "refine": dataclasses.asdict(SHORT)})
+    report = problem_of(plan, robot, move.task)
+    laws = list(np.asarray(polynomial_starts(report, None, LAWS)))
+    return Call(move.task, plan, resampled(report, 150), report, np.stack([*starts, *laws]), (*sources, *LAWS), predicted)
+
+
+def test_a_candidate_outside_the_limits_leads_to_the_next_and_the_fallback_is_a_polynomial_within_them(robot, moves):
+    move = moves[0]
+    atlas = load_atlas("default")
+    good = atlas.candidates(move.task, 1)[0][0].z
+    wild = 40.0 * np.ones_like(good)  # far outside the speed and torque limits
+    call = _call(robot, move, [good], ["atlas"])
+    answer = answer_of(call, [Candidate(wild, "wild"), Candidate(good, "atlas")], tighten=False)
+    assert answer.source == "atlas" and answer.feasible and answer.fallback is Fallback.NONE and answer.measured == 2
+    alone = answer_of(call, [Candidate(wild, "wild")], tighten=False)
+    assert alone.feasible and alone.fallback is Fallback.POLYNOMIAL and alone.source in LAWS
+
+
+def test_calls_served_in_threads_equal_each_served_alone_and_honour_the_budget(robot, moves):
+    calls, atlases = [], planning_atlases(PlanningSpec(atlas="default", return_atlas="default"))
+    for m in moves:
+        starts, sources, predicted, _ = atlas_starts(robot, m, atlases, None, 2)
+        calls.append(_call(robot, m, starts[:2], sources[:2], predicted))
+    together = serve_calls(robot, calls, SHORT, 2, 0.003, "test", threads=2)
+    alone = [serve_calls(robot, [c], SHORT, 2, 0.003, "test", threads=1)[0] for c in calls]
+    for a, b in zip(together, alone, strict=True):
+        np.testing.assert_allclose(a.answer.z, b.answer.z, rtol=0, atol=1e-12)
+        assert a.record.total == pytest.approx(b.record.total, rel=1e-12)
+        assert a.record.search_info.served in (Verdict.ACCEPTED, Verdict.ABOVE_PREDICTION)
+    budget = dataclasses.replace(SHORT, evaluations=8)
+    cut = serve_calls(robot, calls[:1], budget, 1, 0.003, "test", threads=1)[0]
+    # the refinement stops at its budget (the candidates' scores and the exact checks besides)
+    assert cut.record.search_info.evaluations <= len(calls[0].starts) + 8 + 2
+
+
+def test_a_return_leg_starts_from_the_return_atlas_with_a_prediction(robot, moves):
+    loaded, back = moves[0], moves[1]
+    both = planning_atlases(PlanningSpec(atlas="default", return_atlas="default"))
+    starts, sources, predicted, inside = atlas_starts(robot, back, both, None, 4)
+    assert inside and predicted is not None and sources[0] == "atlas" and len(starts) == 4
+    # without a return atlas the return leg runs the atlas's answers backwards, with no prediction
+    only = planning_atlases(PlanningSpec(atlas="default"))
+    family = problem_of(jp.run_plan(name="x", M=8), robot, back.task).family
+    starts, sources, predicted, inside = atlas_starts(robot, back, only, family, 4)
+    assert inside and predicted is None and all("run backwards" in s for s in sources)
+    assert atlas_starts(robot, loaded, both, None, 3)[2] is not None  # the loaded leg: the atlas's own prediction
+
+
+def test_a_transfer_replans_when_the_return_atlas_or_the_serving_changes(robot, moves, tmp_path):
+    plan = jp.run_plan(name="pallet", M=8, samples=300)
+    back = tmp_path / "return.npz"
+    back.write_bytes(PACKAGED_RETURN.read_bytes())
+    base = PlanningSpec(atlas=str(PACKAGED), return_atlas=str(back))
+    fps = lambda planning: transfer_fingerprints(plan, robot, moves, planning)
+    same = fps(base)
+    assert fps(dataclasses.replace(base, return_atlas="default")) == same  # the same bytes, another path
+    for planning in (
+        dataclasses.replace(base, return_atlas=None),
+        dataclasses.replace(base, improve=False),
+        dataclasses.replace(base, refined=1),
+        dataclasses.replace(base, rounds=0),
+        dataclasses.replace(base, coarse=300),
+        dataclasses.replace(base, candidates=8),
+    ):
+        assert all(fps(planning)[k] != same[k] for k in same), planning
+    back.write_bytes(PACKAGED_RETURN.read_bytes() + b"\0")
+    assert all(fps(base)[k] != same[k] for k in same)
+
+
+def test_more_refined_than_candidates_is_one_line():
+    with pytest.raises(jp.ConfigError, match=r"planning\.refined"):
+        from_config(PlanningSpec, {"candidates": 3, "refined": 4}, "planning")
