@@ -293,3 +293,12 @@ def test_a_transfer_is_read_back_only_under_the_same_atlas_refinement_and_accept
         assert all(fps(planning)[k] != same[k] for k in same), planning
     atlas.write_bytes(PACKAGED.read_bytes() + b"\0")  # a rebuilt atlas at the same path
     assert all(fps(base)[k] != same[k] for k in same)
+
+
+def test_a_case_too_tall_for_the_approach_to_clear_its_neighbours_is_one_line(robot):
+    """At the approach point a carried case hangs approach - height above the cases beside
+    its place: under the margin no transfer can clear them, and the pattern says so."""
+    cell = from_config(jp.CellSpec, {}, "cell")
+    with pytest.raises(jp.ConfigError, match=r"pallet\.cycle\.approach = 0\.3 m .* pallet\.case\[2\] = 0\.3 m .* cell\.margin = 0\.05 m"):
+        jp.transfers(robot, pallet(case=[0.4, 0.25, 0.3], layers=1), cell)
+    assert len(jp.transfers(robot, pallet(case=[0.4, 0.25, 0.2], layers=1), cell)[0]) == 16

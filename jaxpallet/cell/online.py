@@ -10,9 +10,10 @@ compiled programs; each :meth:`Planner.plan` call
    one, the atlas's (:meth:`~jaxpallet.cell.atlas.Atlas.candidates`: the interpolation of
    the cell's corners and each corner's basins; outside the region the nearest nodes'),
    and the 3-4-5 and 4-5-6-7 paths;
-3. scores them all and refines the best few (``refined``) one after another, in one
-   compiled program (the candidates' fitness, then the refinement of
-   ``configs/refine/online.yaml``, under the limits and the cell's clearance), with an
+3. serves the call as a pallet's transfers are served (:mod:`jaxpallet.cell.serve`): scores
+   them all and refines the best few (``refined``) one after another, in one compiled
+   program (the candidates' fitness, then the refinement of ``configs/refine/online.yaml``,
+   under the limits and the cell's clearance), with an
    evaluation budget that the time left to the deadline allows (:class:`Costs`: what an
    evaluation and the check cost in this planner's calls so far), and reports the answer
    :func:`jaxpallet.plan.answer.checked_answer` decides, as every run does: the refined

@@ -285,6 +285,8 @@ def transfers(robot: Robot, spec: PalletSpec, cell: CellSpec | None = None) -> t
     Raises:
       UnreachablePoseError: the pick pose, or (without ``skip_unreachable``) a place or
         approach pose, is out of reach; the message names the layer, case and pose.
+      ConfigError: with a cell, the approach height leaves a carried case closer than the
+        margin to the cases beside its place (no transfer could clear them).
     """
     pick = np.asarray(spec.pick, dtype=float)
     h, T = spec.cycle.approach, spec.cycle.transfer
@@ -292,6 +294,12 @@ def transfers(robot: Robot, spec: PalletSpec, cell: CellSpec | None = None) -> t
         reason = _reachable(robot, pose, what)
         if reason:
             raise UnreachablePoseError(reason)
+    if cell is not None and h - float(spec.case[2]) < cell.margin:
+        raise ConfigError(
+            f"pallet.cycle.approach = {h:g} m leaves a carried case of height pallet.case[2] = {float(spec.case[2]):g} m "
+            f"{h - float(spec.case[2]):.3g} m above the cases beside its place, less than cell.margin = {cell.margin:g} m: "
+            "no transfer can clear them (a higher approach, a lower case or a smaller margin)"
+        )
     out, skipped, placed = [], [], []
     fixed = [] if cell is None else fixed_obstacles(spec, cell)
     capacity = 8 * (-(-(len(fixed) + len(spec.layer_cases()) + 2) // 8))  # every transfer's cell in one shape
