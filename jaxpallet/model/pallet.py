@@ -294,7 +294,7 @@ def transfers(robot: Robot, spec: PalletSpec, cell: CellSpec | None = None) -> t
         reason = _reachable(robot, pose, what)
         if reason:
             raise UnreachablePoseError(reason)
-    if cell is not None and h - float(spec.case[2]) < cell.margin:
+    if cell is not None and h - float(spec.case[2]) < cell.margin - 1e-9:
         raise ConfigError(
             f"pallet.cycle.approach = {h:g} m leaves a carried case of height pallet.case[2] = {float(spec.case[2]):g} m "
             f"{h - float(spec.case[2]):.3g} m above the cases beside its place, less than cell.margin = {cell.margin:g} m: "
