@@ -95,8 +95,8 @@ def compile_log() -> Iterator[CompileLog]:
     try:
         yield log
     finally:
-        with _LOCK:
-            _OPEN.remove(log)
+        with _LOCK:  # by identity: two threads' logs may be equal (both empty), and each must remove its own
+            del _OPEN[next(i for i, other in enumerate(_OPEN) if other is log)]
 
 
 REPORT_ENV = "JAXPALLET_COMPILE_REPORT"

@@ -53,3 +53,29 @@ def _module_aliases(tree: ast.AST):
 def test_no_single_letter_module_aliases(path):
     short = [f"{m} as {a}" for m, a in _module_aliases(ast.parse(path.read_text(encoding="utf-8"))) if len(a) <= 2]
     assert not short, f"{path.relative_to(ROOT)}: {', '.join(short)}"
+
+
+def test_compile_logs_of_threads_close_each_their_own():
+    """Two threads' logs may be equal (both empty): each closes its own (a pallet's
+    polynomial laws are assessed in threads)."""
+    import threading
+
+    from jaxpallet import _compiles
+
+    inner, go, held = threading.Event(), threading.Event(), []
+
+    def hold():
+        with _compiles.compile_log() as log:
+            held.append(log)
+            inner.set()
+            go.wait(10)
+
+    t = threading.Thread(target=hold)
+    t.start()
+    inner.wait(10)
+    with _compiles.compile_log() as mine:
+        assert sum(other is mine for other in _compiles._OPEN) == 1 and len(_compiles._OPEN) == 2
+    assert [other is held[0] for other in _compiles._OPEN] == [True]  # the other thread's log still open
+    go.set()
+    t.join(10)
+    assert _compiles._OPEN == []
