@@ -25,7 +25,7 @@ planning:
   refined: 2      # ... of them refined, the best by fitness first
   rounds: 1       # times the moves the rule rejects are served again from their neighbours' answers
   coarse: 150     # midpoint cells of the grid a move is refined on (measured and checked on the plan's grid and the dense grid)
-  improve: true   # the moves the rule still rejects after the rounds: by the full search, batched (the better answer kept)
+  improve: true   # the moves the rule still rejects after the rounds: by the full search, one a core (the better answer kept)
   threads: null   # slices of the moves served side by side (null: the machine's cores, at most 4)
   chunk: 16       # warm: false: transfers per compiled program
   vmap: 1         # ... of them side by side under vmap (1: one after another, fastest on a CPU)

@@ -40,9 +40,12 @@ from jaxpallet.spec import from_config
 
 
 def _start_kind(started_from: str) -> str:
-    """How a move started, without the move's name: the atlas, a move planned before, or the full search."""
+    """How a move started, without the move's name: the atlas, the same move without the cell,
+    a move planned before, or the full search."""
     if "full search" in started_from:
         return "the full search"
+    if "without the cell" in started_from:
+        return "the move without the cell"
     return "the atlas" if started_from.startswith("atlas") else "a move planned before"
 
 
@@ -100,6 +103,7 @@ def main() -> None:
     gaps = {m.transfer.key: 100.0 * (m.optimum.total / ref[m.transfer.key] - 1.0) for m in result.moves}
     free_gaps = {m.transfer.key: 100.0 * (m.free.total / ref_free[m.transfer.key] - 1.0) for m in result.moves if m.free is not None}
     starts = collections.Counter(_start_kind(m.optimum.search_info.started_from) for m in result.moves)
+    searched = lambda records: sum("full search" in r.search_info.started_from for r in records)
     summary = {
         "machine": machine(),
         "pattern": args.pallet,
@@ -108,7 +112,8 @@ def main() -> None:
         "transfers": len(result.moves),
         "within_limits": sum(m.optimum.feasible for m in result.moves),
         "collisions": sum(not clears(m.optimum) for m in result.moves),
-        "full_searches": sum("full search" in m.optimum.search_info.started_from for m in result.moves),
+        "full_searches": searched(m.optimum for m in result.moves),
+        "full_searches_free": searched(m.free for m in result.moves if m.free is not None),
         "cell": _gaps(gaps),
         "free": _gaps(free_gaps),
         "started": dict(starts),
@@ -120,8 +125,8 @@ def main() -> None:
     print(f"\n{machine()}; the whole command {s['wall_s']:.1f} s (planning {s['planning_s']:.1f} s)")
     print("| transfers | with | within limits | collisions | full searches | gap to alone: median | worst | above 0.1% | above 1% |")
     print("|---:|---|---:|---:|---:|---:|---:|---:|---:|")
-    for what, g in (("the cell", s["cell"]), ("no cell (price of clearance)", s["free"])):
-        print(f"| {s['transfers']} | {what} | {s['within_limits']} | {s['collisions']} | {s['full_searches']} | {g['median_pct']:+.3f}% | "
+    for what, g, n in (("the cell", s["cell"], s["full_searches"]), ("no cell (price of clearance)", s["free"], s["full_searches_free"])):
+        print(f"| {s['transfers']} | {what} | {s['within_limits']} | {s['collisions']} | {n} | {g['median_pct']:+.3f}% | "
               f"{g['worst_pct']:+.3f}% ({g['worst']}) | {g['above_0.1pct']} | {g['above_1pct']} |")  # fmt: skip
     print("started from: " + ", ".join(f"{k}: {v}" for k, v in starts.items()))
 

@@ -352,7 +352,7 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
         progress(f"[pallet] round {round_ + 1}: {done} transfers{tag} accepted, {time.perf_counter() - t0:.1f} s")
     improved = _improved(plan, robot, pending, served, planning.threads) if planning.improve and pending else {}
     if improved:
-        progress(f"[pallet] {len(improved)} transfers{tag} improved by the full search, batched, {time.perf_counter() - t0:.1f} s")
+        progress(f"[pallet] {len(improved)} transfers{tag} the rule rejected, by the full search, {time.perf_counter() - t0:.1f} s")
     for m in todo:
         if m.key in improved:
             yield m.key + tag, *improved[m.key]
