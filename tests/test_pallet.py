@@ -239,10 +239,11 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
     # the second return leaves a complete layer: its two cases are one box, "layer 1"
     assert [r["closest_opt"] for r in rows if r["leg"] == "return"][1] in ("layer 1", "conveyor")
     assert all(r["energy_free_J"] and float(r["price_of_clearance_pct"]) > -1.0 for r in rows)
-    # every move says how it started: the atlas (run backwards for a return leg), a move planned before, or why the full search ran
+    # every move says how it started: the same move without the cell, the atlas, a move planned before, or why the full search ran
     started = [row["started_from"] for row in csv.DictReader(lines)]
-    assert all(s.startswith("atlas") or "the nearest move planned before" in s or "full search" in s for s in started), started
-    assert any(s.startswith("atlas") for s in started)
+    known = ("without the cell", "the nearest move planned before", "full search", "poly345", "poly4567")
+    assert all(s.startswith("atlas") or any(k in s for k in known) for s in started), started
+    assert any("without the cell" in s for s in started)
     import json
 
     doc = json.loads((tmp_path / "pallet.json").read_text())

@@ -312,6 +312,8 @@ def plan_transfers(
         record = dataclasses.replace(record, name=key)
         store.save(key, fps[key], record, z)
         records[key] = record
+    if todo:
+        progress(f"[pallet] {len(todo)}/{len(todo)} transfers{tag} planned, {time.perf_counter() - t0:.1f} s")
     return records, time.perf_counter() - t0
 
 
