@@ -303,3 +303,20 @@ def test_a_case_too_tall_for_the_approach_to_clear_its_neighbours_is_one_line(ro
     with pytest.raises(jp.ConfigError, match=r"pallet\.cycle\.approach = 0\.3 m .* pallet\.case\[2\] = 0\.3 m .* cell\.margin = 0\.05 m"):
         jp.transfers(robot, pallet(case=[0.4, 0.25, 0.3], layers=1), cell)
     assert len(jp.transfers(robot, pallet(case=[0.4, 0.25, 0.2], layers=1), cell)[0]) == 16
+
+
+def test_a_batched_portfolio_runs_its_members_as_each_move_alone(robot):
+    """A portfolio's members are not batched: a batch of a portfolio search gives each move
+    what ``optimize`` gives it alone (not the bare polish of the top-level spec)."""
+    member = lambda name, widths: {
+        "name": name,
+        "strategy": "none",
+        "refine": {"sign_widths": widths, "abs_widths": widths, "iterations": 40, "memory": 30},
+    }
+    search = {"name": "two", "strategy": "none", "portfolio": [member("a", [5.0, 0.25]), member("b", [1.0, 0.25])]}
+    plan = jp.run_plan(name="pallet", M=8, samples=300, search=search)
+    moves = [m for m in jp.transfers(robot, pallet(layers=1, rows=1, columns=2))[0] if m.leg == "loaded"]
+    batched = plan_batch(plan, robot, [m.task for m in moves])
+    for m, (record, _) in zip(moves, batched, strict=True):
+        alone = jp.optimize(robot, m.task, M=8, search=search, samples=300)
+        assert record.total == pytest.approx(alone.total, rel=1e-9) and record.search_info.portfolio_choice in ("a", "b")

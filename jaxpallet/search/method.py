@@ -189,9 +189,14 @@ def run_method_batched(
         steps as its slowest member; B: all side by side, best on an accelerator.
 
     Returns:
-      per problem, what :func:`run_method` gives (times: an equal share of the batch's).
+      per problem, what :func:`run_method` gives (times: an equal share of the batch's). A
+      spec with a portfolio or a lower search order runs :func:`run_method` on each
+      problem in turn (its members' programs are not batched), so the answers are the
+      same as each problem's alone.
     """
     B, dim = int(z0.shape[0]), int(z0.shape[1])
+    if spec.portfolio or spec.order is not None:  # a portfolio's members and a lower order's search are not batched: each problem alone
+        return [run_method(spec, _unstack(problems, i), jnp.asarray(z0[i]), seed, layout=layout) for i in range(B)]
     z = jnp.asarray(z0)
     infos, timing = [SearchInfo(strategy=spec.resolved_strategy(dim))] * B, Timing()
     if spec.evolutionary:
