@@ -204,7 +204,8 @@ def serve_calls(
             mine = refined_of(call, f[i], jax.tree_util.tree_map(lambda a, i=i: a[i], result), best[i])
             t1 = time.perf_counter()
             answer = answer_of(call, mine.tried, tighten=True)
-            record = record_of(robot, call, mine, answer, strategy, Timing(run_s=run_s + time.perf_counter() - t1))
+            seconds = run_s + time.perf_counter() - t1
+            record = record_of(robot, call, mine, answer, strategy, Timing(run_s=seconds, wall_s=seconds))
             record, decision = verdict(call, record, accept)
             out.append(Served(answer, record, decision))
         return out
