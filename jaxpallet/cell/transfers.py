@@ -84,7 +84,7 @@ class PlanningSpec:
         ``default``: the packaged one; None: the return legs start from the atlas's
         answers run backwards.
       improve: after the rounds, the moves the rule still rejects are planned by the plan's
-        full search, batched (split over the cores), and keep the better answer; false:
+        full search, one a core, and keep the better answer; false:
         they keep their served answer, flagged (``served``, ``expected_gap_pct``).
       coarse: the midpoint cells of the grid a move is refined on (its answer is
         measured and checked on the plan's own grid and the dense grid).
@@ -233,21 +233,26 @@ STRATEGY = "atlas + optax lbfgs"
 """What a served transfer's record names as its strategy."""
 
 
+def _rank(record: RunRecord) -> tuple[bool, float]:
+    """A move's record's :func:`~jaxpallet.plan.answer.feasibility_first` key."""
+    return feasibility_first(record.feasible, record.total, record.limits.worst.ratio)
+
+
 def _better(a: Served, b: Served) -> Served:
-    """The better of two answers of one move (:func:`~jaxpallet.plan.answer.feasibility_first`;
-    ties keep the first)."""
-    key = lambda s: feasibility_first(s.record.feasible, s.record.total, s.record.limits.worst.ratio)
-    return b if key(b) < key(a) else a
+    """The better of two answers of one move (ties keep the first)."""
+    return b if _rank(b.record) < _rank(a.record) else a
 
 
-def _atlas_path(name: str, packaged: Path) -> Path:
-    return packaged if str(name) == "default" else Path(name)
+def _atlas_files(planning: PlanningSpec) -> tuple[Path | None, Path | None]:
+    """The files of ``planning.atlas`` and ``planning.return_atlas`` (``default``: the
+    packaged ones; None: none)."""
+    named = ((planning.atlas, PACKAGED_ATLAS), (planning.return_atlas, PACKAGED_RETURN))
+    return tuple(None if name is None else packaged if str(name) == "default" else Path(name) for name, packaged in named)
 
 
 def planning_atlases(planning: PlanningSpec) -> tuple[Atlas, ...]:
     """The atlases a pallet's moves start from: ``planning.atlas`` and ``planning.return_atlas``."""
-    names = [(planning.atlas, PACKAGED_ATLAS), (planning.return_atlas, PACKAGED_RETURN)]
-    return tuple(load_atlas(_atlas_path(name, packaged)) for name, packaged in names if name is not None)
+    return tuple(load_atlas(path) for path in _atlas_files(planning) if path is not None)
 
 
 def planning_fingerprint(planning: PlanningSpec) -> str:
@@ -257,8 +262,7 @@ def planning_fingerprint(planning: PlanningSpec) -> str:
     if not planning.warm:
         return ""
     digest = lambda p: hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() else str(p)  # (a missing file fails when loaded)
-    names = ((planning.atlas, PACKAGED_ATLAS), (planning.return_atlas, PACKAGED_RETURN))
-    atlas, back = (None if name is None else digest(_atlas_path(name, packaged)) for name, packaged in names)
+    atlas, back = (None if path is None else digest(path) for path in _atlas_files(planning))
     content = {"refine": settings(planning.refine or WARM), "accept": planning.accept, "atlas": atlas, "serve": SERVING}
     content |= {"candidates": planning.candidates, "refined": planning.refined, "rounds": planning.rounds, "coarse": planning.coarse}
     content |= {} if back is None else {"return_atlas": back}
@@ -322,8 +326,10 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
     read back); then, up to ``planning.rounds`` times, the moves the warm-start rule rejected
     (or that had no warm start) again, from the answers of the nearest moves of their leg
     accepted so far and their own answer; without an atlas the first move of each leg
-    without a warm start by the full search, batched. A move still rejected keeps its better
-    answer and its record says why (``served``, ``expected_gap_pct``)."""
+    without a warm start by the full search. Then (``planning.improve``) the moves still
+    rejected by the full search, the better answer kept (:func:`_improved`; a move no warm
+    start reached is searched whatever ``improve`` says); without it a rejected move keeps
+    its better served answer, and its record says why (``served``, ``expected_gap_pct``)."""
     atlases = planning_atlases(planning)
     for atlas in atlases:
         check_atlas(atlas, robot, plan.limits, plan.M)
@@ -338,8 +344,8 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
             break
         warm = {m.key: _warm_starts(robot, m, accepted, served.get(m.key)) for m in pending}
         ready = [m for m in pending if warm[m.key] or m.key in hints or in_region(atlases, m.task)]
-        if not ready:  # no atlas, nothing planned yet: the first move of each leg by the full search, batched
-            for m, record, z in _first_of_each_leg(plan, robot, pending):
+        if not ready:  # no atlas, nothing planned yet: the first move of each leg by the full search
+            for m, record, z in _first_of_each_leg(plan, robot, pending, planning.threads):
                 accepted.append(Planned(m.key, m.leg, _features(robot, m.task), np.asarray(z)))
                 pending.remove(m)
                 yield m.key + tag, record, z
@@ -352,7 +358,8 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
         pending = [m for m in pending if m.key not in served or not served[m.key].decision.accepted]
         done = f"{len(todo) - len(pending)}/{len(todo)}"
         progress(f"[pallet] round {round_ + 1}: {done} transfers{tag} accepted, {time.perf_counter() - t0:.1f} s")
-    improved = _improved(plan, robot, pending, served, planning.threads) if planning.improve and pending else {}
+    searched = pending if planning.improve else [m for m in pending if m.key not in served]  # (a move with no answer is searched)
+    improved = _improved(plan, robot, searched, served, planning.threads)
     if improved:
         progress(f"[pallet] {len(improved)} transfers{tag} the rule rejected, by the full search, {time.perf_counter() - t0:.1f} s")
     for m in todo:
@@ -363,32 +370,38 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
 
 
 def _improved(plan: RunPlan, robot: Robot, moves: list, served: dict[str, Served], threads: int | None) -> dict[str, tuple]:
-    """The moves the warm-start rule still rejects, each by the plan's full search (what
-    ``optimize`` runs; the moves split over the cores, one search a thread), each keeping
-    the better of that and its served answer (:func:`~jaxpallet.plan.answer.feasibility_first`):
-    key -> (record, z); the record says what it was improved from and why."""
-    moves = [m for m in moves if m.key in served]
-    if not moves:
-        return {}
-    search = lambda m: execute_fourier(move_plan(plan, m), robot, m.task)
-    with ThreadPoolExecutor(min(len(moves), threads or cores())) as pool:
-        answers = dict(zip((m.key for m in moves), pool.map(search, moves), strict=True))
+    """The moves the warm-start rule still rejects (or that no warm start reached), each by
+    the plan's full search (:func:`_full_searches`), each keeping the better of that and its
+    served answer (:func:`~jaxpallet.plan.answer.feasibility_first`): key -> (record, z); the
+    record says what it was improved from and why."""
     out = {}
-    for m in moves:
-        (record, z), before = answers[m.key], served[m.key]
-        key = lambda r: feasibility_first(r.feasible, r.total, r.limits.worst.ratio)
-        why = f"full search ({before.decision.reason}; served {before.record.total:.3f} J from {before.answer.source})"
-        if key(record) < key(before.record):
-            info = dataclasses.replace(
-                record.search_info,
-                started_from=f"{record.search_info.started_from}: {why}",
-                served=before.decision.verdict,
-                expected_gap_pct=before.record.search_info.expected_gap_pct,
-            )
-            out[m.key] = (dataclasses.replace(record, search_info=info), z)
+    for m, (record, z) in zip(moves, _full_searches(plan, robot, moves, threads), strict=True):
+        before = served.get(m.key)
+        if before is None:  # never served: no warm start reached it
+            out[m.key] = (_searched(record, "no warm start: no atlas holds the move and no move of its leg was accepted"), z)
+        elif _rank(record) < _rank(before.record):
+            why = f"{before.decision.reason}; served {before.record.total:.3f} J from {before.answer.source}"
+            gap = before.record.search_info.expected_gap_pct
+            out[m.key] = (_searched(record, why, served=before.decision.verdict, expected_gap_pct=gap), z)
         else:
             out[m.key] = (before.record, before.answer.z)
     return out
+
+
+def _full_searches(plan: RunPlan, robot: Robot, moves: list, threads: int | None) -> list[tuple[RunRecord, np.ndarray]]:
+    """Each move by the plan's full search (what ``optimize`` runs), one search a thread,
+    the moves split over the cores (``threads``; None: :func:`~jaxpallet.cell.serve.cores`)."""
+    if not moves:
+        return []
+    search = lambda m: execute_fourier(move_plan(plan, m), robot, m.task)
+    with ThreadPoolExecutor(min(len(moves), threads or cores())) as pool:
+        return list(pool.map(search, moves))
+
+
+def _searched(record: RunRecord, why: str, **info) -> RunRecord:
+    """A full search's record, its ``started_from`` saying why it ran (and ``info`` more fields)."""
+    started = f"{record.search_info.started_from}: full search ({why})"
+    return dataclasses.replace(record, search_info=dataclasses.replace(record.search_info, started_from=started, **info))
 
 
 def _warm_starts(robot: Robot, move, accepted: list[Planned], before: Served | None) -> list[tuple[np.ndarray, str]]:
@@ -398,13 +411,11 @@ def _warm_starts(robot: Robot, move, accepted: list[Planned], before: Served | N
     return own + [(p.z, f"{p.key} (the nearest move planned before)") for p in _nearest(robot, move, accepted, NEIGHBOURS)]
 
 
-def _first_of_each_leg(plan: RunPlan, robot: Robot, pending: list):
-    """The first pending move of each leg by the plan's full search, batched: (move, record, z)."""
+def _first_of_each_leg(plan: RunPlan, robot: Robot, pending: list, threads: int | None):
+    """The first pending move of each leg by the plan's full search (:func:`_full_searches`): (move, record, z)."""
     firsts = list({m.leg: m for m in reversed(pending)}.values())[::-1]
-    answers = plan_batch(plan, robot, [m.task for m in firsts], cells=[m.cell for m in firsts])
-    for m, (record, z) in zip(firsts, answers, strict=True):
-        why = f"{record.search_info.started_from}: full search ({NO_CANDIDATE.reason})"
-        yield m, dataclasses.replace(record, search_info=dataclasses.replace(record.search_info, started_from=why)), z
+    for m, (record, z) in zip(firsts, _full_searches(plan, robot, firsts, threads), strict=True):
+        yield m, _searched(record, NO_CANDIDATE.reason), z
 
 
 def _batched_plan(plan, robot, todo, planning, progress, tag):
