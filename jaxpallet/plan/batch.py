@@ -2,7 +2,8 @@
 
 Every task of a batch gets the same plan (law, order, samples, search, limits): their
 problems then share shapes and static settings, so they stack into one pytree and one
-program searches them all (:func:`jaxpallet.search.method.run_method_batched`). Each
+program searches them all (:func:`jaxpallet.search.method.run_method_batched`; a search
+with a portfolio, such as the ``best`` preset, runs its members task by task). Each
 answer is then checked on the dense grid, tightened if need be and recorded exactly as a
 run of its own would be (:func:`jaxpallet.plan.execute.execute_fourier`), so a batched
 result is the same motion as the task optimised alone.
