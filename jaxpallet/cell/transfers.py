@@ -183,18 +183,24 @@ def move_plan(plan: RunPlan, move) -> RunPlan:
 
 @dataclasses.dataclass(frozen=True)
 class WarmMoves:
-    """What serving a pallet's moves shares: the robot, the plan, the warm plan (the plan
-    with the serving refinement as its search), the atlas and the planning settings."""
+    """What serving a pallet's moves shares: the robot, the plan, the atlases and the
+    planning settings."""
 
     robot: Robot
     plan: RunPlan
-    warm: RunPlan
     atlases: tuple[Atlas, ...]
     planning: PlanningSpec
 
     @property
     def refine(self) -> RefineSpec:
         return self.planning.refine or WARM
+
+    @property
+    def warm(self) -> RunPlan:
+        """The plan a served move is checked and recorded under: the plan, its search the
+        serving refinement on the ``planning.coarse`` grid."""
+        search = SearchSpec(name=f"{self.plan.search.name} warm", strategy="none", min_samples=self.planning.coarse, refine=self.refine)
+        return dataclasses.replace(self.plan, search=search)
 
     def call(self, move, warm: list[tuple[np.ndarray, str]], hint: Hint | None = None) -> Call:
         """A move's :class:`~jaxpallet.cell.serve.Call`: the atlas's starts, then ``warm``
@@ -333,8 +339,7 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
     atlases = planning_atlases(planning)
     for atlas in atlases:
         check_atlas(atlas, robot, plan.limits, plan.M)
-    search = SearchSpec(name=f"{plan.search.name} warm", strategy="none", min_samples=planning.coarse, refine=planning.refine or WARM)
-    moves = WarmMoves(robot, plan, dataclasses.replace(plan, search=search), atlases, planning)
+    moves = WarmMoves(robot, plan, atlases, planning)
     t0 = time.perf_counter()
     served: dict[str, Served] = {}
     accepted = list(planned)  # (moves read back count as accepted)
