@@ -33,8 +33,9 @@ import dataclasses
 import math
 import os
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
 
 import jax
 import jax.numpy as jnp
@@ -51,6 +52,8 @@ from jaxpallet.search.objective import fitness, start_score
 from jaxpallet.search.problem import Problem
 from jaxpallet.search.programs import compiled
 from jaxpallet.search.refine import RefineResult, RefineSpec, Schedule, engine_settings, refine_program, schedule
+
+T = TypeVar("T")
 
 LAWS = ("poly345", "poly4567")
 """The polynomial paths every call also scores (and falls back on)."""
@@ -177,13 +180,14 @@ def cores() -> int:
     return max(1, min(4, os.cpu_count() or 1))
 
 
-def serve_calls(
-    robot: Robot, calls: Sequence[Call], spec: RefineSpec, refined: int, accept: float, strategy: str, threads: int | None = None
-) -> list[Served]:
-    """Serve calls of one shape (their problems stack: one order, grid and cell capacity;
+def refine_calls(
+    calls: Sequence[Call], spec: RefineSpec, refined: int, then: Callable[[Call, Refined, float], T], threads: int | None = None
+) -> list[T]:
+    """Refine calls of one shape (their problems stack: one order, grid and cell capacity;
     as many candidates each): one compiled program per thread, ``threads`` (None:
-    :func:`cores`) slices of the calls side by side, each answer checked, tightened where
-    need be and judged (``accept``). A served record's time is its share of its slice's."""
+    :func:`cores`) slices of the calls side by side; ``then(call, refined, seconds)`` runs on
+    each call's :class:`Refined` in its slice's thread (``seconds``: the call's share of its
+    slice's time); returns what it gave, in the calls' order."""
     if not calls:
         return []
     threads = max(1, min(threads or cores(), len(calls)))
@@ -195,24 +199,36 @@ def serve_calls(
     inputs = [(stack([c.coarse for c in padded(p)]), jnp.asarray(np.stack([c.starts for c in padded(p)]))) for p in slices]
     program = compiled(calls_program, settings, *inputs[0], sched)
 
-    def serve(part: list[Call], problems, candidates) -> list[Served]:
+    def run(part: list[Call], problems, candidates) -> list[T]:
         t0 = time.perf_counter()
         f, result, best = jax.device_get(program(problems, candidates, sched))
         run_s = (time.perf_counter() - t0) / len(part)
-        out = []
-        for i, call in enumerate(part):
-            mine = refined_of(call, f[i], jax.tree_util.tree_map(lambda a, i=i: a[i], result), best[i])
-            t1 = time.perf_counter()
-            answer = answer_of(call, mine.tried, tighten=True)
-            seconds = run_s + time.perf_counter() - t1
-            record = record_of(robot, call, mine, answer, strategy, Timing(run_s=seconds, wall_s=seconds))
-            record, decision = verdict(call, record, accept)
-            out.append(Served(answer, record, decision))
-        return out
+        return [
+            then(call, refined_of(call, f[i], jax.tree_util.tree_map(lambda a, i=i: a[i], result), best[i]), run_s)
+            for i, call in enumerate(part)
+        ]
 
     with ThreadPoolExecutor(len(slices)) as pool:
-        parts = list(pool.map(lambda a: serve(*a), [(p, *x) for p, x in zip(slices, inputs, strict=True)]))
-    return [s for part in parts for s in part]
+        parts = list(pool.map(lambda a: run(*a), [(p, *x) for p, x in zip(slices, inputs, strict=True)]))
+    return [out for part in parts for out in part]
+
+
+def serve_calls(
+    robot: Robot, calls: Sequence[Call], spec: RefineSpec, refined: int, accept: float, strategy: str, threads: int | None = None
+) -> list[Served]:
+    """Serve calls of one shape side by side (:func:`refine_calls`), each answer checked,
+    tightened where need be and judged (``accept``) in its slice's thread. A served
+    record's time is its share of its slice's refinement and its own check."""
+
+    def served(call: Call, mine: Refined, run_s: float) -> Served:
+        t1 = time.perf_counter()
+        answer = answer_of(call, mine.tried, tighten=True)
+        seconds = run_s + time.perf_counter() - t1
+        record = record_of(robot, call, mine, answer, strategy, Timing(run_s=seconds, wall_s=seconds))
+        record, decision = verdict(call, record, accept)
+        return Served(answer, record, decision)
+
+    return refine_calls(calls, spec, refined, served, threads)
 
 
 __all__ = [
@@ -223,6 +239,7 @@ __all__ = [
     "answer_of",
     "calls_program",
     "record_of",
+    "refine_calls",
     "refined_of",
     "serve_calls",
     "serve_program",
