@@ -12,6 +12,10 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
+from jaxpallet.cell.atlas import atlas_document
+from jaxpallet.io.atlas_files import write_atlas
+from jaxpallet.plan.answer import checked
+from jaxpallet.plan.execute import problem_of
 from jaxpallet.spec import from_config
 
 PICK = [0.0, 1.9, 1.1, 0.0]
@@ -48,15 +52,23 @@ def test_a_planned_move_is_within_the_limits_near_the_full_search_and_bounded(ro
 
 
 def test_the_atlas_round_trips_through_its_file_and_an_old_one_loads(tmp_path):
-    atlas = jp.load_atlas("default")  # written before atlases kept several basins: one basin a node
-    assert atlas.basins == 1 and atlas.z.shape == (int(np.prod(atlas.spec.points)), 1, 3 * (2 * 8 - 5)) and atlas.feasible.all()
+    atlas = jp.load_atlas("default")
+    assert atlas.basins == 3 and atlas.z.shape == (int(np.prod(atlas.spec.shape)), 3, 3 * (2 * 8 - 5)) and atlas.feasible[:, 0].all()
+    e = atlas.energy
+    both = np.isfinite(e[:, 1:]) & np.isfinite(e[:, :-1])
+    assert np.all(e[:, 1:][both] >= e[:, :-1][both]) and np.isfinite(e[:, 0]).all()  # each node's basins lowest first
     path = atlas.save(tmp_path / "atlas.npz")
     back = jp.load_atlas(path)
     np.testing.assert_array_equal(back.z, atlas.z)
     np.testing.assert_array_equal(back.energy, atlas.energy)
-    for f in dataclasses.fields(atlas.spec):
-        np.testing.assert_array_equal(np.asarray(getattr(back.spec, f.name)), np.asarray(getattr(atlas.spec, f.name)))
+    assert atlas_document(back.spec) == atlas_document(atlas.spec) and back.spec.extra == atlas.spec.extra
     assert back.limits == atlas.limits and back.robot == atlas.robot
+    # a file written before atlases kept several basins (z of (nodes, dim)) loads as one basin a node
+    meta = {"spec": atlas_document(atlas.spec), "limits": atlas.limits, "robot": atlas.robot}
+    old = write_atlas(tmp_path / "old.npz", atlas.z[:, 0], atlas.energy[:, 0], atlas.feasible[:, 0], meta)
+    one = jp.load_atlas(old)
+    assert one.basins == 1 and one.built_s == 0.0
+    np.testing.assert_array_equal(one.z[:, 0], atlas.z[:, 0])
 
 
 def test_a_rejected_warm_answer_is_still_served_within_the_limits_and_learnt_off_the_path(robot, monkeypatch):
@@ -90,12 +102,13 @@ def test_two_basins_of_a_node_are_both_offered_and_the_lower_is_kept(robot, plan
     """An atlas whose nodes hold two answers each (a perturbed one as basin 0, the packaged
     one as basin 1): both are offered as their own candidates, and the lower is kept."""
     atlas = jp.load_atlas("default")
-    other = atlas.z + 0.02 * np.sin(np.arange(atlas.z.shape[-1]))
+    best = dataclasses.replace(atlas, z=atlas.z[:, :1], energy=atlas.energy[:, :1], feasible=atlas.feasible[:, :1])
+    other = best.z + 0.02 * np.sin(np.arange(atlas.z.shape[-1]))
     two = dataclasses.replace(
-        atlas,
-        z=np.concatenate([other, atlas.z], axis=1),
-        energy=np.concatenate([atlas.energy + 50.0, atlas.energy], axis=1),
-        feasible=np.concatenate([atlas.feasible, atlas.feasible], axis=1),
+        best,
+        z=np.concatenate([other, best.z], axis=1),
+        energy=np.concatenate([best.energy + 50.0, best.energy], axis=1),
+        feasible=np.concatenate([best.feasible, best.feasible], axis=1),
     )
     assert two.basins == 2
     task = jp.task_from_config({"start": FIRST["start"], "end": FIRST["end"], "duration": 3.0, "payload": FIRST["payload"]})
@@ -128,6 +141,60 @@ def test_an_atlas_build_resumes_and_keeps_distinct_basins(robot, tmp_path):
     assert np.all(np.diff(atlas.energy, axis=1)[np.isfinite(atlas.energy[:, 1])] >= 0)  # lowest first
     r = jp.Planner(robot, atlas=atlas, search=QUICK, accept=1.0).plan(PICK, [1.9, 0.0, 1.2, 0.0], payload=0.0)
     assert r.record.search_info.started_from.startswith("atlas") and r.feasible
+
+
+@pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
+def test_an_atlas_fills_the_nodes_off_its_searched_lattice_from_it(robot, tmp_path):
+    """With ``searched``, only the lattice's nodes run the full search; a node between them
+    is served from their atlas, its answers refined (lower than the interpolation it
+    started from, as low as the full search there), and an interrupted build resumes."""
+    region = {"start_low": PICK[:3], "start_high": PICK[:3], "end_low": [1.8, 0.0, 1.2], "end_high": [2.0, 0.0, 1.2]}
+    spec = from_config(jp.AtlasSpec, {**region, "points": [1, 1, 1, 3, 1, 1, 1], "searched": [1, 1, 1, 2, 1, 1, 1]}, "atlas")
+    lattice, index = spec.lattice()
+    assert lattice.points == (1, 1, 1, 2, 1, 1, 1) and index.tolist() == [0, 2]
+    built = []
+    atlas = jp.build_atlas(robot, spec, search=QUICK, folder=tmp_path, basins=2, progress=built.append)
+    assert any("3/3 nodes (filled)" in line for line in built)
+    assert atlas.z.shape[:2] == (3, 2) and atlas.feasible[:, 0].all()
+    task = jp.task_from_config({"start": PICK, "end": [1.9, 0.0, 1.2, 0.0], "duration": 3.0, "payload": 0.0})
+    coarse = dataclasses.replace(atlas, spec=lattice, z=atlas.z[index], energy=atlas.energy[index], feasible=atlas.feasible[index])
+    start, _ = coarse.candidates(task, 1)
+    plan = jp.run_plan(M=8, samples=1000, limits="default")
+    interpolated = checked(plan, problem_of(plan, robot, task), start[0].z).total
+    alone = jp.optimize(robot, task, M=8, search=QUICK, samples=1000)
+    assert atlas.energy[1, 0] < interpolated and atlas.energy[1, 0] <= alone.total * 1.001
+    (tmp_path / "nodes" / "node_00001.npz").unlink()  # the fill node lost: a rerun fills it again, the same
+    lines = []
+    again = jp.build_atlas(robot, spec, search=QUICK, folder=tmp_path, basins=2, progress=lines.append)
+    assert any("2 of 3 nodes read back" in line for line in lines)
+    np.testing.assert_allclose(again.z, atlas.z, rtol=0, atol=1e-12)
+
+
+def test_an_atlas_grid_takes_extra_values_and_interpolates_across_them(robot):
+    """An extra grid value (a kink of the energy, e.g. a level move) is a node of its own:
+    a move there predicts that node's energy exactly; between uneven values the weights are
+    linear in the coordinate; the extra node is filled, not searched."""
+    region = {"start_low": PICK[:3], "start_high": PICK[:3], "end_low": [1.8, 0.0, 1.2], "end_high": [2.0, 0.0, 1.2]}
+    one = {**region, "points": [1, 1, 1, 2, 1, 1, 1]}
+    spec = from_config(jp.AtlasSpec, {**one, "extra": [None, None, None, [1.85], None, None, None]}, "atlas")
+    assert spec.shape == (1, 1, 1, 3, 1, 1, 1) and spec.axes()[3].tolist() == [1.8, 1.85, 2.0]
+    lattice, index = spec.lattice()
+    assert lattice.extra is None and lattice.points == (1, 1, 1, 2, 1, 1, 1) and index.tolist() == [0, 2]
+    energy = np.array([[1000.0], [900.0], [1300.0]])
+    atlas = jp.Atlas(spec, np.zeros((3, 1, 33)), energy, np.ones((3, 1), bool), {}, "")
+    at = lambda x: jp.task_from_config({"start": PICK, "end": [x, 0.0, 1.2, 0.0], "duration": 3.0, "payload": 0.0})
+    assert atlas.candidates(at(1.85), 1)[1] == pytest.approx(900.0, abs=1e-9)
+    assert atlas.candidates(at(1.9), 1)[1] == pytest.approx(900.0 + (1.9 - 1.85) / 0.15 * 400.0, abs=1e-9)
+    assert atlas.candidates(at(1.82), 1)[1] == pytest.approx(1000.0 - 0.02 / 0.05 * 100.0, abs=1e-9)
+    with pytest.raises(jp.ConfigError, match=r"^atlas\.extra = .*the end X value 2 must lie inside \(1\.8, 2\) and off its even grid$"):
+        from_config(jp.AtlasSpec, {**one, "extra": [None, None, None, [2.0], None, None, None]}, "atlas")
+
+
+def test_a_searched_stride_that_misses_the_grid_s_edge_is_one_line():
+    bad = {"start_low": PICK[:3], "start_high": PICK[:3], "end_low": [1.8, 0.0, 1.2], "end_high": [2.0, 0.0, 1.2]}
+    with pytest.raises(jp.ConfigError, match=r"^atlas\.searched = .*the end X stride 2 does not divide its 4 points' 3 intervals") as err:
+        from_config(jp.AtlasSpec, {**bad, "points": [1, 1, 1, 4, 1, 1, 1], "searched": [1, 1, 1, 2, 1, 1, 1]}, "atlas")
+    assert "\n" not in str(err.value)
 
 
 @pytest.mark.parametrize(

@@ -9,7 +9,12 @@ move, solved by :func:`solve_nodes` (called by :func:`jaxpallet.build_atlas`): b
 search (the ``best`` preset) and, after the first, also by a refinement from each answer of
 the nearest node already solved; a node keeps its distinct low-energy answers (its
 *basins*, :func:`distinct`), not only the lowest: neighbouring nodes often lie in different
-basins, and a short refinement does not cross between them. The tool yaw does not enter:
+basins, and a short refinement does not cross between them. With ``searched`` only a
+lattice of the nodes (every other value of a coordinate, say) runs the full search; the
+nodes between are *filled* from that lattice's atlas as a move is served
+(:class:`NodeFiller`: its candidates scored, the best refined, each checked), for a
+fraction of a search's cost: a fine grid, whose interpolation starts a move closer to its
+minimum and predicts that minimum closer, for the searches of a coarse one. The tool yaw does not enter:
 the wrist carries no energy and follows its polynomial law whatever the yaw.
 
 A move inside the region starts from its cell's corners (:meth:`Atlas.candidates`): the
@@ -33,6 +38,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet._version import __version__
+from jaxpallet.cell.serve import LAWS, Call, Refined, refine_calls
 from jaxpallet.errors import ConfigError, DataFileError
 from jaxpallet.io.atlas_files import NodeStore, read_atlas, write_atlas
 from jaxpallet.io.configs import load_preset
@@ -41,13 +47,15 @@ from jaxpallet.model.limits import DEFAULT, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import RATED_PAYLOAD, Task
 from jaxpallet.motion.fourier import samples_for_order
-from jaxpallet.plan.answer import feasibility_first
+from jaxpallet.plan.answer import checked, feasibility_first
 from jaxpallet.plan.api import Result, optimize
 from jaxpallet.plan.execute import execute_fourier
 from jaxpallet.plan.runs import limits_spec, run_plan, search_spec
 from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.refine import load_refine
-from jaxpallet.spec import Array, Real, Whole, Wholes, field, from_config, invalid
+from jaxpallet.search.problem import Problem, make_problem, resampled, retarget
+from jaxpallet.search.refine import RefineSpec, load_refine
+from jaxpallet.search.starts import polynomial_starts
+from jaxpallet.spec import Array, Items, Maybe, Real, Reals, Whole, Wholes, field, from_config, invalid, settings
 
 COORDINATES = ("start X", "start Y", "start Z", "end X", "end Y", "end Z", "payload")
 """The seven coordinates of a move in an atlas: its start and end points (m) and payload (kg)."""
@@ -65,10 +73,18 @@ class AtlasSpec:
       payload_low, payload_high: the payloads, kg (at most the rated 120 kg).
       duration: every move's duration T, s.
       M: the Fourier law's order.
-      points: grid values per coordinate (:data:`COORDINATES`), 7 whole numbers (1 where a
-        coordinate does not vary).
+      points: evenly spaced grid values per coordinate (:data:`COORDINATES`), 7 whole
+        numbers (1 where a coordinate does not vary); ``extra`` adds more.
       tolerance: how far outside the region a move still counts as inside, m and kg.
       basins: the distinct answers a node keeps, at most (:func:`distinct`).
+      searched: the stride, per coordinate, of the evenly spaced values whose nodes the full
+        search solves (None: every one); each ``points - 1`` a multiple of it. The other
+        nodes (the fill) are served from that lattice's atlas as a move is
+        (:class:`NodeFiller`): a fine grid for the cost of a coarse one's searches.
+      extra: values added to a coordinate's evenly spaced ones, 7 entries (null, or a list
+        of values inside the coordinate's range): where the energy kinks, a grid value there
+        (the start's height for the end's: a level move lifts nothing, and the drives do not
+        regenerate what a lowering gives back). Their nodes are filled.
     """
 
     SETTING = "atlas setting"
@@ -84,6 +100,8 @@ class AtlasSpec:
     points: tuple[int, ...] = field((1, 1, 1, 4, 3, 3, 4), rule=Wholes(min=1))
     tolerance: float = field(1e-6, rule=Real(min=0.0, max=0.1))
     basins: int = field(3, rule=Whole(min=1, max=8), added="0.3.0")
+    searched: tuple[int, ...] | None = field(None, rule=Maybe(Wholes(min=1)), added="0.3.0")
+    extra: tuple[tuple[float, ...] | None, ...] | None = field(None, rule=Maybe(Items(Maybe(Reals()))), added="0.3.0")
 
     def check(self, prefix: str) -> None:
         """Rules between fields (``spec.from_config`` calls this last)."""
@@ -96,6 +114,20 @@ class AtlasSpec:
             raise ConfigError(f"{prefix}: the {COORDINATES[i]} range [{low[i]:g}, {high[i]:g}] is empty (low above high)")
         for i in np.flatnonzero((low == high) & (np.asarray(self.points) > 1)):
             raise invalid(prefix, self, "points", f"asks {self.points[i]} values of {COORDINATES[i]}, whose range is a single value")
+        if self.searched is not None:
+            if len(self.searched) != len(COORDINATES):
+                raise invalid(prefix, self, "searched", f"must hold {len(COORDINATES)} whole numbers, one per coordinate")
+            for name, n, s in zip(COORDINATES, self.points, self.searched, strict=True):
+                if (n - 1) % s:
+                    raise invalid(prefix, self, "searched", f"the {name} stride {s} does not divide its {n} points' {n - 1} intervals")
+        if self.extra is not None:
+            if len(self.extra) != len(COORDINATES):
+                raise invalid(prefix, self, "extra", f"must hold {len(COORDINATES)} entries (null or a list of values), one per coordinate")
+            for name, lo, hi, even, values in zip(COORDINATES, low, high, self.even_axes(), self.extra, strict=True):
+                for v in values or ():
+                    if not lo < v < hi or np.any(np.isclose(even, v, rtol=0.0, atol=1e-9)):
+                        why = f"the {name} value {v:g} must lie inside ({lo:g}, {hi:g}) and off its even grid"
+                        raise invalid(prefix, self, "extra", why)
 
     @property
     def low(self) -> np.ndarray:
@@ -105,13 +137,38 @@ class AtlasSpec:
     def high(self) -> np.ndarray:
         return np.concatenate([np.asarray(self.start_high), np.asarray(self.end_high), [self.payload_high]])
 
-    def axes(self) -> list[np.ndarray]:
-        """The grid values of each coordinate."""
+    def even_axes(self) -> list[np.ndarray]:
+        """The evenly spaced values of each coordinate (``points`` of them)."""
         return [np.linspace(lo, hi, n) for lo, hi, n in zip(self.low, self.high, self.points, strict=True)]
+
+    def axes(self) -> list[np.ndarray]:
+        """The grid values of each coordinate: the evenly spaced ones and the ``extra``."""
+        extra = self.extra or (None,) * len(COORDINATES)
+        return [np.unique(np.concatenate([a, np.asarray(e or (), float)])) for a, e in zip(self.even_axes(), extra, strict=True)]
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """The grid values per coordinate (``points`` with the ``extra``)."""
+        return tuple(len(a) for a in self.axes())
 
     def nodes(self) -> np.ndarray:
         """Every node's coordinates, (n, 7), the last coordinate varying fastest."""
         return np.array(list(itertools.product(*self.axes())), dtype=float)
+
+    def lattice(self) -> tuple[AtlasSpec, np.ndarray]:
+        """The region on the grid of the searched nodes (every ``searched``-th of each
+        coordinate's evenly spaced values, none of the ``extra``; the grid itself when
+        neither is set) and those nodes' indices in this grid, in that grid's order."""
+        if self.searched is None and self.extra is None:
+            return self, np.arange(int(np.prod(self.shape)))
+        searched = self.searched or (1,) * len(COORDINATES)
+        points = tuple((n - 1) // s + 1 for n, s in zip(self.points, searched, strict=True))
+        per_axis = [
+            np.searchsorted(axis, even[::s]) for axis, even, s in zip(self.axes(), self.even_axes(), searched, strict=True)
+        ]  # (the lattice's values are grid values: their positions on each axis)
+        strides = np.cumprod([1, *self.shape[::-1]])[:-1][::-1]
+        index = np.array([int(np.dot(i, strides)) for i in itertools.product(*per_axis)])
+        return dataclasses.replace(self, points=points, searched=None, extra=None), index
 
 
 def coordinates(task: Task) -> np.ndarray:
@@ -199,16 +256,17 @@ class Atlas:
 
     def _weights(self, x: np.ndarray) -> dict[int, float]:
         """Node index → multilinear weight, for the cell around x (x clamped to the region)."""
-        axes, points = self.spec.axes(), self.spec.points
-        strides = np.cumprod([1, *points[::-1]])[:-1][::-1]  # the last coordinate varies fastest
+        axes, shape = self.spec.axes(), self.spec.shape
+        strides = np.cumprod([1, *shape[::-1]])[:-1][::-1]  # the last coordinate varies fastest
         per_axis = []
-        for d, (axis, n) in enumerate(zip(axes, points, strict=True)):
+        for d, (axis, n) in enumerate(zip(axes, shape, strict=True)):
             if n == 1:
                 per_axis.append([(0, 1.0)])
                 continue
-            s = np.clip((x[d] - axis[0]) / (axis[-1] - axis[0]) * (n - 1), 0.0, n - 1)
-            i = min(int(np.floor(s)), n - 2)
-            per_axis.append([(i, 1.0 - (s - i)), (i + 1, s - i)])
+            xd = float(np.clip(x[d], axis[0], axis[-1]))
+            i = int(np.clip(np.searchsorted(axis, xd, side="right") - 1, 0, n - 2))
+            s = (xd - axis[i]) / (axis[i + 1] - axis[i])
+            per_axis.append([(i, 1.0 - s), (i + 1, s)])
         out: dict[int, float] = {}
         for corner in itertools.product(*per_axis):
             node = int(sum(i * stride for (i, _), stride in zip(corner, strides, strict=True)))
@@ -229,7 +287,9 @@ class Atlas:
 
 def atlas_document(spec: AtlasSpec) -> dict[str, Any]:
     """A region as plain data (the ``atlas:`` settings it is read from)."""
-    return {f.name: np.asarray(getattr(spec, f.name)).tolist() for f in dataclasses.fields(AtlasSpec)}
+    plain = lambda v: None if v is None else np.asarray(v).tolist()
+    out = {f.name: plain(getattr(spec, f.name)) for f in dataclasses.fields(AtlasSpec) if f.name != "extra"}
+    return out | {"extra": None if spec.extra is None else [plain(v) for v in spec.extra]}
 
 
 def robot_key(robot: Robot) -> str:
@@ -255,7 +315,7 @@ def load_atlas(path: str | Path) -> Atlas:
     path = PACKAGED if str(path) == "default" else Path(path)
     z, energy, feasible, meta = read_atlas(path)
     spec = from_config(AtlasSpec, meta["spec"], f"{path} atlas")
-    n = int(np.prod(spec.points))
+    n = int(np.prod(spec.shape))
     if z.shape[0] != n:
         raise DataFileError(f"{path}: a corrupt atlas ({z.shape[0]} nodes for a grid of {n})")
     return Atlas(spec, z, energy, feasible, dict(meta.get("limits") or {}), str(meta.get("robot", "")), float(meta.get("built_s", 0.0)))
@@ -302,20 +362,32 @@ def distinct(answers: list[tuple[np.ndarray, float, bool]], basins: int, spread:
     return z, energy, feasible
 
 
+Fill = Callable[["Atlas", list[Task]], list[Node]]
+"""How the nodes off the searched lattice are solved: (the lattice's atlas, their moves) ->
+their answers (:class:`NodeFiller`)."""
+
+FILL_CHUNK = 64
+"""Fill nodes served (and saved) together: an interrupted fill loses at most one chunk."""
+
+
 def solve_nodes(
     robot: Robot,
     spec: AtlasSpec,
     *,
     limits: LimitsSpec | None = None,
     solve: Callable[[Task, Node | None], Node],
+    fill: Fill | None = None,
     store: NodeStore | None = None,
     progress: Callable[[str], None] = lambda line: None,
 ) -> Atlas:
-    """Solve every node of ``spec``'s grid, in grid order: ``solve(task, neighbour)``
-    returns the node's answers (:data:`Node`), given those of the nearest node solved so
-    far (coordinates scaled to the region's size; None for the first). Nodes already in
-    ``store`` are read back, and so is a node another process building into the same
-    folder has solved meanwhile; each new one is saved there as it is solved."""
+    """Solve every node of ``spec``'s grid: the nodes of its searched lattice
+    (:meth:`AtlasSpec.lattice`: every node of a region without ``searched`` and ``extra``) in grid order by
+    ``solve(task, neighbour)``, which returns the node's answers (:data:`Node`) given those
+    of the nearest lattice node solved so far (coordinates scaled to the region's size;
+    None for the first); then the rest by ``fill`` from the lattice's atlas, in chunks of
+    :data:`FILL_CHUNK`. Nodes already in ``store`` are read back, and so is a node another
+    process building into the same folder has solved meanwhile; each new one is saved there
+    as it is solved."""
     limits = DEFAULT if limits is None else limits
     nodes = spec.nodes()
     scale = np.where(spec.high > spec.low, spec.high - spec.low, 1.0)
@@ -323,26 +395,47 @@ def solve_nodes(
     if solved:
         progress(f"[atlas] {len(solved)} of {len(nodes)} nodes read back from {store.folder}")
     t0 = time.perf_counter()
-    for i, x in enumerate(nodes):
+    coarse, lattice = spec.lattice()
+    for i in lattice:
         found = None if i in solved or store is None else store.read(i)  # solved by a process sharing the folder
         if found is not None:
             solved[i] = found
         if i in solved:
             continue
-        done = sorted(solved)
-        neighbour = solved[done[int(np.argmin(np.sum(((nodes[done] - x) / scale) ** 2, axis=1)))]] if done else None
+        done = [k for k in lattice if k in solved]  # (the lattice's own: a fill node is no neighbour of a searched one)
+        neighbour = solved[done[int(np.argmin(np.sum(((nodes[done] - nodes[i]) / scale) ** 2, axis=1)))]] if done else None
         t_node = time.perf_counter()
-        solved[i] = solve(move_task(spec, x, f"atlas node {i}"), neighbour)
+        solved[i] = solve(move_task(spec, nodes[i], f"atlas node {i}"), neighbour)
         if store is not None:
             store.save(i, *solved[i], seconds=time.perf_counter() - t_node)
-        if len(solved) % 10 == 0 or len(solved) == len(nodes):
+        if len(solved) % 10 == 0 or len(solved) == len(lattice):
             progress(f"[atlas] {len(solved)}/{len(nodes)} nodes, {time.perf_counter() - t0:.0f} s")
-    basins = max(solved[i][0].shape[0] for i in range(len(nodes)))
+    rest = [i for i in range(len(nodes)) if i not in solved]
+    if rest:
+        if fill is None:
+            raise ConfigError("atlas: a grid with searched nodes needs a fill (build_atlas gives one)")
+        searched = _atlas(robot, coarse, [solved[i] for i in lattice], limits, 0.0)
+        for c in range(0, len(rest), FILL_CHUNK):
+            chunk = rest[c : c + FILL_CHUNK]
+            t_chunk = time.perf_counter()
+            answers = fill(searched, [move_task(spec, nodes[i], f"atlas node {i}") for i in chunk])
+            share = (time.perf_counter() - t_chunk) / len(chunk)
+            for i, node in zip(chunk, answers, strict=True):
+                solved[i] = node
+                if store is not None:
+                    store.save(i, *node, seconds=share)
+            progress(f"[atlas] {len(solved)}/{len(nodes)} nodes (filled), {time.perf_counter() - t0:.0f} s")
+    return _atlas(robot, spec, [solved[i] for i in range(len(nodes))], limits, earlier_s + time.perf_counter() - t0)
+
+
+def _atlas(robot: Robot, spec: AtlasSpec, solved: list[Node], limits: LimitsSpec, seconds: float) -> Atlas:
+    """The atlas of solved nodes (in grid order), their basins padded to the most any keeps."""
+    basins = max(node[0].shape[0] for node in solved)
     pad = lambda a, fill: np.concatenate([a, np.repeat(fill(a), basins - a.shape[0], axis=0)]) if a.shape[0] < basins else a
-    z = np.stack([pad(solved[i][0], lambda a: a[:1]) for i in range(len(nodes))])
-    energy = np.stack([pad(solved[i][1], lambda a: np.full(1, np.inf)) for i in range(len(nodes))])
-    feasible = np.stack([pad(solved[i][2], lambda a: np.zeros(1, bool)) for i in range(len(nodes))])
-    return Atlas(spec, z, energy, feasible, dataclasses.asdict(limits), robot_key(robot), earlier_s + time.perf_counter() - t0)
+    z = np.stack([pad(node[0], lambda a: a[:1]) for node in solved])
+    energy = np.stack([pad(node[1], lambda a: np.full(1, np.inf)) for node in solved])
+    feasible = np.stack([pad(node[2], lambda a: np.zeros(1, bool)) for node in solved])
+    return Atlas(spec, z, energy, feasible, dataclasses.asdict(limits), robot_key(robot), seconds)
 
 
 def optimize_from(robot: Robot, task: Task, M: int, search: SearchSpec, limits, samples: int, start: np.ndarray) -> Result:
@@ -379,6 +472,57 @@ class NodeSolver:
         return distinct(answers, self.basins)
 
 
+@dataclasses.dataclass(frozen=True)
+class NodeFiller:
+    """How the nodes off the searched lattice are solved: each served from the lattice's
+    atlas as a move is (:mod:`jaxpallet.cell.serve`): its ``candidates`` (the interpolation
+    of its cell's corners, their basins nearest first, the polynomial paths) scored, the
+    ``basins`` best refined by ``refine`` (``configs/refine/atlas_fill.yaml``) on the
+    refinement's grid, max(300, 4 M) samples, each measured on the report grid and checked
+    on the dense grid, the distinct answers kept (:func:`distinct`). The moves of a chunk
+    are served side by side on the machine's cores."""
+
+    M: int
+    limits: LimitsSpec
+    samples: int
+    basins: int
+    refine: RefineSpec
+    candidates: int = 10
+
+    def __call__(self, robot: Robot, lattice: Atlas, tasks: list[Task]) -> list[Node]:
+        search = SearchSpec(name="atlas fill", strategy="none", refine=self.refine)
+        plan = run_plan(M=self.M, search=search, limits=self.limits, samples=self.samples, name="atlas fill")
+        report = make_problem(robot, tasks[0], self.M, samples=self.samples, limits=self.limits)
+        coarse = resampled(report, max(300, 4 * self.M))
+        calls = [self._call(robot, lattice, plan, (report, coarse), task) for task in tasks]
+
+        def node(call: Call, refined: Refined, seconds: float) -> Node:
+            seen = [checked(call.plan, call.report, c.z) for c in refined.tried]
+            return distinct([(c.z, c.total, c.feasibility.feasible) for c in seen], self.basins)
+
+        return refine_calls(calls, self.refine, min(self.basins, self.candidates), node)
+
+    def _call(self, robot: Robot, lattice: Atlas, plan, templates: tuple[Problem, Problem], task: Task) -> Call:
+        report, coarse = (retarget(p, robot, task, self.limits) for p in templates)
+        offered, predicted = lattice.candidates(task, self.candidates - len(LAWS))
+        starts = [c.z for c in offered] + list(np.asarray(polynomial_starts(report, None, LAWS)))
+        sources = [c.source for c in offered] + list(LAWS)
+        starts += [starts[0]] * (self.candidates - len(starts))
+        sources += [sources[0]] * (self.candidates - len(sources))
+        return Call(task, dataclasses.replace(plan, name=task.name), coarse, report, np.stack(starts), tuple(sources), predicted, True)
+
+
+def build_key(robot: Robot, spec: AtlasSpec, limits: LimitsSpec, search: SearchSpec, basins: int, fill: RefineSpec | None) -> str:
+    """The fingerprint a build's node store is kept under: the region, the limits, the full
+    search, the basins kept and (a grid with filled nodes) the fill's refinement. A region
+    without ``searched`` or ``extra`` keeps the fingerprint builds had before the fill."""
+    document = {k: v for k, v in atlas_document(spec).items() if not (k in ("searched", "extra") and v is None)}
+    content = {"spec": document, "limits": dataclasses.asdict(limits), "search": dataclasses.asdict(search), "basins": basins}
+    if spec.searched is not None or spec.extra is not None:
+        content["fill"] = settings(fill)
+    return result_fingerprint(content, robot)
+
+
 def build_atlas(
     robot: Robot,
     region: AtlasSpec | Mapping | None = None,
@@ -390,8 +534,9 @@ def build_atlas(
     progress: Callable[[str], None] = lambda line: None,
 ) -> Atlas:
     """The atlas of a region (None: ``configs/atlas/default.yaml``, the default pallet's
-    volume, payloads 0 to 120 kg): every node solved as :func:`solve_nodes` says, by a
-    :class:`NodeSolver`, keeping up to ``basins`` (None: the region's ``basins``) distinct
+    volume, payloads 0 to 120 kg): every node solved as :func:`solve_nodes` says, the
+    searched ones by a :class:`NodeSolver`, the rest (a region with ``searched``) by a
+    :class:`NodeFiller`, keeping up to ``basins`` (None: the region's ``basins``) distinct
     answers a node. ``folder``: keep each solved node there, so that an interrupted build
     resumes (several processes may build into one folder)."""
     spec = (
@@ -401,9 +546,10 @@ def build_atlas(
     )
     basins = spec.basins if basins is None else int(basins)
     solver = NodeSolver(spec.M, search_spec(search), limits_spec(limits), samples_for_order(spec.M), basins)
+    filler = NodeFiller(spec.M, solver.limits, solver.samples, basins, load_refine("atlas_fill"))
     store = None
     if folder is not None:
-        content = {"spec": atlas_document(spec), "limits": dataclasses.asdict(solver.limits), "search": dataclasses.asdict(solver.search)}
-        store = NodeStore(Path(folder) / "nodes", result_fingerprint({**content, "basins": basins}, robot))
+        store = NodeStore(Path(folder) / "nodes", build_key(robot, spec, solver.limits, solver.search, basins, filler.refine))
     solve = lambda task, neighbour: solver(robot, task, neighbour)
-    return solve_nodes(robot, spec, limits=solver.limits, solve=solve, store=store, progress=progress)
+    fill = lambda lattice, tasks: filler(robot, lattice, tasks)
+    return solve_nodes(robot, spec, limits=solver.limits, solve=solve, fill=fill, store=store, progress=progress)

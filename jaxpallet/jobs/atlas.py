@@ -21,12 +21,14 @@ def run(cfg: Any) -> Atlas:
     robot = robot_from_config(cfg.robot)
     spec = from_config(AtlasSpec, cfg.get("atlas"), "atlas")
     out = output_directory(cfg)
-    nodes = int(np.prod(spec.points))
+    nodes = int(np.prod(spec.shape))
     payloads = f"{spec.payload_low:g}-{spec.payload_high:g} kg"
     say(f"jaxpallet atlas: {nodes} moves of T = {spec.duration:g} s, M = {spec.M}, payloads {payloads}; output in {out}")
     atlas = build_atlas(robot, spec, limits=limits_from_config(cfg.get("limits")), search=plain(cfg.search), folder=out, progress=say)
     path = atlas.save(out / "atlas.npz")
-    energies = f"{atlas.energy.min():.1f} to {atlas.energy.max():.1f} J"
-    say(f"{nodes} nodes, {int(np.sum(atlas.feasible))} within the limits, energies {energies}, {atlas.built_s:.0f} s")
+    finite = atlas.energy[np.isfinite(atlas.energy)]
+    energies = f"{finite.min():.1f} to {finite.max():.1f} J"
+    within = f"{int(np.sum(atlas.feasible))} of their {finite.size} answers within the limits"
+    say(f"{nodes} nodes, {within}, energies {energies}, {atlas.built_s:.0f} s")
     print(f"wrote {path}", file=sys.stderr, flush=True)
     return atlas
