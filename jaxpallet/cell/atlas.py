@@ -38,7 +38,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet._version import __version__
-from jaxpallet.cell.serve import LAWS, Call, Refined, refine_calls
+from jaxpallet.cell.serve import LAWS, Call, Refined, refine_calls, with_laws
 from jaxpallet.errors import ConfigError, DataFileError
 from jaxpallet.io.atlas_files import NodeStore, read_atlas, write_atlas
 from jaxpallet.io.configs import load_preset
@@ -54,7 +54,6 @@ from jaxpallet.plan.runs import limits_spec, run_plan, search_spec
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.problem import Problem, make_problem, resampled, retarget
 from jaxpallet.search.refine import RefineSpec, load_refine
-from jaxpallet.search.starts import polynomial_starts
 from jaxpallet.spec import Array, Items, Maybe, Real, Reals, Whole, Wholes, field, from_config, invalid, settings
 
 COORDINATES = ("start X", "start Y", "start Z", "end X", "end Y", "end Z", "payload")
@@ -505,11 +504,8 @@ class NodeFiller:
     def _call(self, robot: Robot, lattice: Atlas, plan, templates: tuple[Problem, Problem], task: Task) -> Call:
         report, coarse = (retarget(p, robot, task, self.limits) for p in templates)
         offered, predicted = lattice.candidates(task, self.candidates - len(LAWS))
-        starts = [c.z for c in offered] + list(np.asarray(polynomial_starts(report, None, LAWS)))
-        sources = [c.source for c in offered] + list(LAWS)
-        starts += [starts[0]] * (self.candidates - len(starts))
-        sources += [sources[0]] * (self.candidates - len(sources))
-        return Call(task, dataclasses.replace(plan, name=task.name), coarse, report, np.stack(starts), tuple(sources), predicted, True)
+        starts, sources = with_laws(report, [c.z for c in offered], [c.source for c in offered], self.candidates)
+        return Call(task, dataclasses.replace(plan, name=task.name), coarse, report, starts, tuple(sources), predicted, True)
 
 
 def build_key(robot: Robot, spec: AtlasSpec, limits: LimitsSpec, search: SearchSpec, basins: int, fill: RefineSpec | None) -> str:

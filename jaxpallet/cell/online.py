@@ -51,7 +51,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxpallet.cell.atlas import Atlas, check_atlas, coordinates, load_atlas
-from jaxpallet.cell.serve import LAWS, Call, answer_of, record_of, refined_of, serve_program, verdict
+from jaxpallet.cell.serve import LAWS, Call, answer_of, record_of, refined_of, serve_program, verdict, with_laws
 from jaxpallet.cell.warm import OUTSIDE, Decision
 from jaxpallet.model.geometry import Box, Cell
 from jaxpallet.model.robot import Robot
@@ -64,7 +64,6 @@ from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.problem import Problem, make_problem, retarget
 from jaxpallet.search.programs import compiled
 from jaxpallet.search.refine import UNBUDGETED, RefineSpec, engine_settings, load_refine, schedule
-from jaxpallet.search.starts import polynomial_starts
 
 _STOP = object()
 """What :meth:`Planner.close` queues to stop the background worker."""
@@ -356,13 +355,8 @@ class Planner:
                 sources.append(c.source)
         if near and distance(near[0]) <= 1e-12:  # this very move, learnt: its full search's energy is the prediction
             predicted = near[0].energy
-        polys = np.asarray(polynomial_starts(problem, None, LAWS))
-        starts += list(polys)
-        sources += list(LAWS)
-        while len(starts) < self.count:
-            starts.append(starts[0])
-            sources.append(sources[0])
-        return np.stack(starts[: self.count]), sources[: self.count], predicted, inside
+        starts, sources = with_laws(problem, starts, sources, self.count)
+        return starts, sources, predicted, inside
 
     # ------------------------------------------------------------------------- learning
 

@@ -52,11 +52,23 @@ from jaxpallet.search.objective import fitness, start_score
 from jaxpallet.search.problem import Problem
 from jaxpallet.search.programs import compiled
 from jaxpallet.search.refine import RefineResult, RefineSpec, Schedule, engine_settings, refine_program, schedule
+from jaxpallet.search.starts import polynomial_starts
 
 T = TypeVar("T")
 
 LAWS = ("poly345", "poly4567")
 """The polynomial paths every call also scores (and falls back on)."""
+
+
+def with_laws(problem: Problem, starts: Sequence[np.ndarray], sources: Sequence[str], count: int) -> tuple[np.ndarray, list[str]]:
+    """A call's candidates, (count, dim), and where each comes from: ``starts`` (from
+    ``sources``), then the polynomial paths (:data:`LAWS`) as decision vectors of
+    ``problem``, the list padded with its first entry and cut to ``count``."""
+    starts = [*starts, *np.asarray(polynomial_starts(problem, None, LAWS))]
+    sources = [*sources, *LAWS]
+    starts += [starts[0]] * (count - len(starts))
+    sources += [sources[0]] * (count - len(sources))
+    return np.stack(starts[:count]), sources[:count]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -244,4 +256,5 @@ __all__ = [
     "serve_calls",
     "serve_program",
     "verdict",
+    "with_laws",
 ]

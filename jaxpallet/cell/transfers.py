@@ -32,7 +32,7 @@ import numpy as np
 
 from jaxpallet.cell.atlas import PACKAGED as PACKAGED_ATLAS
 from jaxpallet.cell.atlas import PACKAGED_RETURN, Atlas, check_atlas, load_atlas
-from jaxpallet.cell.serve import LAWS, Call, Served, cores, serve_calls
+from jaxpallet.cell.serve import LAWS, Call, Served, cores, serve_calls, with_laws
 from jaxpallet.cell.warm import NO_CANDIDATE
 from jaxpallet.io.stores import RunStore, fingerprint
 from jaxpallet.model.robot import Robot
@@ -46,7 +46,6 @@ from jaxpallet.records import RunRecord
 from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.problem import resampled
 from jaxpallet.search.refine import RefineSpec, load_refine
-from jaxpallet.search.starts import polynomial_starts
 from jaxpallet.spec import Flag, Maybe, Nested, Real, Text, Whole, field, invalid, settings
 
 WARM = load_refine("pallet")
@@ -215,13 +214,8 @@ class WarmMoves:
             warm, predicted, inside = [(hint.z, hint.source), *warm], hint.energy, True
         keep = max(0, k - len(LAWS) - len(warm))
         starts, sources = starts[:keep] + [z for z, _ in warm], sources[:keep] + [s for _, s in warm]
-        starts, sources = starts[: k - len(LAWS)], sources[: k - len(LAWS)]
-        starts += list(np.asarray(polynomial_starts(report, None, LAWS)))
-        sources += list(LAWS)
-        while len(starts) < k:
-            starts.append(starts[0])
-            sources.append(sources[0])
-        return Call(move.task, plan, coarse, report, np.stack(starts), tuple(sources), predicted, inside)
+        starts, sources = with_laws(report, starts[: k - len(LAWS)], sources[: k - len(LAWS)], k)
+        return Call(move.task, plan, coarse, report, starts, tuple(sources), predicted, inside)
 
     def serve(self, calls: list[Call], spec: RefineSpec) -> list[Served]:
         """Serve calls side by side (:func:`~jaxpallet.cell.serve.serve_calls`) with the
