@@ -34,12 +34,9 @@ import numpy as np
 from common import machine
 
 import jaxpallet as jp
-from jaxpallet.cell.atlas import atlas_document, build_key, robot_key
-from jaxpallet.io.atlas_files import NodeStore
+from jaxpallet.cell.atlas import atlas_document, node_store, robot_key
 from jaxpallet.io.configs import load_preset
 from jaxpallet.model.limits import DEFAULT
-from jaxpallet.plan.runs import search_spec
-from jaxpallet.search.refine import load_refine
 from jaxpallet.spec import from_config
 
 PACKAGE = Path(__file__).resolve().parents[2] / "jaxpallet"
@@ -55,8 +52,7 @@ def seed_lattice(robot, spec: jp.AtlasSpec, folder: Path, source: Path) -> int:
     wrote) into this build's folder, each node under its index in ``spec``'s grid; returns
     the nodes copied."""
     coarse, index = spec.lattice()
-    search, fill = search_spec("best"), load_refine("atlas_fill")
-    mine = NodeStore(folder / "nodes", build_key(robot, spec, DEFAULT, search, spec.basins, fill))
+    mine = node_store(robot, spec, folder)
     if source.suffix == ".npz":  # an atlas file: of this lattice, robot and limits
         atlas = jp.load_atlas(source)
         same = atlas_document(atlas.spec) == atlas_document(coarse) and atlas.limits == dataclasses.asdict(DEFAULT)
@@ -65,7 +61,7 @@ def seed_lattice(robot, spec: jp.AtlasSpec, folder: Path, source: Path) -> int:
         nodes = {j: (atlas.z[j], atlas.energy[j], atlas.feasible[j]) for j in range(len(index))}
         seconds = np.full(len(index), atlas.built_s / len(index))
     else:
-        theirs = NodeStore(source / "nodes", build_key(robot, coarse, DEFAULT, search, coarse.basins, None))
+        theirs = node_store(robot, coarse, source)
         nodes, _ = theirs.load()  # (refuses a folder of another build)
         seconds = np.array([node_seconds_of(theirs.path(j)) for j in range(len(nodes))])
     if len(nodes) != len(index):

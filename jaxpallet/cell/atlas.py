@@ -519,6 +519,28 @@ def build_key(robot: Robot, spec: AtlasSpec, limits: LimitsSpec, search: SearchS
     return result_fingerprint(content, robot)
 
 
+def _builders(spec: AtlasSpec, limits: Any, search: str | Mapping | SearchSpec, basins: int | None) -> tuple[NodeSolver, NodeFiller]:
+    """How a build solves its lattice's nodes and fills the rest."""
+    basins = spec.basins if basins is None else int(basins)
+    solver = NodeSolver(spec.M, search_spec(search), limits_spec(limits), samples_for_order(spec.M), basins)
+    return solver, NodeFiller(spec.M, solver.limits, solver.samples, basins, load_refine("atlas_fill"))
+
+
+def node_store(
+    robot: Robot,
+    spec: AtlasSpec,
+    folder: str | Path,
+    *,
+    limits: Any = None,
+    search: str | Mapping | SearchSpec = "best",
+    basins: int | None = None,
+) -> NodeStore:
+    """The node store of a build of ``spec`` into ``folder`` (as :func:`build_atlas` keeps
+    it, under :func:`build_key`)."""
+    solver, filler = _builders(spec, limits, search, basins)
+    return NodeStore(Path(folder) / "nodes", build_key(robot, spec, solver.limits, solver.search, solver.basins, filler.refine))
+
+
 def build_atlas(
     robot: Robot,
     region: AtlasSpec | Mapping | None = None,
@@ -540,12 +562,8 @@ def build_atlas(
         if isinstance(region, AtlasSpec)
         else from_config(AtlasSpec, load_preset("atlas", "default") if region is None else region, "atlas")
     )
-    basins = spec.basins if basins is None else int(basins)
-    solver = NodeSolver(spec.M, search_spec(search), limits_spec(limits), samples_for_order(spec.M), basins)
-    filler = NodeFiller(spec.M, solver.limits, solver.samples, basins, load_refine("atlas_fill"))
-    store = None
-    if folder is not None:
-        store = NodeStore(Path(folder) / "nodes", build_key(robot, spec, solver.limits, solver.search, basins, filler.refine))
+    solver, filler = _builders(spec, limits, search, basins)
+    store = None if folder is None else node_store(robot, spec, folder, limits=limits, search=search, basins=basins)
     solve = lambda task, neighbour: solver(robot, task, neighbour)
     fill = lambda lattice, tasks: filler(robot, lattice, tasks)
     return solve_nodes(robot, spec, limits=solver.limits, solve=solve, fill=fill, store=store, progress=progress)
