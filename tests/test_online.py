@@ -77,7 +77,9 @@ def test_a_rejected_warm_answer_is_still_served_within_the_limits_and_learnt_off
     improve() plans it by the full search, and the same move is then served from it."""
     import jaxpallet.cell.online as online
 
-    strict = jp.Planner(robot, M=8, atlas="default", search=QUICK, accept=-1.0)
+    # unbudgeted (deadline_ms=inf): every call runs the whole refinement, so what it asserts
+    # does not follow the machine's load
+    strict = jp.Planner(robot, M=8, atlas="default", search=QUICK, accept=-1.0, deadline_ms=np.inf)
     full_searches = []
     real = online.optimize
     monkeypatch.setattr(online, "optimize", lambda *a, **k: full_searches.append(1) or real(*a, **k))
