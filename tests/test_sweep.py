@@ -262,3 +262,30 @@ def test_the_pass_down_and_the_carry_up(tmp_path):
     before = path.read_text()
     run(cfg)
     assert path.read_text() == before
+
+
+def test_a_high_anchor_also_refines_the_base_order_s_answer(tmp_path):
+    """``sweep.anchor_base``: above ``anchor_max_order`` an anchor's refinement also runs from
+    the base order's answer (embedded exactly), beside the order below's; other orders, and
+    an anchor whose order below is the base, run one search."""
+    from jaxpallet.studies.sweep import SweepSpec, _base
+
+    spec = SweepSpec(anchors=(3, 4, 7, 8), anchor_max_order=3, anchor_base=4, stop=8)
+    done = {M: type("R", (), {"z": np.full((3, 1), M)})() for M in range(3, 7)}
+    assert _base(spec, done, 7)[0] == 4 and _base(spec, done, 6) is None  # 6: not an anchor
+    assert _base(spec, {3: done[3], 4: done[4]}, 5) is None  # not an anchor, and 4 is the order below
+    assert _base(dataclasses.replace(spec, anchor_base=None), done, 7) is None
+    args = [
+        "experiment=sweep_m", "search=gradient", "sweep=anchored", "limits=none", "sweep.buckets=[8]",
+        "sweep.report_samples=1000", "sweep.evolution_max_order=null", "search.refine.iterations=15",
+        "search.refine.sign_widths=[1.0]", "search.refine.abs_widths=[1.0]", "sweep.warm_refine.iterations=10",
+        "sweep.anchors=[3,4,7]", "sweep.anchor_max_order=3", "sweep.anchor_base=4", "sweep.anchor_refine.iterations=15",
+        "sweep.anchor_refine.sign_widths=[1.0,0.05]", "sweep.anchor_refine.abs_widths=[1.0,0.05]", "sweep.descend=false",
+        "sweep.cold_restart=false", "sweep.cold_strategy=null", "sweep.stop=7", f"output_dir={tmp_path}",
+    ]  # fmt: skip
+    run(compose_config(args))
+    r = {x["M"]: x for x in _records(tmp_path / RESULTS_FILE)}
+    assert [r[M]["restarts"] for M in range(3, 8)] == [1, 1, 1, 1, 2]
+    assert r[7]["reached"] in ("refined from M = 4", "refined from M = 6", "carried from M = 6"), r[7]["reached"]
+    E = [r[M]["energy"]["sum"]["total"] for M in range(3, 8)]
+    assert all(b <= a * (1 + 1e-12) for a, b in itertools.pairwise(E)), E

@@ -85,6 +85,11 @@ class SweepSpec:
         path; the better answer is kept (None: no anchors).
       anchor_search, anchor_refine, anchor_max_order: as above (``anchor_search`` None: the
         sweep's search).
+      anchor_base: above ``anchor_max_order``, an anchor's ``anchor_refine`` also runs from
+        the answer of this order (embedded exactly; the lowest finished order at or above
+        it), beside the one from the order below: a long continuation from a
+        middle order's answer reaches lower at a high order than one from the chain's
+        (the best preset's ``from_order_40`` is built on the same finding; None: not).
       descend: after the chain, the pass down: from each anchor (and the top order) down to
         the anchor below (that one included), each order is refined from the answer of the order above it
         truncated to it (:func:`descend_order`), until ``descend_misses`` orders in a row
@@ -114,6 +119,7 @@ class SweepSpec:
     anchor_search: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)), added="0.2.0")
     anchor_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.2.0")
     anchor_max_order: int = field(52, rule=Whole(min=3), added="0.2.0")
+    anchor_base: int | None = field(None, rule=Maybe(Whole(min=3)), added="0.4.0")
     descend: bool = field(False, rule=Flag(), added="0.3.0")
     descend_misses: int = field(2, rule=Whole(min=1), added="0.3.0")
     descend_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.3.0")
@@ -214,10 +220,15 @@ def _warm_start(problem: Problem, task: Task, previous: tuple[int, np.ndarray] |
     return embed(small, fam, jnp.asarray(z_prev), problem.q0[:3], problem.qf[:3]).reshape(-1)
 
 
-def _searches(robot: Robot, task: Task, problem: Problem, search: SearchSpec, sweep: SweepSpec, M: int, warm: jax.Array | None):
+def _searches(
+    robot: Robot, task: Task, problem: Problem, search: SearchSpec, sweep: SweepSpec, M: int, warm: jax.Array | None,
+    base: jax.Array | None = None,
+):  # fmt: skip
     """The (start, search) pairs of an order: from the warm start (else the polynomial
-    path), and up to ``evolution_max_order`` with ``cold_restart`` also from the polynomial
-    path, by the same search and by ``cold_strategy``."""
+    path), at an anchor up to ``anchor_max_order`` also ``anchor_search`` from the
+    polynomial path and above it ``anchor_refine`` from ``base`` (``anchor_base``'s answer),
+    and up to ``evolution_max_order`` with ``cold_restart`` also from the polynomial path,
+    by the same search and by ``cold_strategy``."""
     method = method_for(search, sweep, M, warm is not None)
     anchor = M in (sweep.anchors or ())
     if anchor and warm is not None and sweep.anchor_refine is not None:
@@ -226,6 +237,8 @@ def _searches(robot: Robot, task: Task, problem: Problem, search: SearchSpec, sw
     plans = [(warm if warm is not None else cold, method)]
     if anchor and M <= sweep.anchor_max_order and warm is not None:
         plans.append((cold, sweep.anchor_search or search))
+    if anchor and M > sweep.anchor_max_order and warm is not None and base is not None:
+        plans.append((base, method))
     cap = sweep.evolution_max_order
     if sweep.cold_restart and (cap is None or M <= cap):
         if warm is not None:
@@ -239,17 +252,19 @@ def _searches(robot: Robot, task: Task, problem: Problem, search: SearchSpec, sw
 class _Found:
     """What an order's searches found: the best (with the evaluations and times of all of
     them), the search that found it, how many ran, and whether it started from the warm
-    start (the order below's answer)."""
+    start (the order below's answer) or from the base order's."""
 
     searched: Searched
     won: SearchSpec
     runs: int
     from_warm: bool
+    from_base: bool = False
 
 
 def _best_search(
-    problem: Problem, report: Problem, plans, sweep: SweepSpec, seed: int, label: str, layout: PopulationLayout, warm: jax.Array | None
-) -> _Found:
+    problem: Problem, report: Problem, plans, sweep: SweepSpec, seed: int, label: str, layout: PopulationLayout, warm: jax.Array | None,
+    base: jax.Array | None = None,
+) -> _Found:  # fmt: skip
     """Every search of an order, each evolutionary one with ``evolution_restarts`` seeds:
     the best by fitness on the report grid (the first among equals)."""
     runs = []
@@ -257,11 +272,12 @@ def _best_search(
         for r in range(sweep.evolution_restarts if how.evolutionary else 1):
             found = run_method(how.quiet(), problem, z_start, seed + 1000 * r, label=label, layout=layout)
             score = float(fitness_and_energy(report, jnp.asarray(found.z))[0])  # on the report grid, one program per bucket
-            runs.append((score, len(runs), found, how, z_start is warm))
-    _, _, best, won, from_warm = min(runs, key=lambda run: run[:2])
+            runs.append((score, len(runs), found, how, z_start))
+    _, _, best, won, start = min(runs, key=lambda run: run[:2])
     timing = functools.reduce(lambda a, b: a + b, (run[2].time for run in runs))
     info = dataclasses.replace(best.info, evaluations=sum(run[2].info.evaluations for run in runs))
-    return _Found(Searched(best.z, info, timing), won, len(runs), from_warm and warm is not None)
+    is_ = lambda z: z is not None and start is z
+    return _Found(Searched(best.z, info, timing), won, len(runs), is_(warm), is_(base))
 
 
 def _order_problems(robot: Robot, task: Task, sweep: SweepSpec, M: int, limits: LimitsSpec, energy: EnergySpec) -> tuple[Problem, Problem]:
@@ -331,18 +347,22 @@ def sweep_order(
     layout: PopulationLayout = DEFAULT_LAYOUT,
     limits: LimitsSpec = DEFAULT,
     energy: EnergySpec = PAPER,
+    base: tuple[int, np.ndarray] | None = None,
 ) -> SweepRecord:
-    """Optimise order M (from the previous order's optimum if given) under ``limits`` and
-    return its record (assessed on the common report grid, with its feasibility on the
+    """Optimise order M (from the previous order's optimum if given; at a high anchor also
+    from ``base``, another lower order's, see ``SweepSpec.anchor_base``) under ``limits``
+    and return its record (assessed on the common report grid, with its feasibility on the
     dense grid)."""
     t_start = time.perf_counter()
     problem, report = _order_problems(robot, task, sweep, M, limits, energy)
-    warm = _warm_start(problem, task, previous, limits)
-    found = _best_search(problem, report, _searches(robot, task, problem, search, sweep, M, warm), sweep, seed, label, layout, warm)
+    warm, z_base = _warm_start(problem, task, previous, limits), _warm_start(problem, task, base, limits)
+    plans = _searches(robot, task, problem, search, sweep, M, warm, z_base)
+    found = _best_search(problem, report, plans, sweep, seed, label, layout, warm, z_base)
     fallbacks = [] if warm is None else [Candidate(np.asarray(warm), "warm_start")]
     candidates = [*fallbacks, Candidate(np.asarray(found.searched.z), "search")]
     below = previous[0] if previous is not None else None
-    how = lambda source: f"{CARRIED} {below}" if source == "warm_start" else (f"{REFINED} {below}" if found.from_warm else SEARCHED)
+    refined = f"{REFINED} {base[0] if found.from_base else below}"
+    how = lambda source: f"{CARRIED} {below}" if source == "warm_start" else (refined if found.from_warm or found.from_base else SEARCHED)
     record = _order_record(
         robot, task, search, M, seed, (problem, report), found, candidates, fallbacks, how, limits, energy,
         warm_start=warm is not None, sweep_warm_starts=sweep.warm_start, started_from=below if below is not None else "poly345",
@@ -551,7 +571,10 @@ def run_chain(
             if lower:
                 k = max(lower)
                 previous = (k, done[k].z)
-        record = sweep_order(robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout, limits=limits, energy=energy)
+        record = sweep_order(
+            robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout, limits=limits, energy=energy,
+            base=_base(sweep, done, M),
+        )  # fmt: skip
         keep(record)
         elapsed, left = eta.update(M, record.run.time.wall_s)
         say(_line(f"[{i:3d}/{len(todo)}]", record, energy_345) + f"  elapsed {clock(elapsed)}  ETA {clock(left)}")
@@ -561,6 +584,17 @@ def run_chain(
         _pass_down(sweep, done, descend, keep, say, energy_345)
         _carry_up(orders, done, functools.partial(carry_order, context), keep, say, energy_345)
     return [done[M] for M in orders]
+
+
+def _base(sweep: SweepSpec, done: dict, M: int) -> tuple[int, np.ndarray] | None:
+    """The base order's answer for anchor M (``sweep.anchor_base``: the lowest finished
+    order at or above it, below M), or None."""
+    if sweep.anchor_base is None or M <= sweep.anchor_max_order or M not in (sweep.anchors or ()):
+        return None
+    held = sorted(k for k in done if sweep.anchor_base <= k < M)
+    if not held or held[0] == max(k for k in done if k < M):  # (the order below: its start is the warm one)
+        return None
+    return held[0], done[held[0]].z
 
 
 def _line(head: str, record: SweepRecord, energy_345: float) -> str:
