@@ -91,3 +91,44 @@ def test_bucket_padding_changes_nothing(ends):
     b = synthesis.evaluate_at(padded, fourier.coefficients(padded, z_pad, q0, qf), t)  # extra values are masked
     for x, y in zip(a, b, strict=True):
         np.testing.assert_allclose(np.asarray(y), np.asarray(x), atol=1e-12)
+
+
+def test_truncation_fits_the_motion_on_the_move_and_keeps_the_constraints(ends):
+    """``truncate``: a motion of order 7 embedded into order 9 (bucket 16) comes back as
+    itself; any order-9 motion truncated to 7 meets the rest-to-rest constraints exactly
+    and its acceleration on [0, T] is the least-squares fit (no order-7 motion nearer)."""
+    q0, qf = ends
+    small, large = fourier.make_family(7, T, bucket=16), fourier.make_family(9, T, bucket=16)
+    z7 = jnp.asarray(np.random.default_rng(5).normal(scale=0.1, size=(3, small.dim_per_joint))) * small.free_mask[None, :]
+    back = fourier.truncate(large, small, fourier.embed(small, large, z7, q0, qf), q0, qf)
+    np.testing.assert_allclose(np.asarray(back), np.asarray(z7), atol=1e-10)
+    z9 = jnp.asarray(np.random.default_rng(6).normal(scale=0.1, size=(3, large.dim_per_joint))) * large.free_mask[None, :]
+    cut = fourier.truncate(large, small, z9, q0, qf)
+    assert float(synthesis.boundary_error(small, cut, q0, qf)) < 1e-9
+    t = (jnp.arange(400) + 0.5) * (T / 400)
+    acc = lambda fam, z: synthesis.evaluate_at(fam, fourier.coefficients(fam, z, q0, qf), t)[2]
+    miss = lambda z: float(jnp.sum((acc(small, z) - acc(large, z9)) ** 2))
+    rng = np.random.default_rng(7)
+    for _ in range(5):  # any other order-7 motion is farther
+        assert miss(cut) < miss(cut + 1e-3 * jnp.asarray(rng.normal(size=cut.shape)) * small.free_mask[None, :])
+
+
+@pytest.mark.parametrize("M", [64, 100])
+def test_an_optimum_truncated_one_order_keeps_its_energy(robot, task, M):
+    """The best-known answer of order M (default limits) truncated to M - 1 by the fit keeps
+    its energy to 0.05%; cutting its coefficients at M - 1 and projecting them back onto the
+    constraints (the family's own projection) costs over ten times as much (its harmonics
+    cancel on [0, T])."""
+    from jaxpallet.plan import best_known
+
+    limits = jp.limits_spec(None)
+    entry = best_known.read_table()[best_known.problem_key(robot, task, M, 4800, limits)]
+    high, low = (jp.make_problem(robot, task, m, samples=4800, limits=limits) for m in (M, M - 1))
+    z = jnp.asarray(best_known.vector(entry)).reshape(3, -1)
+    e = float(jp.total_energy(high, z.reshape(-1)))
+    fitted = fourier.truncate(high.family, low.family, z, low.q0[:3], low.qf[:3]).reshape(-1)
+    projected = fourier.embed(high.family, low.family, z, low.q0[:3], low.qf[:3]).reshape(-1)
+    assert abs(e - entry.energy_J) < 1e-6 * e
+    lost = float(jp.total_energy(low, fitted)) / e - 1.0
+    assert lost < 5e-4
+    assert float(jp.total_energy(low, projected)) / e - 1.0 > 10 * max(lost, 1e-4)

@@ -9,7 +9,6 @@ import subprocess
 import sys
 import time
 
-import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -225,17 +224,22 @@ def test_cold_strategy_adds_seeded_evolutionary_searches_and_can_only_lower_the_
 
 
 def test_an_answer_truncated_down_is_exact_where_the_higher_answer_came_from_below(robot, task):
-    """The pass down's truncation (:func:`jaxpallet.search.problem.carried` to a lower order)
-    is the family's projection: an order-8 motion embedded into order 10 comes back as
-    itself, and any order-10 motion truncated to 8 meets the rest-to-rest constraints."""
-    from jaxpallet.search.problem import boundary_error, carried
+    """The pass down's truncation (the sweep's ``_warm_start`` from a higher order: the fit
+    of :func:`jaxpallet.motion.fourier.truncate`): an order-8 motion carried up to order 10
+    comes back as itself, and any order-10 motion truncated to 8 meets the rest-to-rest
+    constraints."""
+    from jaxpallet.search.problem import boundary_error
+    from jaxpallet.studies.sweep import _warm_start
 
-    p8, p10 = jp.make_problem(robot, task, 8), jp.make_problem(robot, task, 10)
-    z8 = jnp.asarray(np.random.default_rng(3).normal(scale=0.05, size=p8.dim))
-    back = carried(p10, carried(p8, z8, p10), p8)
-    np.testing.assert_allclose(np.asarray(back), np.asarray(z8), atol=1e-12)
-    z10 = jnp.asarray(np.random.default_rng(4).normal(scale=0.05, size=p10.dim))
-    assert boundary_error(p8, carried(p10, z10, p8)) < 1e-9
+    none = jp.limits_spec("none")
+    p8, p10 = jp.make_problem(robot, task, 8, bucket=16), jp.make_problem(robot, task, 10, bucket=16)
+    free = lambda p: np.asarray(p.family.free_mask).astype(bool)
+    z8 = np.random.default_rng(3).normal(scale=0.05, size=(3, int(free(p8).sum())))
+    up = np.asarray(_warm_start(p10, task, (8, z8), none)).reshape(3, -1)[:, free(p10)]
+    back = np.asarray(_warm_start(p8, task, (10, up), none)).reshape(3, -1)[:, free(p8)]
+    np.testing.assert_allclose(back, z8, atol=1e-9)
+    z10 = np.random.default_rng(4).normal(scale=0.05, size=(3, int(free(p10).sum())))
+    assert boundary_error(p8, _warm_start(p8, task, (10, z10), none)) < 1e-9
 
 
 def test_the_pass_down_and_the_carry_up(tmp_path):

@@ -346,6 +346,57 @@ def embed(small: FourierFamily, large: FourierFamily, z: jax.Array, q0: jax.Arra
     return decision_from_coefficients(large, c, q0, qf)
 
 
+FIT_SAMPLES_PER_VALUE = 4
+"""The fit of :func:`truncate` matches accelerations at this many midpoints per coefficient of
+the higher family (8 a period of its top harmonic on [0, T])."""
+FIT_RIDGE = 1e-12
+"""The fit's pull towards the cut coefficients, relative to the mean diagonal of its normal
+matrix: the directions that barely move the motion on [0, T] stay where cutting the
+coefficients puts them, instead of growing without bound."""
+
+
+def _acceleration_basis(family: FourierFamily, t: jax.Array) -> jax.Array:
+    """d²/dt² of every interleaved basis function at times ``t``, (N, L): −(nω0)² cos nω0t
+    for a_n, −(nω0)² sin nω0t for b_n, 0 for a0 (padded positions n > M give columns the
+    coefficients, zero there, never use)."""
+    w = family.harmonic * family.omega0
+    x = t[:, None] * w[None, :]
+    return -(w**2)[None, :] * jnp.where(family.is_cos[None, :] > 0.5, jnp.cos(x), jnp.sin(x))
+
+
+@jax.jit
+def truncate(large: FourierFamily, small: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
+    """Carry z from a family of higher order into a lower one: the lower-order motion
+    whose acceleration is closest, in least squares over [0, T], to the higher one's.
+
+    With ω0 = π / T the cos and sin terms each span the functions on [0, T] alone, so a
+    family is overcomplete there: an optimum of high order often holds large harmonics that
+    cancel on [0, T] (they shape only the unused half period). Cutting the coefficients at
+    the lower order and projecting them back onto its constraints breaks that
+    cancellation (the best-known M = 50 answer cut to 49: 14 000 J against 807); fitting
+    the motion on [0, T] instead keeps it (807 J, and the order below's refinement starts
+    from there). The lower family's constraints hold exactly (its decision vector is
+    fitted); the directions that barely move the motion on [0, T] are held near the cut
+    coefficients (:data:`FIT_RIDGE`), so the answer's coefficients stay as large as the
+    higher one's.
+    Compiled once per pair of families' shapes (buckets)."""
+    L = large.scale.shape[0]
+    n = FIT_SAMPLES_PER_VALUE * L
+    t = (jnp.arange(n) + 0.5) * (large.duration / n)
+    target = coefficients(large, z, q0, qf) @ _acceleration_basis(large, t).T  # (J, N)
+    G = _acceleration_basis(small, t) * small.scale[None, :]  # on scaled coefficients
+    K = small.dim_per_joint
+    null = _apply_q(small.reflectors, small.tau, jnp.concatenate([jnp.zeros((K, small.n_constraints)), jnp.eye(K)], axis=1))
+    A = (G @ null.T) * small.free_mask[None, :]  # (N, K): acceleration per unit of each free value
+    zero = jnp.zeros((*z.shape[:-1], K), z.dtype)
+    b = target - scaled_coefficients(small, zero, q0, qf) @ G.T  # what the particular part leaves
+    cut = embed(large, small, z, q0, qf)  # the coefficients cut at the lower order, projected
+    root = jnp.sqrt(FIT_RIDGE * jnp.sum(A**2) / K)  # √μ, μ relative to the mean diagonal of AᵀA
+    stacked = jnp.concatenate([A, root * jnp.eye(K)], axis=0)
+    fitted = jnp.linalg.lstsq(stacked, jnp.concatenate([b, root * cut], axis=-1).T)[0].T
+    return fitted * along_last(small.free_mask, fitted)
+
+
 @jax.jit
 def reverse(family: FourierFamily, z: jax.Array, q0: jax.Array, qf: jax.Array) -> jax.Array:
     """The decision vector of the same motion run backwards, θ'(t) = θ(T − t): the move

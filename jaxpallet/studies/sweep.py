@@ -42,7 +42,7 @@ from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, NONE, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task
-from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, samples_for_order
+from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, samples_for_order, truncate
 from jaxpallet.plan.answer import Candidate, checked_answer
 from jaxpallet.plan.best_known import problem_key, propose, read_table, with_gap
 from jaxpallet.plan.execute import start_point
@@ -208,16 +208,18 @@ def method_for(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool) -> Sear
 def _warm_start(problem: Problem, task: Task, previous: tuple[int, np.ndarray] | None, limits: LimitsSpec) -> jax.Array | None:
     """Another order's answer as a decision vector of this order's bucket: a lower order's
     embedded exactly (one compiled embedding per bucket: the smaller family is padded to
-    the same bucket), a higher order's truncated and projected onto this family (the pass
-    down, :func:`descend_order`)."""
+    the same bucket), a higher order's truncated to this family by the least-squares fit
+    of its motion on [0, T] (:func:`~jaxpallet.motion.fourier.truncate`; the pass down,
+    :func:`descend_order`)."""
     if previous is None:
         return None
     M_prev, z_prev = previous
     fam = problem.family
-    bucket = max(fam.bucket, M_prev)  # (an order above the bucket: its answer truncated to this family, :func:`carried`)
-    small = make_family(M_prev, float(task.duration), bucket=bucket, scale_power=fam.scale_power, zero_jerk=limits.zero_jerk)
-    z_prev = np.pad(np.asarray(z_prev), ((0, 0), (0, small.dim_per_joint - np.shape(z_prev)[1])))
-    return embed(small, fam, jnp.asarray(z_prev), problem.q0[:3], problem.qf[:3]).reshape(-1)
+    bucket = max(fam.bucket, M_prev)
+    other = make_family(M_prev, float(task.duration), bucket=bucket, scale_power=fam.scale_power, zero_jerk=limits.zero_jerk)
+    z_prev = jnp.asarray(np.pad(np.asarray(z_prev), ((0, 0), (0, other.dim_per_joint - np.shape(z_prev)[1]))))
+    carry = truncate if M_prev > int(fam.order) else embed
+    return carry(other, fam, z_prev, problem.q0[:3], problem.qf[:3]).reshape(-1)
 
 
 def _searches(
