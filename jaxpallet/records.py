@@ -455,8 +455,8 @@ class SweepRecord:
       fingerprint: the sweep's configuration fingerprint; energy_345: the 3-4-5 total, J.
       strategy: the search whose result was kept.
       reached: how the order was reached (``searched``, ``refined from M = k``,
-        ``carried from M = k``, ``truncated from M = k``: the sweep's pass down; empty in
-        records of earlier versions).
+        ``carried from M = k``, ``truncated from M = k``: the sweep's pass down, ``carried up
+        from M = k``: its carry up; empty in records of earlier versions).
     """
 
     run: RunRecord

@@ -113,22 +113,22 @@ def test_truncation_fits_the_motion_on_the_move_and_keeps_the_constraints(ends):
         assert miss(cut) < miss(cut + 1e-3 * jnp.asarray(rng.normal(size=cut.shape)) * small.free_mask[None, :])
 
 
-@pytest.mark.parametrize("M", [64, 100])
-def test_an_optimum_truncated_one_order_keeps_its_energy(robot, task, M):
-    """The best-known answer of order M (default limits) truncated to M - 1 by the fit keeps
-    its energy to 0.05%; cutting its coefficients at M - 1 and projecting them back onto the
-    constraints (the family's own projection) costs over ten times as much (its harmonics
-    cancel on [0, T])."""
-    from jaxpallet.plan import best_known
+@pytest.mark.parametrize(("M", "kept"), [(64, 5e-4), (50, 2e-3)])
+def test_an_optimum_truncated_one_order_keeps_its_energy(robot, task, M, kept):
+    """An optimum of order M (default limits; the best-known answers of 2026-12-16, kept in
+    tests/data/truncation) truncated to M - 1 by the fit keeps its energy (to 0.05% at
+    M = 64, 0.2% at M = 50, whose coefficients are 100 times larger); cutting its
+    coefficients at M - 1 and projecting them back onto the constraints (the family's own
+    projection) costs over ten times as much (its harmonics cancel on [0, T])."""
+    from pathlib import Path
 
     limits = jp.limits_spec(None)
-    entry = best_known.read_table()[best_known.problem_key(robot, task, M, 4800, limits)]
     high, low = (jp.make_problem(robot, task, m, samples=4800, limits=limits) for m in (M, M - 1))
-    z = jnp.asarray(best_known.vector(entry)).reshape(3, -1)
+    data = np.load(Path(__file__).parent / "data" / "truncation" / f"paper_default_M{M}.npz")
+    z = jnp.asarray(data[data.files[0]]).reshape(3, -1)
     e = float(jp.total_energy(high, z.reshape(-1)))
     fitted = fourier.truncate(high.family, low.family, z, low.q0[:3], low.qf[:3]).reshape(-1)
     projected = fourier.embed(high.family, low.family, z, low.q0[:3], low.qf[:3]).reshape(-1)
-    assert abs(e - entry.energy_J) < 1e-6 * e
     lost = float(jp.total_energy(low, fitted)) / e - 1.0
-    assert lost < 5e-4
+    assert lost < kept
     assert float(jp.total_energy(low, projected)) / e - 1.0 > 10 * max(lost, 1e-4)

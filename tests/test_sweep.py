@@ -255,7 +255,7 @@ def test_the_pass_down_and_the_carry_up(tmp_path):
     for r in lines:
         first.setdefault(r["M"], r)
         last[r["M"]] = r  # the file's last record of an order is the order's
-    kinds = ("searched", "refined from M = ", "carried from M = ", "truncated from M = ")
+    kinds = ("searched", "refined from M = ", "carried from M = ", "truncated from M = ", "carried up from M = ")
     assert sorted(last) == list(range(3, 9)) and all(r["reached"].startswith(kinds) for r in last.values())
     truncated = [M for M, r in last.items() if r["reached"].startswith("truncated")]
     assert truncated, [r["reached"] for r in lines]
@@ -268,6 +268,7 @@ def test_the_pass_down_and_the_carry_up(tmp_path):
     assert path.read_text() == before
 
 
+@pytest.mark.slow  # a whole sweep job (about 15 s warm): make test-slow
 def test_a_high_anchor_also_refines_the_base_order_s_answer(tmp_path):
     """``sweep.anchor_base``: above ``anchor_max_order`` an anchor's refinement also runs from
     the base order's answer (embedded exactly), beside the order below's; other orders, and

@@ -373,8 +373,8 @@ def truncate(large: FourierFamily, small: FourierFamily, z: jax.Array, q0: jax.A
     family is overcomplete there: an optimum of high order often holds large harmonics that
     cancel on [0, T] (they shape only the unused half period). Cutting the coefficients at
     the lower order and projecting them back onto its constraints breaks that
-    cancellation (the best-known M = 50 answer cut to 49: 14 000 J against 807); fitting
-    the motion on [0, T] instead keeps it (807 J, and the order below's refinement starts
+    cancellation (an M = 50 answer of the sweep, 806.8 J, cut to 49: 14 471 J); fitting the
+    motion on [0, T] instead keeps it (807.0 J, and the order below's refinement starts
     from there). The lower family's constraints hold exactly (its decision vector is
     fitted); the directions that barely move the motion on [0, T] are held near the cut
     coefficients (:data:`FIT_RIDGE`), so the answer's coefficients stay as large as the

@@ -380,10 +380,12 @@ def _timed(record: SweepRecord, t_start: float) -> SweepRecord:
 
 
 SEARCHED, REFINED, CARRIED, TRUNCATED = "searched", "refined from M =", "carried from M =", "truncated from M ="
+CARRIED_UP = "carried up from M ="
 """How an order was reached (a record's ``reached``): its own search from the polynomial
 path (or by an evolutionary strategy) won; the order below's answer refined won; the order
 below's answer, embedded exactly, was kept; the order above's answer truncated to this
-order and refined (the pass down) beat what the order had."""
+order and refined (the pass down) beat what the order had; after the pass down, the order
+below's answer, embedded exactly, was better (the carry up)."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -440,7 +442,7 @@ def carry_order(run: SweepRun, M: int, below: SweepRecord) -> SweepRecord:
     warm = _warm_start(problem, run.task, (below.M, below.z), run.limits)
     how = dataclasses.replace(run.search, strategy="none", refine=None, portfolio=None)
     found = _Found(Searched(np.asarray(warm), SearchInfo(strategy="none"), Timing()), how, 0, True)
-    record = run.record(M, (problem, report), found, [Candidate(np.asarray(warm), "warm_start")], [], f"{CARRIED} {below.M}", below.M)
+    record = run.record(M, (problem, report), found, [Candidate(np.asarray(warm), "warm_start")], [], f"{CARRIED_UP} {below.M}", below.M)
     return _timed(record, t_start)
 
 
@@ -508,7 +510,7 @@ def propose_records(records: list[SweepRecord], robot: Robot, task: Task, limits
             continue
         if problem_key(robot, task, r.M, r.report_samples, limits) not in table:
             continue
-        method = f"sweep ({r.run.search.get('name') if r.run.search else '?'}, {r.strategy}, started from {r.started_from})"
+        method = f"sweep ({r.run.search.get('name') if r.run.search else '?'}, {r.reached or r.strategy}, {r.strategy or 'no search'})"
         z = np.asarray(r.z).reshape(-1)
         try:
             if propose(robot, task, r.M, r.report_samples, limits, r.total, z, method):
@@ -612,14 +614,15 @@ def _pass_down(sweep: SweepSpec, done: dict, descend: Callable, keep: Callable, 
     """The pass down (``sweep.descend``): from each anchor of the range, and its top order,
     down to the anchor below (itself included), each order refined from the order above's answer
     truncated to it (:func:`descend_order`) until ``descend_misses`` orders in a row gain
-    nothing. An order already reached so (a resumed run) counts as a gain and is not redone."""
+    nothing. An order already reached so, or carried up after it (a resumed run), counts as
+    a gain and is not redone."""
     orders = sweep.orders()
     tops = sorted({M for M in (sweep.anchors or ()) if M in done} | {orders[-1]}, reverse=True)
     for top in tops:
         floor = max([a for a in tops if a < top], default=orders[0])
         misses = 0
         for M in range(top - sweep.step, floor - 1, -sweep.step):  # (the anchor below too: its own walk starts from what it has then)
-            if done[M].reached.startswith(TRUNCATED):
+            if done[M].reached.startswith((TRUNCATED, CARRIED_UP)):
                 misses = 0
                 continue
             record = descend(M, done[M + sweep.step], done[M])
