@@ -15,6 +15,7 @@ import pytest
 import jaxpallet as jp
 from jaxpallet.cli import compose_config, run
 from jaxpallet.io.stores import SweepStore
+from jaxpallet.search.problem import boundary_error
 from jaxpallet.studies.sweep import RESULTS_FILE
 
 # A fast sweep: gradient refinement only, few iterations, two buckets, a small report grid,
@@ -263,6 +264,57 @@ def test_the_pass_down_and_the_carry_up(tmp_path):
         assert last[M]["started_from"] == M + 1 and last[M]["energy"]["sum"]["total"] < first[M]["energy"]["sum"]["total"]
     E = [last[M]["energy"]["sum"]["total"] for M in range(3, 9)]
     assert all(b <= a * (1 + 1e-12) for a, b in itertools.pairwise(E)), E
+    before = path.read_text()
+    run(cfg)
+    assert path.read_text() == before
+
+
+def test_thinned_orders_are_spaced_by_a_fraction_of_m_and_keep_the_anchors():
+    from jaxpallet.studies.sweep import SweepSpec
+
+    spec = SweepSpec(start=3, stop=600, thin_above=128, thin_spacing=0.025, anchors=(3, 200, 256, 400, 600))
+    v = spec.visited()
+    assert v[:126] == list(range(3, 129)) and {200, 256, 400, 600} <= set(v) and v[-1] == 600
+    gaps = [(b - a) / a for a, b in itertools.pairwise(v) if a >= 128]
+    assert all(0.0 < g <= 0.025 + 1.0 / 128 for g in gaps), gaps  # spaced by 2.5% of M, rounded up to a whole order
+    assert 199 not in v and 255 not in v  # no order just below an anchor
+    assert len(v) < 200 and SweepSpec(stop=600).visited() == list(range(3, 601))
+
+
+def test_a_tightening_refines_at_the_narrow_end_of_the_schedule_that_found_the_answer():
+    from jaxpallet.studies.sweep import TIGHTENING_STAGES, _tightening
+
+    wide = jp.RefineSpec(sign_widths=(5.0, 1.0, 0.2, 0.05, 0.01), abs_widths=(5.0, 1.0, 0.2, 0.05, 0.01), iterations=400)
+    search = jp.SearchSpec(name="anchor", strategy="none", refine=wide)
+    narrow = _tightening(search).refine
+    assert narrow.sign_widths == narrow.abs_widths == (0.05, 0.01) and narrow.stages == TIGHTENING_STAGES
+    assert narrow.iterations == 400 and _tightening(search).name == "anchor"
+    short = jp.SearchSpec(name="polish", strategy="none", refine=jp.RefineSpec(sign_widths=(0.02, 0.01), abs_widths=(0.02, 0.01)))
+    assert _tightening(short) == short and _tightening(jp.SearchSpec(name="none", strategy="none")).refine is None
+
+
+def test_a_thinned_sweep_carries_the_orders_it_does_not_visit(tmp_path):
+    """``sweep.thin_above``: the orders between the visited ones take the answer of the
+    visited order below, embedded exactly (the same energy), and say so; the visited ones
+    are searched and walked down; a rerun appends nothing."""
+    one_bucket = [a for a in FAST if not a.startswith("sweep.buckets")] + ["sweep.buckets=[8]", "sweep.stop=8", "sweep.descend=true"]
+    cfg = compose_config([*one_bucket, "sweep.thin_above=4", "sweep.thin_spacing=0.3", f"output_dir={tmp_path}"])
+    run(cfg)
+    path = tmp_path / RESULTS_FILE
+    last = {r["M"]: r for r in _records(path)}
+    assert sorted(last) == list(range(3, 9))
+    E = {M: r["energy"]["sum"]["total"] for M, r in last.items()}
+    robot, task = jp.load_robot(), jp.load_task("paper")
+    for M, below in ((5, 4), (7, 6)):  # visited: 3, 4, 6, 8
+        assert last[M]["reached"] in (f"carried from M = {below}", f"carried up from M = {below}"), last[M]["reached"]
+        assert E[M] == pytest.approx(E[below], rel=1e-12)
+        # the record's decision vector is M's own, and its motion has the energy the record states
+        problem = jp.make_problem(robot, task, M, samples=1000, limits=jp.limits_spec("none"))
+        z = np.asarray(SweepStore(path).load(repair=False)[M].z).reshape(-1)
+        assert z.size == 3 * (2 * M - 5) and boundary_error(problem, z) < 1e-9
+        assert float(jp.total_energy(problem, z)) == pytest.approx(E[M], rel=1e-9)
+    assert not any(last[M]["reached"].startswith("carried") for M in (3, 4, 6, 8) if last[M]["reached"] != "carried up from M = 7")
+    assert all(E[b] <= E[a] * (1 + 1e-12) for a, b in itertools.pairwise(range(3, 9))), E
     before = path.read_text()
     run(cfg)
     assert path.read_text() == before

@@ -2,21 +2,24 @@
 # exact model (widths 0.05 -> 0.01: at sweep=fast's 1.0 -> 0.25 the embedded optimum is not a
 # minimum of the smoothed model, the iterate moves away and the exact check keeps the start),
 # and more effort at the anchor orders (every order up to M = 20, where the curve falls
-# fastest, and above it the orders the best-known table holds: jaxpallet/best_known.csv):
+# fastest, and above it the orders the best-known table holds, jaxpallet/best_known.csv,
+# and M = 256):
 # up to M = 52 the best preset (jaxpallet.optimize's search, its member chosen by the true M)
 # from the 3-4-5 path beside the warm chain, and a longer refinement of the warm start
 # (5 stages, widths 5 -> 0.01, 400 steps) at every anchor; above M = 52 that refinement also
 # from the M = 40 answer embedded (as the best preset's from_order_40); the best answer is
 # kept. Then the pass down: from each anchor towards the one below, every order refined from
 # the answer of the order above truncated to it (fitted on the move: fourier.truncate;
-# 3 stages, widths 0.25 -> 0.01, 150 steps) until two orders in a row gain nothing; last, an
-# order above the one below it carries that one up, so the reported curve cannot rise.
+# 3 stages, widths 0.25 -> 0.01, 150 steps) until two orders in a row gain nothing. Above
+# M = 128 the chain and the pass down search an order every 2.5% of M (and the anchors); the
+# orders between take the searched order below's answer, embedded exactly. Last, an order
+# above the one below it carries that one up, so the reported curve cannot rise.
 defaults:
   - fast
   - /search@anchor_search: best
   - _self_
 
-anchors: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 25, 32, 40, 50, 64, 80, 100, 128, 160, 200, 256, 320, 400, 500, 600]
+anchors: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 25, 32, 40, 50, 64, 80, 100, 128, 200, 256, 400, 600]
 anchor_max_order: 52
 anchor_base: 40
 anchor_refine:
@@ -42,3 +45,6 @@ descend_refine:
   memory: 200
   tolerance: 1.0e-10
   al_rounds: 3
+thin_above: 128              # above it, an order every 2.5% of M (and the anchors) is searched and walked down;
+thin_spacing: 0.025          # the orders between carry the one below (the curve falls ~0.004% an order at M = 200)
+buckets: [8, 16, 32, 64, 128, 256, 400, 600]

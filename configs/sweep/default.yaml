@@ -13,6 +13,8 @@ warm_refine: null            # the refinement of warm-started orders (null: the 
 descend: false               # after the chain, the pass down from each anchor (and the top) and the carry up
 descend_misses: 2            # the pass down leaves a segment after this many orders in a row that gain nothing
 descend_refine: null         # the pass down's refinement of a truncated answer (null: warm_refine, else the search's)
+thin_above: null             # above this order search only every thin_spacing x M (and the anchors); the rest carry (null: every order)
+thin_spacing: 0.025          # with thin_above: the least spacing of two searched orders, a fraction of M
 samples_per_harmonic: 4      # optimisation grid: max(min_samples, 4 x bucket)
 min_samples: 500
 report_samples: 4800         # one report grid for every order (8 per half-period at M = 600)

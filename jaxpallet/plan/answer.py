@@ -10,7 +10,9 @@ written once, in :func:`checked_answer`:
    measured on the report grid and against every limit on a grid ``limits.dense_factor``
    times denser (:func:`checked`), in that order, until one is within the limits (or the
    caller's deadline has passed: one is always measured); the best measured, by
-   :func:`feasibility_first`, is the answer;
+   :func:`feasibility_first`, is the answer (a run that enforces no limit measures every
+   candidate and reports the lowest energy: the limits it does not enforce are checked and
+   reported, never ranked, as ``optimize`` with limits off reports its search's answer);
 2. where it breaks an enforced bound between the search's samples and the caller allows a
    refinement, that bound is tightened by its excess (:func:`tighten`) and the answer
    refined again on the search's own grid, up to :data:`TIGHTENINGS` times;
@@ -27,6 +29,7 @@ compiled loop keeps its best iterate by the same rule on its own grid).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from collections.abc import Sequence
@@ -158,17 +161,19 @@ class Answer:
 def _first_within(plan: RunPlan, problem: Problem, candidates: Sequence[Candidate], deadline: float) -> tuple[str, Checked, int]:
     """Step 1: measure the candidates best first until one is within the limits (or the
     deadline, a ``perf_counter`` time, has passed): the best measured (its source, its
-    measures) and how many were."""
+    measures) and how many were. A problem that enforces no limit measures every candidate
+    and its answer is the lowest energy (the ratings it breaks are reported, not ranked)."""
     best: tuple[Candidate, Checked] | None = None
     measured = 0
+    key = (lambda c: c.key) if problem.constrained else (lambda c: (False, c.total))  # (nothing enforced: the energy alone)
     for candidate in candidates:
         if measured and time.perf_counter() > deadline:
             break
         seen = checked(plan, problem, candidate.z)
         measured += 1
-        if best is None or seen.key < best[1].key:
+        if best is None or key(seen) < key(best[1]):
             best = (candidate, seen)
-        if seen.feasibility.feasible:
+        if seen.feasibility.feasible and problem.constrained:
             break
     if best is None:
         raise ValueError("checked_answer needs at least one candidate")
@@ -238,4 +243,38 @@ def checked_answer(
     return dataclasses.replace(answer, fallback=Fallback.INFEASIBLE)
 
 
-__all__ = ["TIGHTENINGS", "Answer", "Candidate", "Checked", "checked", "checked_answer", "feasibility_first", "tighten"]
+def checked_each(plan: RunPlan, problem: Problem, candidates: Sequence[Candidate], *, target: Problem | None = None) -> Answer:
+    """Every candidate decided as a run of its own decides its answer (:func:`checked_answer`
+    of that candidate alone: its dense check and, outside the limits, its tightenings), and
+    the best of them (:func:`feasibility_first`; the energy alone where the problem enforces
+    nothing; the first listed among equals). For a caller whose candidates are several
+    searches' answers and a start (an order of the sweep over M): a search's answer just
+    outside a bound between its samples is tightened, as ``optimize`` would tighten it,
+    even where a higher candidate is within the limits. The answer counts every candidate's
+    measures, tightenings and their evaluations and time."""
+    answers = [checked_answer(plan, problem, [c], target=target) for c in candidates]
+    if not answers:
+        raise ValueError("checked_each needs at least one candidate")
+    key = (lambda a: a.checked.key) if problem.constrained else (lambda a: (False, a.checked.total))
+    best = answers[min(range(len(answers)), key=lambda i: (key(answers[i]), i))]
+    timing = functools.reduce(lambda a, b: a + b, (a.time for a in answers))
+    return dataclasses.replace(
+        best,
+        tightenings=sum(a.tightenings for a in answers),
+        evaluations=sum(a.evaluations for a in answers),
+        time=timing,
+        measured=sum(a.measured for a in answers),
+    )
+
+
+__all__ = [
+    "TIGHTENINGS",
+    "Answer",
+    "Candidate",
+    "Checked",
+    "checked",
+    "checked_answer",
+    "checked_each",
+    "feasibility_first",
+    "tighten",
+]

@@ -138,13 +138,17 @@ def write_csv(path: Path, series: Mapping[str, Sequence[SweepRecord]]) -> None:
 
 
 def figure18(path: Path, series: Mapping[str, Sequence[SweepRecord]], e345: float | None) -> Path:
-    """Figure 18 redrawn: total energy, dissipation and peak jerk against M."""
+    """Figure 18 redrawn: total energy (with the best-known energies of the orders the
+    table holds marked), dissipation and peak jerk against M."""
     plt = pyplot()
 
     fig, axes = plt.subplots(3, 1, figsize=(8, 9.5), sharex=True)
     for name, recs in series.items():
         M = [r.M for r in recs]
-        axes[0].plot(M, [r.total for r in recs], lw=1.2, label=name)
+        (line,) = axes[0].plot(M, [r.total for r in recs], lw=1.2, label=name)
+        held = [(r.M, r.run.gap.best_known_J) for r in recs if r.run.gap is not None]
+        if held:  # the best-known energies of the orders the table holds, in the series' colour
+            axes[0].plot(*zip(*held, strict=True), "o", mfc="none", ms=5, color=line.get_color(), label=f"best known ({name})")
         axes[1].plot(M, [r.run.energy.sum["dissipation"] for r in recs], lw=1.2, label=name)
         axes[2].semilogy(M, [max(r.run.jerk.peak) for r in recs], lw=1.0, label=name)
     if e345 is not None:

@@ -41,9 +41,9 @@ from jaxpallet.io.stores import SweepStore, fingerprint, result_fingerprint
 from jaxpallet.model.drive import PAPER, EnergySpec
 from jaxpallet.model.limits import DEFAULT, NONE, LimitsSpec
 from jaxpallet.model.robot import Robot
-from jaxpallet.model.task import Task
+from jaxpallet.model.task import Task, joint_boundary
 from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, samples_for_order, truncate
-from jaxpallet.plan.answer import Candidate, checked_answer
+from jaxpallet.plan.answer import Candidate, checked_each
 from jaxpallet.plan.best_known import problem_key, propose, read_table, with_gap
 from jaxpallet.plan.execute import start_point
 from jaxpallet.plan.runs import RunPlan, run_plan
@@ -54,7 +54,7 @@ from jaxpallet.search.method import Searched, run_method
 from jaxpallet.search.objective import fitness_and_energy
 from jaxpallet.search.problem import Problem, make_problem
 from jaxpallet.search.refine import RefineSpec
-from jaxpallet.spec import Choice, Flag, Maybe, Nested, Whole, Wholes, field, invalid, settings
+from jaxpallet.spec import Choice, Flag, Maybe, Nested, Real, Whole, Wholes, field, invalid, settings
 
 RESULTS_FILE = "sweep.jsonl"
 
@@ -94,10 +94,18 @@ class SweepSpec:
         the anchor below (that one included), each order is refined from the answer of the order above it
         truncated to it (:func:`descend_order`), until ``descend_misses`` orders in a row
         gain nothing; an order's answer is replaced where that is better. Then every order
-        whose answer is above the order below it carries that one up (:func:`carry_order`),
+        whose answer is above the order below it carries that one up (:func:`fill_order`),
         so the curve is non-increasing by construction.
       descend_refine: the refinement of the pass down (None: ``warm_refine``, else the
         search's own).
+      thin_above, thin_spacing: above ``thin_above`` the chain and the pass down visit an
+        order only when it is at least ``thin_spacing`` (a fraction of M) above the last
+        one visited, or an anchor, or the stop (:meth:`visited`); every order between
+        takes the answer of the visited order below it, embedded exactly (``carried from
+        M = k``). Where the curve falls by a few thousandths of a percent an order, as
+        above M = 128, a visited order every 2.5% of M leaves steps of at most a few
+        hundredths of a percent and costs a tenth of visiting every order (None: every
+        order is visited).
       samples_per_harmonic, min_samples: the optimisation grid, max(min_samples,
         samples_per_harmonic x bucket) samples.
       report_samples: the common report grid of every order (None: that of the stop).
@@ -123,6 +131,8 @@ class SweepSpec:
     descend: bool = field(False, rule=Flag(), added="0.3.0")
     descend_misses: int = field(2, rule=Whole(min=1), added="0.3.0")
     descend_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.3.0")
+    thin_above: int | None = field(None, rule=Maybe(Whole(min=3)), added="0.4.0")
+    thin_spacing: float = field(0.025, rule=Real(above=0.0), added="0.4.0")
     samples_per_harmonic: int = field(8, rule=Whole(min=1))
     min_samples: int = field(1000, rule=Whole(min=1))
     report_samples: int | None = field(None, rule=Maybe(Whole(min=1)))
@@ -140,6 +150,24 @@ class SweepSpec:
 
     def orders(self) -> list[int]:
         return list(range(self.start, self.stop + 1, self.step))
+
+    def visited(self) -> list[int]:
+        """The orders the chain and the pass down search: every order up to ``thin_above``,
+        the anchors and the stop, and between them those at least ``thin_spacing`` x M above
+        the last visited one (and not within half that below an anchor); the others take
+        the visited order below's answer."""
+        orders = self.orders()
+        if self.thin_above is None:
+            return orders
+        fixed = [M for M in orders if M <= self.thin_above or M in set(self.anchors or ()) or M in (orders[0], orders[-1])]
+        out = []
+        for M in orders:
+            following = min((f for f in fixed if f > M), default=None)
+            spaced = out and M >= out[-1] * (1.0 + self.thin_spacing)
+            room = following is None or M * (1.0 + self.thin_spacing / 2) <= following  # (not just below a fixed order)
+            if M in fixed or (spaced and room):
+                out.append(M)
+        return out
 
     def bucket(self, M: int) -> int:
         return bucket_order(M, self.buckets)
@@ -301,23 +329,23 @@ def _order_record(
     problems: tuple[Problem, Problem],
     found: _Found,
     candidates: list[Candidate],
-    fallbacks: list[Candidate],
     reached: Callable[[str], str],
     limits: LimitsSpec,
     energy: EnergySpec,
     **fields,
 ) -> SweepRecord:
-    """Order M's record: its candidates checked (:func:`~jaxpallet.plan.answer.checked_answer`,
-    best first by fitness on the report grid, the first listed first among equals, so that
-    an answer the search did not improve is reported as what it started from), measured on
-    the report grid, its gap; ``reached`` says, from the source of the answer, how the order
-    was reached."""
+    """Order M's record: each candidate decided as a run of its own decides it, the best
+    kept (:func:`~jaxpallet.plan.answer.checked_each`: the dense check, a tightening of an
+    answer outside the limits, as ``optimize`` at M would run them; in order of fitness on
+    the report grid, the first listed first among equals, so that an answer the search did
+    not improve is reported as what it started from), measured on the report grid, its gap;
+    ``reached`` says, from the source of the answer, how the order was reached."""
     t_report = time.perf_counter()
     problem, report = problems
     scores = {c.source: tuple(float(x) for x in fitness_and_energy(report, jnp.asarray(c.z))) for c in candidates}
     ordered = sorted(candidates, key=lambda c: scores[c.source][0])  # one program per bucket
-    plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy, found.won)
-    answer = checked_answer(plan, report, ordered, fallbacks=fallbacks, target=problem)
+    plan = _plan(M, problem.grid.size, problem.synthesis, seed, limits, energy, _tightening(found.won))
+    answer = checked_each(plan, report, ordered, target=problem)
     searched = found.searched
     run = answer.record(plan, robot, task, report, answer.told(searched.info), searched.time + answer.time)
     run = with_gap(run, robot, task, plan, samples=report.grid.size)
@@ -335,6 +363,25 @@ def _order_record(
         reached=reached(answer.source),
         **fields,
     )
+
+
+TIGHTENING_STAGES = 2
+"""A tightening of an order's answer (a bound broken between the search's samples) refines
+at the last this many stages of the schedule that found it."""
+
+
+def _tightening(search: SearchSpec) -> SearchSpec:
+    """The search whose refinement a tightening of its answer runs: its schedule's narrow
+    end (:data:`TIGHTENING_STAGES`). A tightening starts from the answer, just outside a
+    bound: from the wide end of a long continuation (an anchor's, from width 5) it leaves
+    the answer's basin (at M = 600 under the limits the anchor's 790.78 J, 0.37% over a
+    reducer's torque on the dense grid, ended outside the limits and the warm start,
+    792.33 J, stood; from the last two stages, 790.76 J within them)."""
+    r = search.refine
+    if r is None or r.stages <= TIGHTENING_STAGES:
+        return search
+    narrow = dataclasses.replace(r, sign_widths=r.sign_widths[-TIGHTENING_STAGES:], abs_widths=r.abs_widths[-TIGHTENING_STAGES:])
+    return dataclasses.replace(search, refine=narrow)
 
 
 def sweep_order(
@@ -360,13 +407,13 @@ def sweep_order(
     warm, z_base = _warm_start(problem, task, previous, limits), _warm_start(problem, task, base, limits)
     plans = _searches(robot, task, problem, search, sweep, M, warm, z_base)
     found = _best_search(problem, report, plans, sweep, seed, label, layout, warm, z_base)
-    fallbacks = [] if warm is None else [Candidate(np.asarray(warm), "warm_start")]
-    candidates = [*fallbacks, Candidate(np.asarray(found.searched.z), "search")]
+    warm_candidate = [] if warm is None else [Candidate(np.asarray(warm), "warm_start")]
+    candidates = [*warm_candidate, Candidate(np.asarray(found.searched.z), "search")]
     below = previous[0] if previous is not None else None
     refined = f"{REFINED} {base[0] if found.from_base else below}"
     how = lambda source: f"{CARRIED} {below}" if source == "warm_start" else (refined if found.from_warm or found.from_base else SEARCHED)
     record = _order_record(
-        robot, task, search, M, seed, (problem, report), found, candidates, fallbacks, how, limits, energy,
+        robot, task, search, M, seed, (problem, report), found, candidates, how, limits, energy,
         warm_start=warm is not None, sweep_warm_starts=sweep.warm_start, started_from=below if below is not None else "poly345",
     )  # fmt: skip
     return _timed(record, t_start)
@@ -406,14 +453,12 @@ class SweepRun:
         """Order M's problem on its search grid and on the report grid."""
         return _order_problems(self.robot, self.task, self.sweep, M, self.limits, self.energy)
 
-    def record(self, M: int, problems, found: _Found, candidates, fallbacks, reached: str, started_from: int) -> SweepRecord:
+    def record(self, M: int, problems, found: _Found, candidates, reached: str, started_from: int) -> SweepRecord:
         """Order M's record of a later pass (started from ``started_from``'s answer)."""
         r = self
         fields = {"warm_start": True, "sweep_warm_starts": r.sweep.warm_start, "started_from": started_from}
         how = lambda source: reached
-        return _order_record(
-            r.robot, r.task, r.search, M, r.seed, problems, found, candidates, fallbacks, how, r.limits, r.energy, **fields
-        )
+        return _order_record(r.robot, r.task, r.search, M, r.seed, problems, found, candidates, how, r.limits, r.energy, **fields)
 
 
 def descend_order(run: SweepRun, M: int, above: SweepRecord, current: SweepRecord, label: str = "") -> SweepRecord | None:
@@ -430,20 +475,35 @@ def descend_order(run: SweepRun, M: int, above: SweepRecord, current: SweepRecor
     searched = run_method(how, problem, truncated, run.seed, label=label, layout=run.layout)
     candidates = [Candidate(np.asarray(z), source) for z, source in ((kept, "kept"), (searched.z, "search"), (truncated, "truncated"))]
     found = _Found(searched, how, 1, False)
-    record = run.record(M, (problem, report), found, candidates, candidates[:1], f"{TRUNCATED} {above.M}", above.M)
+    record = run.record(M, (problem, report), found, candidates, f"{TRUNCATED} {above.M}", above.M)
     return None if record.chosen == "kept" else _timed(record, t_start)
 
 
-def carry_order(run: SweepRun, M: int, below: SweepRecord) -> SweepRecord:
-    """Order M's record of the order below's answer embedded exactly (the same motion: the
-    curve cannot rise)."""
+def fill_order(run: SweepRun, M: int, below: SweepRecord, reached: str = CARRIED) -> SweepRecord:
+    """Order M's record of the answer of an order below, embedded exactly: an order the chain
+    did not visit (``sweep.thin_above``: ``carried from M = k``, k the visited order below)
+    or the carry up (``reached`` :data:`CARRIED_UP`). The motion is that order's, so its
+    measurements (energies on the report grid, jerk, the dense check) are that record's,
+    not measured again; the decision vector is M's, its gap against M's entry of the table."""
     t_start = time.perf_counter()
-    problem, report = run.problems(M)
-    warm = _warm_start(problem, run.task, (below.M, below.z), run.limits)
-    how = dataclasses.replace(run.search, strategy="none", refine=None, portfolio=None)
-    found = _Found(Searched(np.asarray(warm), SearchInfo(strategy="none"), Timing()), how, 0, True)
-    record = run.record(M, (problem, report), found, [Candidate(np.asarray(warm), "warm_start")], [], f"{CARRIED_UP} {below.M}", below.M)
-    return _timed(record, t_start)
+    sweep, k = run.sweep, below.M
+    bucket, T = max(sweep.bucket(M), sweep.bucket(k)), float(run.task.duration)
+    family = lambda order: make_family(order, T, bucket=bucket, zero_jerk=run.limits.zero_jerk)
+    small, large = family(k), family(M)
+    q0, qf = (jnp.asarray(b)[:3] for b in joint_boundary(run.robot, run.task))
+    z = np.pad(np.asarray(below.z), ((0, 0), (0, small.dim_per_joint - np.shape(below.z)[1])))
+    z = np.asarray(embed(small, large, jnp.asarray(z), q0, qf))[:, : n_free(M, run.limits.zero_jerk)]
+    plan = _plan(M, below.run.samples, below.run.synthesis or "auto", run.seed, run.limits, run.energy)
+    info = SearchInfo(
+        strategy="none", stop=below.run.search_info.stop if below.run.search_info else SearchInfo().stop, started_from=f"M = {k}"
+    )
+    record = dataclasses.replace(below.run, name=f"M = {M}", M=M, gap=None, search_info=info, time=Timing())
+    record = with_gap(record, run.robot, run.task, plan, samples=below.report_samples)
+    out = dataclasses.replace(
+        below, run=record, bucket=sweep.bucket(M), restarts=0, warm_start=True, started_from=k, chosen="warm_start", z=z,
+        strategy="none", reached=f"{reached} {k}",
+    )  # fmt: skip
+    return _timed(out, t_start)
 
 
 # ----------------------------------------------------------------------------- the chain
@@ -547,11 +607,13 @@ def run_chain(
     record appended too: the file's last record of an order is the order's); returns the
     records of all orders of the range, in order."""
     done = store.load()
-    orders = sweep.orders()
-    todo = [M for M in orders if M not in done]
+    orders, visited = sweep.orders(), sweep.visited()
+    todo = [M for M in visited if M not in done]
+    thinned = f", {len(visited)} of them searched (above M = {sweep.thin_above} every {100 * sweep.thin_spacing:g}% of M)"
     say(
-        f"jaxpallet sweep: M = {sweep.start}..{sweep.stop} step {sweep.step} ({len(orders)} orders, {len(orders) - len(todo)} "
-        f"already done), search {search.name}, warm starts {'on' if sweep.warm_start else 'off'}, "
+        f"jaxpallet sweep: M = {sweep.start}..{sweep.stop} step {sweep.step} ({len(orders)} orders"
+        f"{thinned if len(visited) < len(orders) else ''}, {len([M for M in orders if M in done])} already done), "
+        f"search {search.name}, warm starts {'on' if sweep.warm_start else 'off'}, "
         f"buckets {list(sweep.buckets)}, report grid {sweep.common_samples} samples; records in {store.path}"
     )
     eta = _ETA(search, sweep, todo)
@@ -582,11 +644,14 @@ def run_chain(
         keep(record)
         elapsed, left = eta.update(M, record.run.time.wall_s)
         say(_line(f"[{i:3d}/{len(todo)}]", record, energy_345) + f"  elapsed {clock(elapsed)}  ETA {clock(left)}")
+    context = SweepRun(robot, task, search, sweep, seed, layout, limits, energy)
     if sweep.descend:
-        context = SweepRun(robot, task, search, sweep, seed, layout, limits, energy)
         descend = lambda M, above, current: descend_order(context, M, above, current, label=f"M = {M} (down)")
         _pass_down(sweep, done, descend, keep, say, energy_345)
-        _carry_up(orders, done, functools.partial(carry_order, context), keep, say, energy_345)
+    _fill(orders, set(visited), done, functools.partial(fill_order, context), keep, say, energy_345)
+    if sweep.descend:
+        constrained = context.problems(orders[0])[0].constrained
+        _carry_up(orders, done, functools.partial(fill_order, context, reached=CARRIED_UP), keep, say, energy_345, constrained)
     return [done[M] for M in orders]
 
 
@@ -616,16 +681,17 @@ def _pass_down(sweep: SweepSpec, done: dict, descend: Callable, keep: Callable, 
     truncated to it (:func:`descend_order`) until ``descend_misses`` orders in a row gain
     nothing. An order already reached so, or carried up after it (a resumed run), counts as
     a gain and is not redone."""
-    orders = sweep.orders()
+    orders = sweep.visited()
     tops = sorted({M for M in (sweep.anchors or ()) if M in done} | {orders[-1]}, reverse=True)
     for top in tops:
         floor = max([a for a in tops if a < top], default=orders[0])
         misses = 0
-        for M in range(top - sweep.step, floor - 1, -sweep.step):  # (the anchor below too: its own walk starts from what it has then)
+        walk = [M for M in orders if floor <= M <= top]  # (the anchor below too: its own walk starts from what it has then)
+        for M, above in reversed(list(itertools.pairwise(walk))):
             if done[M].reached.startswith((TRUNCATED, CARRIED_UP)):
                 misses = 0
                 continue
-            record = descend(M, done[M + sweep.step], done[M])
+            record = descend(M, done[above], done[M])
             if record is None:
                 misses += 1
                 if misses >= sweep.descend_misses:
@@ -636,11 +702,24 @@ def _pass_down(sweep: SweepSpec, done: dict, descend: Callable, keep: Callable, 
             say(_line("[down]", record, energy_345))
 
 
-def _carry_up(orders: list[int], done: dict, carry: Callable, keep: Callable, say: Callable, energy_345: float) -> None:
-    """Every order whose answer ranks below the order beneath it (feasibility first, then
-    energy) takes that one's answer, embedded exactly (:func:`carry_order`): the curve is
+def _fill(orders: list[int], visited: set[int], done: dict, fill: Callable, keep: Callable, say: Callable, energy_345: float) -> None:
+    """Every order the chain did not visit (``sweep.thin_above``) takes the answer of the
+    highest visited order below it, embedded exactly (:func:`fill_order`)."""
+    for M in orders:
+        if M not in done:
+            record = fill(M, done[max(k for k in visited if k < M)])
+            keep(record)
+            say(_line("[fill]", record, energy_345))
+
+
+def _carry_up(
+    orders: list[int], done: dict, carry: Callable, keep: Callable, say: Callable, energy_345: float, constrained: bool = True
+) -> None:
+    """Every order whose answer ranks below the order beneath it (``constrained``: within
+    the limits first, then energy; else energy alone, as the answer of an order is chosen)
+    takes that one's answer, embedded exactly (:func:`fill_order`): the curve is
     non-increasing by construction."""
-    rank = lambda r: (not r.run.feasible, r.total)
+    rank = (lambda r: (not r.run.feasible, r.total)) if constrained else (lambda r: (False, r.total))
     for below, M in itertools.pairwise(orders):
         a, b = rank(done[below]), rank(done[M])
         if b[0] > a[0] or (b[0] == a[0] and b[1] > a[1] * (1.0 + 1e-12)):
