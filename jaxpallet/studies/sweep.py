@@ -1,6 +1,8 @@
 """The sweep over the truncation order M (the paper's Figure 18): fast, monotone, resumable.
 
-Each order M ∈ {start, start + step, …, stop} is optimised in turn. With warm starts the
+Each order M ∈ {start, start + step, …, stop} is optimised in turn (with
+``sweep.thin_above``, above that order only every ``thin_spacing`` x M and the anchors; the
+orders between take the answer of the searched order below, embedded exactly). With warm starts the
 optimum of the previous order embeds exactly into M's decision space
 (:func:`jaxpallet.motion.fourier.embed`) and is the start of M's search; since the family of M
 contains that of M − 1, the best energy can only fall with M, and the sweep makes sure
@@ -677,7 +679,7 @@ def _line(head: str, record: SweepRecord, energy_345: float) -> str:
 
 def _pass_down(sweep: SweepSpec, done: dict, descend: Callable, keep: Callable, say: Callable, energy_345: float) -> None:
     """The pass down (``sweep.descend``): from each anchor of the range, and its top order,
-    down to the anchor below (itself included), each order refined from the order above's answer
+    down to the anchor below (itself included), each visited order (:meth:`SweepSpec.visited`) refined from the order above's answer
     truncated to it (:func:`descend_order`) until ``descend_misses`` orders in a row gain
     nothing. An order already reached so, or carried up after it (a resumed run), counts as
     a gain and is not redone."""
