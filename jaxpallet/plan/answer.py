@@ -158,6 +158,13 @@ class Answer:
         )
 
 
+def _ranking(problem: Problem):
+    """How a problem's measured candidates rank: :attr:`Checked.key` (within the limits
+    first) where it enforces a limit, else by energy alone (the ratings it does not enforce
+    are reported, never ranked)."""
+    return (lambda c: c.key) if problem.constrained else (lambda c: (False, c.total))
+
+
 def _first_within(plan: RunPlan, problem: Problem, candidates: Sequence[Candidate], deadline: float) -> tuple[str, Checked, int]:
     """Step 1: measure the candidates best first until one is within the limits (or the
     deadline, a ``perf_counter`` time, has passed): the best measured (its source, its
@@ -165,7 +172,7 @@ def _first_within(plan: RunPlan, problem: Problem, candidates: Sequence[Candidat
     and its answer is the lowest energy (the ratings it breaks are reported, not ranked)."""
     best: tuple[Candidate, Checked] | None = None
     measured = 0
-    key = (lambda c: c.key) if problem.constrained else (lambda c: (False, c.total))  # (nothing enforced: the energy alone)
+    key = _ranking(problem)
     for candidate in candidates:
         if measured and time.perf_counter() > deadline:
             break
@@ -255,8 +262,8 @@ def checked_each(plan: RunPlan, problem: Problem, candidates: Sequence[Candidate
     answers = [checked_answer(plan, problem, [c], target=target) for c in candidates]
     if not answers:
         raise ValueError("checked_each needs at least one candidate")
-    key = (lambda a: a.checked.key) if problem.constrained else (lambda a: (False, a.checked.total))
-    best = answers[min(range(len(answers)), key=lambda i: (key(answers[i]), i))]
+    key = _ranking(problem)
+    best = answers[min(range(len(answers)), key=lambda i: (key(answers[i].checked), i))]
     timing = functools.reduce(lambda a, b: a + b, (a.time for a in answers))
     return dataclasses.replace(
         best,

@@ -236,7 +236,12 @@ def method_for(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool) -> Sear
 
 
 def _warm_start(problem: Problem, task: Task, previous: tuple[int, np.ndarray] | None, limits: LimitsSpec) -> jax.Array | None:
-    """Another order's answer as a decision vector of this order's bucket: a lower order's
+    """Another order's answer as a decision vector of this order's bucket (:func:`_carried`)."""
+    return _carried(problem.family, task, problem.q0, problem.qf, previous, limits)
+
+
+def _carried(family, task: Task, q0, qf, previous: tuple[int, np.ndarray] | None, limits: LimitsSpec) -> jax.Array | None:
+    """Another order's answer as a decision vector of ``family`` (flat): a lower order's
     embedded exactly (one compiled embedding per bucket: the smaller family is padded to
     the same bucket), a higher order's truncated to this family by the least-squares fit
     of its motion on [0, T] (:func:`~jaxpallet.motion.fourier.truncate`; the pass down,
@@ -244,12 +249,11 @@ def _warm_start(problem: Problem, task: Task, previous: tuple[int, np.ndarray] |
     if previous is None:
         return None
     M_prev, z_prev = previous
-    fam = problem.family
-    bucket = max(fam.bucket, M_prev)
-    other = make_family(M_prev, float(task.duration), bucket=bucket, scale_power=fam.scale_power, zero_jerk=limits.zero_jerk)
+    bucket = max(family.bucket, M_prev)
+    other = make_family(M_prev, float(task.duration), bucket=bucket, scale_power=family.scale_power, zero_jerk=limits.zero_jerk)
     z_prev = jnp.asarray(np.pad(np.asarray(z_prev), ((0, 0), (0, other.dim_per_joint - np.shape(z_prev)[1]))))
-    carry = truncate if M_prev > int(fam.order) else embed
-    return carry(other, fam, z_prev, problem.q0[:3], problem.qf[:3]).reshape(-1)
+    carry = truncate if M_prev > int(family.order) else embed
+    return carry(other, family, z_prev, jnp.asarray(q0)[:3], jnp.asarray(qf)[:3]).reshape(-1)
 
 
 def _searches(
@@ -489,12 +493,9 @@ def fill_order(run: SweepRun, M: int, below: SweepRecord, reached: str = CARRIED
     not measured again; the decision vector is M's, its gap against M's entry of the table."""
     t_start = time.perf_counter()
     sweep, k = run.sweep, below.M
-    bucket, T = max(sweep.bucket(M), sweep.bucket(k)), float(run.task.duration)
-    family = lambda order: make_family(order, T, bucket=bucket, zero_jerk=run.limits.zero_jerk)
-    small, large = family(k), family(M)
-    q0, qf = (jnp.asarray(b)[:3] for b in joint_boundary(run.robot, run.task))
-    z = np.pad(np.asarray(below.z), ((0, 0), (0, small.dim_per_joint - np.shape(below.z)[1])))
-    z = np.asarray(embed(small, large, jnp.asarray(z), q0, qf))[:, : n_free(M, run.limits.zero_jerk)]
+    family = make_family(M, float(run.task.duration), bucket=sweep.bucket(M), zero_jerk=run.limits.zero_jerk)
+    z = _carried(family, run.task, *joint_boundary(run.robot, run.task), (k, below.z), run.limits)
+    z = np.asarray(z).reshape(3, -1)[:, : n_free(M, run.limits.zero_jerk)]
     plan = _plan(M, below.run.samples, below.run.synthesis or "auto", run.seed, run.limits, run.energy)
     info = SearchInfo(
         strategy="none", stop=below.run.search_info.stop if below.run.search_info else SearchInfo().stop, started_from=f"M = {k}"
