@@ -156,3 +156,32 @@ def test_optax_is_a_version_the_engine_supports():
     (optax,) = [Requirement(d) for d in deps if Requirement(d).name == "optax"]
     assert optax.specifier and optax.specifier.contains(importlib.metadata.version("optax"))
     assert not optax.specifier.contains("0.3.0")  # a pin: no release past the tested ones
+
+
+def test_one_trajectory_computes_with_the_fft_at_high_orders_and_the_same_values(monkeypatch):
+    """A refinement of one vector computes above M = 64 with the FFT synthesis (faster
+    there than the matrix product's basis, read twice an evaluation for one vector), to
+    the same energy; at M = 64 and below, and for a population, with the problem's own."""
+    import jax
+
+    from jaxpallet.search import refine as module
+    from jaxpallet.search.problem import for_one
+
+    robot, task = jp.load_robot(), jp.load_task("paper")
+    low = jp.make_problem(robot, task, 64, samples=300, limits=jp.limits_spec("default"))
+    assert for_one(low) is low
+    high = jp.make_problem(robot, task, 65, samples=300, limits=jp.limits_spec("default"))
+    one = for_one(high)
+    assert (high.synthesis, one.synthesis) == ("matmul", "fft") and one.basis.table.size == 0
+    z = 1e-3 * jax.random.normal(jax.random.key(3), (high.dim,), dtype=jnp.float64)
+    assert float(jp.total_energy(one, z)) == pytest.approx(float(jp.total_energy(high, z)), rel=1e-12)
+
+    class Ran(Exception):
+        pass
+
+    def run_program(build, settings, problem, *args):
+        raise Ran(problem.synthesis)
+
+    monkeypatch.setattr(module, "run_program", run_program)
+    with pytest.raises(Ran, match=r"^fft$"):
+        jp.run_refine(QUICK, high, z)

@@ -26,6 +26,15 @@ it. Measured by experiments/bench/synthesis.py (population 50, 2-core CPU): the 
 product is faster at every order up to 600 (121.6 against 137.7 ms per population energy
 at M = 600), the FFT from about M = 1000 (231.9 against 273.5 ms; 384.8 against 641.3 ms
 at M = 1600)."""
+ONE_TRAJECTORY_FFT_ABOVE_M = 64
+"""One trajectory's refinement (value and gradient of a single decision vector) uses the
+FFT above this bucket order: there the matrix product reads a basis of N x 2 (M + 1)
+float64 twice an evaluation (forward and back) for twelve series, which costs more than
+twelve FFTs. Measured by experiments/bench/synthesis.py (its second table: one L-BFGS stage
+under the default limits, 2-core CPU; experiments/results/synthesis_one.txt), matrix
+product / FFT time per evaluation over three runs: 0.6-1.4 at M = 16-64 (either way), 1.1-1.5
+at 128, 1.1-1.3 at 256, 1.7-2.2 at 400, 1.7-2.6 at 600 (18-26 against 10-11 ms). A
+population (many vectors a product) keeps :data:`FFT_ABOVE_M`."""
 SYNTHESES = ("auto", "matmul", "fft")
 SEPARATE_PRODUCTS_MAX_ORDER = 64
 """:func:`synthesize_series` makes each series with its own matrix product up to this

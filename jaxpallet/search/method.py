@@ -15,7 +15,7 @@ from jaxpallet.records import SearchInfo, StopReason, Timing
 from jaxpallet.search.evolution import SearchResult, SearchSpec, run_search, search_program
 from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.objective import INFEASIBLE, fitness, for_population
-from jaxpallet.search.problem import Problem, at_order, carried, resampled
+from jaxpallet.search.problem import Problem, at_order, carried, for_one, resampled
 from jaxpallet.search.programs import in_parallel, prefetch, run_program
 from jaxpallet.search.refine import RefineResult, check_line_search, engine_settings, refine_program, run_refine, schedule, trimmed
 
@@ -142,7 +142,7 @@ def prefetch_method(spec: SearchSpec, problem: Problem, layout: PopulationLayout
             prefetch_method(member, problem, layout)
     on = resampled(problem, spec.grid_for(problem.family.bucket, problem.grid.size))
     if spec.refine is not None:
-        prefetch(refine_program, engine_settings(spec.refine), on, z, schedule(spec.refine))
+        prefetch(refine_program, engine_settings(spec.refine), for_one(on), z, schedule(spec.refine))
     if spec.evolutionary and not spec.progress_every:
         prefetch(search_program, (spec, problem.dim, layout), for_population(on, layout), jax.random.key(0), z, rank_promotion=True)
 

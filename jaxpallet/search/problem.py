@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.model.drive import PAPER, EnergySpec
@@ -34,7 +35,15 @@ from jaxpallet.motion.fourier import FourierFamily, embed, make_family, n_free, 
 from jaxpallet.motion.fourier import coefficients as family_coefficients
 from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.sampled import Motion
-from jaxpallet.motion.synthesis import SynthesisBasis, resolve_synthesis, synthesis_basis, synthesize, with_wrist
+from jaxpallet.motion.synthesis import (
+    EMPTY_BASIS,
+    ONE_TRAJECTORY_FFT_ABOVE_M,
+    SynthesisBasis,
+    resolve_synthesis,
+    synthesis_basis,
+    synthesize,
+    with_wrist,
+)
 from jaxpallet.motion.synthesis import boundary_error as family_boundary_error
 from jaxpallet.spec import field
 
@@ -155,6 +164,20 @@ def resampled(problem: Problem, samples: int) -> Problem:
         return problem
     grid = TimeGrid.midpoint(problem.family.duration, samples)
     return problem.replace(grid=grid, basis=synthesis_basis(problem.family, grid, problem.synthesis))
+
+
+def for_one(problem: Problem) -> Problem:
+    """The problem as one trajectory's refinement computes with it fastest: the FFT
+    synthesis above :data:`~jaxpallet.motion.synthesis.ONE_TRAJECTORY_FFT_ABOVE_M` on a
+    midpoint grid (the matrix product's basis, read twice an evaluation for one vector,
+    costs more there), the problem itself otherwise. The same values in float64 (the two
+    syntheses agree to ~1e-13 relative); a population keeps the problem's synthesis."""
+    n = problem.grid.size
+    if problem.synthesis != "matmul" or problem.family.bucket <= ONE_TRAJECTORY_FFT_ABOVE_M or n <= problem.family.bucket:
+        return problem
+    if not np.allclose(np.asarray(problem.grid.t), np.asarray(TimeGrid.midpoint(problem.family.duration, n).t), rtol=0.0, atol=1e-12):
+        return problem  # the FFT synthesis needs the midpoint grid
+    return problem.replace(synthesis="fft", basis=EMPTY_BASIS)
 
 
 def retarget(

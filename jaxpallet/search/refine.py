@@ -61,7 +61,7 @@ from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.io.configs import load_preset
 from jaxpallet.records import Timing
 from jaxpallet.search.objective import limit_terms, penalised_objective
-from jaxpallet.search.problem import Problem, Smoothing
+from jaxpallet.search.problem import Problem, Smoothing, for_one
 from jaxpallet.search.programs import run_program
 from jaxpallet.spec import Choice, Real, Reals, Whole, field, from_config, invalid
 
@@ -564,8 +564,10 @@ def trimmed(result: RefineResult, spec: RefineSpec) -> RefineResult:
 
 
 def run_refine(spec: RefineSpec, problem: Problem, z0: jax.Array) -> tuple[RefineResult, Timing]:
-    """Refine ``z0``; returns the result (host arrays) and its timing."""
-    result, timing = run_program(refine_program, engine_settings(spec), problem, jnp.asarray(z0), schedule(spec))
+    """Refine ``z0``; returns the result (host arrays) and its timing. One trajectory: it
+    computes with :func:`~jaxpallet.search.problem.for_one` (the FFT synthesis at high
+    orders)."""
+    result, timing = run_program(refine_program, engine_settings(spec), for_one(problem), jnp.asarray(z0), schedule(spec))
     return trimmed(result, spec), timing
 
 

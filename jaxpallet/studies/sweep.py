@@ -573,7 +573,8 @@ def propose_records(records: list[SweepRecord], robot: Robot, task: Task, limits
             continue
         if problem_key(robot, task, r.M, r.report_samples, limits) not in table:
             continue
-        method = f"sweep ({r.run.search.get('name') if r.run.search else '?'}, {r.reached or r.strategy}, {r.strategy or 'no search'})"
+        how = r.strategy if r.strategy not in (None, "", "none") else "no search"  # (a carried order's motion is another's)
+        method = f"sweep ({r.run.search.get('name') if r.run.search else '?'}, {r.reached or r.strategy}, {how})"
         z = np.asarray(r.z).reshape(-1)
         try:
             if propose(robot, task, r.M, r.report_samples, limits, r.total, z, method):
