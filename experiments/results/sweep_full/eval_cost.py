@@ -3,7 +3,8 @@
     .venv/bin/python experiments/results/sweep_full/eval_cost.py 128 256 400 600
 
 Default limits, the paper's task, one stage of L-BFGS (memory 200) from the 3-4-5 path;
-each order refined twice, the second (warm) run timed."""
+each order refined twice, the second (warm) run timed; the synthesis printed is the one the
+refinement computes with (jaxpallet.search.problem.for_one)."""
 
 import sys
 import time
@@ -11,6 +12,7 @@ import time
 import jax.numpy as jnp
 
 import jaxpallet as jp
+from jaxpallet.search.problem import for_one
 
 robot, task = jp.load_robot(), jp.load_task("paper")
 for M in [int(a) for a in sys.argv[1:]]:
@@ -26,7 +28,7 @@ for M in [int(a) for a in sys.argv[1:]]:
     print(
         M,
         problem.grid.size,
-        problem.synthesis,
+        for_one(problem).synthesis,  # what the refinement computes with
         "compile+run",
         round(t1 - t0, 1),
         "run",
