@@ -171,7 +171,8 @@ def for_one(problem: Problem) -> Problem:
     synthesis above :data:`~jaxpallet.motion.synthesis.ONE_TRAJECTORY_FFT_ABOVE_M` on a
     midpoint grid (the matrix product's basis, read twice an evaluation for one vector,
     costs more there), the problem itself otherwise. The same values in float64 (the two
-    syntheses agree to ~1e-13 relative); a population keeps the problem's synthesis."""
+    syntheses agree to ~1e-13 relative). Several trajectories at once (a population, a
+    batched refinement) keep the problem's synthesis: one product serves them all."""
     n = problem.grid.size
     if problem.synthesis != "matmul" or problem.family.bucket <= ONE_TRAJECTORY_FFT_ABOVE_M or n <= problem.family.bucket:
         return problem
