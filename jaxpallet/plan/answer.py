@@ -158,11 +158,16 @@ class Answer:
         )
 
 
+def answer_key(constrained: bool, feasible: bool, energy: float, excess: float) -> tuple[bool, float]:
+    """The sort key of an answer of a problem: :func:`feasibility_first` where the problem
+    enforces a limit (``constrained``), else the energy alone (the ratings it does not
+    enforce are reported, never ranked)."""
+    return feasibility_first(feasible, energy, excess) if constrained else (False, float(energy))
+
+
 def _ranking(problem: Problem):
-    """How a problem's measured candidates rank: :attr:`Checked.key` (within the limits
-    first) where it enforces a limit, else by energy alone (the ratings it does not enforce
-    are reported, never ranked)."""
-    return (lambda c: c.key) if problem.constrained else (lambda c: (False, c.total))
+    """How a problem's measured candidates rank (:func:`answer_key`)."""
+    return lambda c: answer_key(problem.constrained, c.feasibility.feasible, c.total, c.feasibility.worst.ratio)
 
 
 def _first_within(plan: RunPlan, problem: Problem, candidates: Sequence[Candidate], deadline: float) -> tuple[str, Checked, int]:
@@ -279,6 +284,7 @@ __all__ = [
     "Answer",
     "Candidate",
     "Checked",
+    "answer_key",
     "checked",
     "checked_answer",
     "checked_each",

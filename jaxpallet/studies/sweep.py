@@ -45,7 +45,7 @@ from jaxpallet.model.limits import DEFAULT, NONE, LimitsSpec
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary
 from jaxpallet.motion.fourier import bucket_order, embed, make_family, n_free, samples_for_order, truncate
-from jaxpallet.plan.answer import Candidate, checked_each
+from jaxpallet.plan.answer import Candidate, answer_key, checked_each
 from jaxpallet.plan.best_known import problem_key, propose, read_table, with_gap
 from jaxpallet.plan.execute import start_point
 from jaxpallet.plan.runs import RunPlan, run_plan
@@ -720,10 +720,10 @@ def _carry_up(
     orders: list[int], done: dict, carry: Callable, keep: Callable, say: Callable, energy_345: float, constrained: bool = True
 ) -> None:
     """Every order whose answer ranks below the order beneath it (``constrained``: within
-    the limits first, then energy; else energy alone, as the answer of an order is chosen)
+    the limits first, then energy; else energy alone: :func:`~jaxpallet.plan.answer.answer_key`)
     takes that one's answer, embedded exactly (:func:`fill_order`): the curve is
     non-increasing by construction."""
-    rank = (lambda r: (not r.run.feasible, r.total)) if constrained else (lambda r: (False, r.total))
+    rank = lambda r: answer_key(constrained, r.run.feasible, r.total, r.total)  # (a record outside the limits: by its energy)
     for below, M in itertools.pairwise(orders):
         a, b = rank(done[below]), rank(done[M])
         if b[0] > a[0] or (b[0] == a[0] and b[1] > a[1] * (1.0 + 1e-12)):
