@@ -45,6 +45,7 @@ def test_paper_rows_only_for_the_paper_task(tmp_path, capsys):
     assert "Paper, Table 16" not in (tmp_path / "other" / "table16.md").read_text()
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_same_start_and_end_pose_warns_and_reports_no_worse_than_holding(tmp_path, capsys):
     results = run(compose_config(["task.end=[1.2,1.8,0.8,0.0]", *FAST_GRADIENT, f"output_dir={tmp_path}"]))
     err = capsys.readouterr().err

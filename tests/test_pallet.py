@@ -305,6 +305,7 @@ def test_a_case_too_tall_for_the_approach_to_clear_its_neighbours_is_one_line(ro
     assert len(jp.transfers(robot, pallet(case=[0.4, 0.25, 0.2], layers=1), cell)[0]) == 16
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_a_batched_portfolio_runs_its_members_as_each_move_alone(robot):
     """A portfolio's members are not batched: a batch of a portfolio search gives each move
     what ``optimize`` gives it alone (not the bare polish of the top-level spec)."""

@@ -53,6 +53,7 @@ def test_a_candidate_outside_the_limits_leads_to_the_next_and_the_fallback_is_a_
     assert alone.feasible and alone.fallback is Fallback.POLYNOMIAL and alone.source in LAWS
 
 
+@pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_calls_served_in_threads_equal_each_served_alone_and_honour_the_budget(robot, moves):
     calls, atlases = [], planning_atlases(PlanningSpec(atlas="default", return_atlas="default"))
     for m in moves:

@@ -346,3 +346,27 @@ def test_a_high_anchor_also_refines_the_base_order_s_answer(tmp_path):
     assert r[7]["reached"] in ("refined from M = 4", "refined from M = 6", "carried from M = 6"), r[7]["reached"]
     E = [r[M]["energy"]["sum"]["total"] for M in range(3, 8)]
     assert all(b <= a * (1 + 1e-12) for a, b in itertools.pairwise(E)), E
+
+
+def test_a_deep_anchor_adds_the_deep_search_from_the_polynomial_path(robot, task):
+    """``sweep.deep_anchors``: at such an order the deep search also runs, from the 3-4-5
+    path (the start a cold search has), beside the warm chain's; other orders do not run it."""
+    from jaxpallet.model.drive import PAPER
+    from jaxpallet.plan.execute import start_point
+    from jaxpallet.studies.sweep import SweepSpec, _order_problems, _searches
+
+    search, deep = jp.load_search("gradient"), jp.load_search("deep")
+    spec = SweepSpec(anchors=(5,), deep_anchors=(5, 6), deep_search=deep, stop=8, buckets=(8,), report_samples=1000)
+    plans = {}
+    for M in (4, 5, 6):
+        problem = _order_problems(robot, task, spec, M, jp.limits_spec("none"), PAPER)[0]
+        warm = np.zeros(problem.dim)
+        plans[M] = _searches(robot, task, problem, search, spec, M, warm)
+        cold = start_point(robot, task, problem, search).z
+        if M in spec.deep_anchors:
+            z, how = plans[M][-1]
+            assert how == deep and np.array_equal(np.asarray(z), np.asarray(cold))
+    assert deep not in [how for _, how in plans[4]]
+    assert deep.refine.stages == 12 and deep.refine.iterations == 6000  # the preset's schedule, as its config says
+    # without a deep search nothing is added
+    assert len(_searches(robot, task, problem, search, dataclasses.replace(spec, deep_search=None), 6, warm)) == len(plans[6]) - 1

@@ -8,19 +8,24 @@
 # from the 3-4-5 path beside the warm chain, and a longer refinement of the warm start
 # (5 stages, widths 5 -> 0.01, 400 steps) at every anchor; above M = 52 that refinement also
 # from the M = 40 answer embedded (as the best preset's from_order_40); the best answer is
-# kept. Then the pass down: from each anchor towards the one below, every order refined from
-# the answer of the order above truncated to it (fitted on the move: fourier.truncate;
-# 3 stages, widths 0.25 -> 0.01, 150 steps) until two orders in a row gain nothing. Above
+# kept. At the deep anchors (M = 20, 25, 32, 40, 50, 64) the deep preset also runs from the
+# 3-4-5 path (12 stages of 6000 steps: where the middle orders' continuations end depends on
+# how far each stage converges; about a minute an order). Then the pass down: from each
+# anchor towards the one below, every order refined from the answer of the order above
+# truncated to it (fitted on the move: fourier.truncate; 3 stages, widths 0.25 -> 0.01,
+# 150 steps) until two orders in a row gain nothing. Above
 # M = 128 the chain and the pass down search an order every 2.5% of M (and the anchors); the
 # orders between take the searched order below's answer, embedded exactly. Last, an order
 # above the one below it carries that one up, so the reported curve cannot rise.
 defaults:
   - fast
   - /search@anchor_search: best
+  - /search@deep_search: deep
   - _self_
 
 anchors: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 25, 32, 40, 50, 64, 80, 100, 128, 200, 256, 400, 600]
 anchor_max_order: 52
+deep_anchors: [20, 25, 32, 40, 50, 64]   # also the deep preset (stages run to convergence) from the 3-4-5 path
 anchor_base: 40
 anchor_refine:
   optimizer: lbfgs

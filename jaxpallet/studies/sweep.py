@@ -92,6 +92,14 @@ class SweepSpec:
         it), beside the one from the order below: a long continuation from a
         middle order's answer reaches lower at a high order than one from the chain's
         (the best preset's ``from_order_40`` is built on the same finding; None: not).
+      deep_anchors, deep_search: orders at which ``deep_search`` also runs from the
+        polynomial path (None: none): a continuation whose stages run to convergence
+        (thousands of L-BFGS steps a width). In the middle orders where a continuation ends
+        depends on how far each stage converges: from the 3-4-5 path at M = 20 under the
+        limits, 12 stages of 1500 steps end at 822.0 J and of 6000 at 815.7 J (the table
+        held 816.7), at M = 25 816.7 against 813.1 J. It costs about a minute an order, so
+        it runs at a few orders, and the pass down and the carry up take its answers to the
+        orders between.
       descend: after the chain, the pass down: from each anchor (and the top order) down to
         the anchor below (that one included), each order is refined from the answer of the order above it
         truncated to it (:func:`descend_order`), until ``descend_misses`` orders in a row
@@ -130,6 +138,8 @@ class SweepSpec:
     anchor_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.2.0")
     anchor_max_order: int = field(52, rule=Whole(min=3), added="0.2.0")
     anchor_base: int | None = field(None, rule=Maybe(Whole(min=3)), added="0.4.0")
+    deep_anchors: tuple[int, ...] | None = field(None, rule=Maybe(Wholes(min=3)), added="0.5.0")
+    deep_search: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)), added="0.5.0")
     descend: bool = field(False, rule=Flag(), added="0.3.0")
     descend_misses: int = field(2, rule=Whole(min=1), added="0.3.0")
     descend_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.3.0")
@@ -263,18 +273,22 @@ def _searches(
     """The (start, search) pairs of an order: from the warm start (else the polynomial
     path), at an anchor up to ``anchor_max_order`` also ``anchor_search`` from the
     polynomial path and above it ``anchor_refine`` from ``base`` (``anchor_base``'s answer),
-    and up to ``evolution_max_order`` with ``cold_restart`` also from the polynomial path,
-    by the same search and by ``cold_strategy``."""
+    at a deep anchor also ``deep_search`` from the polynomial path, and up to
+    ``evolution_max_order`` with ``cold_restart`` also from the polynomial path, by the same
+    search and by ``cold_strategy``."""
     method = method_for(search, sweep, M, warm is not None)
     anchor = M in (sweep.anchors or ())
     if anchor and warm is not None and sweep.anchor_refine is not None:
         method = dataclasses.replace(method, strategy="none", refine=sweep.anchor_refine, portfolio=None)
-    cold = start_point(robot, task, problem, search).z if warm is None or sweep.cold_restart or anchor else None
+    deep = M in (sweep.deep_anchors or ()) and sweep.deep_search is not None
+    cold = start_point(robot, task, problem, search).z if warm is None or sweep.cold_restart or anchor or deep else None
     plans = [(warm if warm is not None else cold, method)]
     if anchor and M <= sweep.anchor_max_order and warm is not None:
         plans.append((cold, sweep.anchor_search or search))
     if anchor and M > sweep.anchor_max_order and warm is not None and base is not None:
         plans.append((base, method))
+    if M in (sweep.deep_anchors or ()) and sweep.deep_search is not None:
+        plans.append((cold, sweep.deep_search))
     cap = sweep.evolution_max_order
     if sweep.cold_restart and (cap is None or M <= cap):
         if warm is not None:
