@@ -287,7 +287,7 @@ def _searches(
         plans.append((cold, sweep.anchor_search or search))
     if anchor and M > sweep.anchor_max_order and warm is not None and base is not None:
         plans.append((base, method))
-    if M in (sweep.deep_anchors or ()) and sweep.deep_search is not None:
+    if deep:
         plans.append((cold, sweep.deep_search))
     cap = sweep.evolution_max_order
     if sweep.cold_restart and (cap is None or M <= cap):

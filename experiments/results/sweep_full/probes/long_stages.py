@@ -11,6 +11,7 @@ presets' grid (max(300, 4 M) samples), its first k stages of s1 steps and the re
 the exact one on the sweep's report grid (4800 samples), checked within the limits there.
 """
 
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -19,7 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[3] / "bench"))
-from best_known import offer
+from best_known import offer, schedule
 
 import jaxpallet as jp
 
@@ -31,7 +32,8 @@ report = jp.make_problem(robot, task, M, samples=4800, limits=limits)
 
 
 def search(widths, steps: int) -> jp.SearchSpec:
-    refine = jp.RefineSpec(sign_widths=widths, abs_widths=widths, iterations=steps, memory=200, tolerance=1e-10, al_rounds=3)
+    """The long-effort schedule of best_known.py (L-BFGS m200, tolerance 1e-10) on these widths."""
+    refine = dataclasses.replace(schedule(100.0, 0.01, 2, steps), sign_widths=widths, abs_widths=widths)
     return jp.SearchSpec(name="long", strategy="none", refine=refine)
 
 
