@@ -348,25 +348,49 @@ def test_a_high_anchor_also_refines_the_base_order_s_answer(tmp_path):
     assert all(b <= a * (1 + 1e-12) for a, b in itertools.pairwise(E)), E
 
 
-def test_a_deep_anchor_adds_the_deep_search_from_the_polynomial_path(robot, task):
+def test_a_deep_anchor_adds_the_deep_search_from_the_polynomial_path():
     """``sweep.deep_anchors``: at such an order the deep search also runs, from the 3-4-5
     path (the start a cold search has), beside the warm chain's; other orders do not run it."""
-    from jaxpallet.model.drive import PAPER
-    from jaxpallet.plan.execute import start_point
-    from jaxpallet.studies.sweep import SweepSpec, _order_problems, _searches
+    from jaxpallet.studies.sweep import COLD, WARM, SweepSpec, _searches
 
     search, deep = jp.load_search("gradient"), jp.load_search("deep")
     spec = SweepSpec(anchors=(5,), deep_anchors=(5, 6), deep_search=deep, stop=8, buckets=(8,), report_samples=1000)
-    plans = {}
-    for M in (4, 5, 6):
-        problem = _order_problems(robot, task, spec, M, jp.limits_spec("none"), PAPER)[0]
-        warm = np.zeros(problem.dim)
-        plans[M] = _searches(robot, task, problem, search, spec, M, warm)
-        cold = start_point(robot, task, problem, search).z
-        if M in spec.deep_anchors:
-            z, how = plans[M][-1]
-            assert how == deep and np.array_equal(np.asarray(z), np.asarray(cold))
+    plans = {M: _searches(search, spec, M, warm=True) for M in (4, 5, 6)}
+    for M in spec.deep_anchors:
+        assert plans[M][0][0] == WARM and plans[M][-1] == (COLD, deep)
     assert deep not in [how for _, how in plans[4]]
     assert deep.refine.stages == 12 and deep.refine.iterations == 6000  # the preset's schedule, as its config says
     # without a deep search nothing is added
-    assert len(_searches(robot, task, problem, search, dataclasses.replace(spec, deep_search=None), 6, warm)) == len(plans[6]) - 1
+    assert len(_searches(search, dataclasses.replace(spec, deep_search=None), 6, warm=True)) == len(plans[6]) - 1
+
+
+@pytest.mark.slow  # two short sweeps with CMA-ES (about 15 s warm, a minute cold): make test-slow
+def test_the_searches_run_ahead_of_the_chain_give_the_same_sweep(tmp_path, robot, task):
+    """``run_chain(look_ahead=True)``: the orders' searches from the polynomial path (an
+    anchor's ``anchor_search``, ``cold_restart``, ``cold_strategy``) run in a side lane
+    ahead of the chain; every order's answer, energy and how it was reached, and the order
+    of the records in the file (the pass down's among them), are exactly those of the sweep
+    that runs them one after another."""
+    from jaxpallet.model.baseline import polynomial_baseline
+    from jaxpallet.studies.sweep import COLD, SweepSpec, _searches, run_chain, sweep_store
+
+    short = jp.RefineSpec(sign_widths=(1.0, 0.1), abs_widths=(1.0, 0.1), iterations=20, memory=20)
+    search = dataclasses.replace(jp.load_search("gradient"), refine=short)
+    spec = SweepSpec(
+        stop=6, buckets=(8,), report_samples=1000, anchors=(4, 6), anchor_search=search, anchor_refine=short,
+        warm_refine=dataclasses.replace(short, iterations=10), evolution_max_order=4, cold_restart=True, cold_strategy="auto_cma",
+        descend=True, descend_refine=short,
+    )  # fmt: skip
+    assert [start for start, _ in _searches(search, spec, 4, warm=True)].count(COLD) == 3  # anchor_search, cold_restart, CMA-ES
+    limits = jp.limits_spec("none")
+    e345 = polynomial_baseline(robot, task, 1000).total
+    records = {}
+    for ahead in (False, True):
+        store = sweep_store(tmp_path / f"ahead_{ahead}.jsonl", robot, task, search, spec, 0, limits, jp.EnergySpec())
+        records[ahead] = run_chain(robot, task, search, spec, 0, store, e345, say=lambda _: None, limits=limits, look_ahead=ahead)
+    for a, b in zip(records[False], records[True], strict=True):
+        assert (a.M, a.reached, a.restarts, a.chosen) == (b.M, b.reached, b.restarts, b.chosen)
+        assert a.total == b.total and np.array_equal(np.asarray(a.z), np.asarray(b.z))
+    lines = {ahead: [(r["M"], r["reached"]) for r in _records(tmp_path / f"ahead_{ahead}.jsonl")] for ahead in (False, True)}
+    assert lines[True] == lines[False]
+    assert "searched" in {r.reached for r in records[True]} and any(reached.startswith("truncated") for _, reached in lines[True])

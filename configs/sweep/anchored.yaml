@@ -3,7 +3,9 @@
 # minimum of the smoothed model, the iterate moves away and the exact check keeps the start),
 # and more effort at the anchor orders (every order up to M = 20, where the curve falls
 # fastest, and above it the orders the best-known table holds, jaxpallet/best_known.csv,
-# and M = 256):
+# M = 22 and 24 (limits off the best preset finds 814.54 and 813.48 J there, where the deep
+# M = 20 answer carried up gives 815.79 and the M = 25 answer does not truncate down) and
+# M = 256):
 # up to M = 52 the best preset (jaxpallet.optimize's search, its member chosen by the true M)
 # from the 3-4-5 path beside the warm chain, and a longer refinement of the warm start
 # (5 stages, widths 5 -> 0.01, 400 steps) at every anchor; above M = 52 that refinement also
@@ -23,7 +25,7 @@ defaults:
   - /search@deep_search: deep
   - _self_
 
-anchors: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 25, 32, 40, 50, 64, 80, 100, 128, 200, 256, 400, 600]
+anchors: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 22, 24, 25, 32, 40, 50, 64, 80, 100, 128, 200, 256, 400, 600]
 anchor_max_order: 52
 deep_anchors: [20, 25, 32, 40, 50, 64]   # also the deep preset (stages run to convergence) from the 3-4-5 path
 anchor_base: 40

@@ -13,7 +13,12 @@ Speed: orders are grouped in buckets (``sweep.buckets``); all orders of a bucket
 compiled search, refinement and report program (their arrays are padded to the bucket's
 size, the unused values masked), so 598 orders mean one compilation per bucket, not 598.
 The evolutionary stage runs only up to ``sweep.evolution_max_order`` (where its global
-exploration pays); above it a warm-started gradient refinement does the work.
+exploration pays); above it a warm-started gradient refinement does the work. The chain
+is one order after another, and a refinement runs on one core, so what needs nothing the
+chain is about to find runs beside it on a machine of more than one core (:class:`_Side`):
+the searches from the polynomial path (the anchors' best preset, the deep searches) ahead
+of the chain, and an order's own searches side by side; each is the same computation from
+the same inputs, so the records are those of the sweep that runs them in turn.
 
 Robustness: each finished order is appended to ``<output>/sweep.jsonl`` as one line (its
 energies, jerk, constraint error, times, and its decision vector), written with a single
@@ -28,6 +33,7 @@ table and Figure 18 (:mod:`jaxpallet.report.sweep`).
 
 from __future__ import annotations
 
+import concurrent.futures
 import dataclasses
 import functools
 import itertools
@@ -55,6 +61,7 @@ from jaxpallet.search.layout import DEFAULT_LAYOUT, PopulationLayout
 from jaxpallet.search.method import Searched, run_method
 from jaxpallet.search.objective import fitness_and_energy
 from jaxpallet.search.problem import Problem, make_problem
+from jaxpallet.search.programs import in_parallel, workers
 from jaxpallet.search.refine import RefineSpec
 from jaxpallet.spec import Choice, Flag, Maybe, Nested, Real, Whole, Wholes, field, invalid, settings
 
@@ -266,36 +273,72 @@ def _carried(family, task: Task, q0, qf, previous: tuple[int, np.ndarray] | None
     return carry(other, family, z_prev, jnp.asarray(q0)[:3], jnp.asarray(qf)[:3]).reshape(-1)
 
 
-def _searches(
-    robot: Robot, task: Task, problem: Problem, search: SearchSpec, sweep: SweepSpec, M: int, warm: jax.Array | None,
-    base: jax.Array | None = None,
-):  # fmt: skip
-    """The (start, search) pairs of an order: from the warm start (else the polynomial
-    path), at an anchor up to ``anchor_max_order`` also ``anchor_search`` from the
-    polynomial path and above it ``anchor_refine`` from ``base`` (``anchor_base``'s answer),
-    at a deep anchor also ``deep_search`` from the polynomial path, and up to
-    ``evolution_max_order`` with ``cold_restart`` also from the polynomial path, by the same
-    search and by ``cold_strategy``."""
-    method = method_for(search, sweep, M, warm is not None)
+WARM, COLD, BASE = "warm", "cold", "base"
+"""Where an order's search starts (:func:`_searches`): the order below's answer embedded
+exactly, the polynomial path (3-4-5, as :func:`~jaxpallet.plan.execute.start_point` picks
+it), the base order's answer (``anchor_base``)."""
+
+
+def _searches(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool, base: bool = False) -> list[tuple[str, SearchSpec]]:
+    """The (start, search) pairs of an order, in the order they rank among equals: from
+    the warm start (else the polynomial path), at an anchor up to ``anchor_max_order``
+    also ``anchor_search`` from the polynomial path and above it ``anchor_refine`` from
+    ``base`` (``anchor_base``'s answer), at a deep anchor also ``deep_search`` from the
+    polynomial path, and up to ``evolution_max_order`` with ``cold_restart`` also from the
+    polynomial path, by the same search and by ``cold_strategy``. ``warm``, ``base``:
+    whether the order has that start. A pair that starts from the polynomial path
+    (:data:`COLD`) depends on nothing another order finds, so a sweep runs it ahead
+    (:class:`_Side`)."""
+    method = method_for(search, sweep, M, warm)
     anchor = M in (sweep.anchors or ())
-    if anchor and warm is not None and sweep.anchor_refine is not None:
+    if anchor and warm and sweep.anchor_refine is not None:
         method = dataclasses.replace(method, strategy="none", refine=sweep.anchor_refine, portfolio=None)
-    deep = M in (sweep.deep_anchors or ()) and sweep.deep_search is not None
-    cold = start_point(robot, task, problem, search).z if warm is None or sweep.cold_restart or anchor or deep else None
-    plans = [(warm if warm is not None else cold, method)]
-    if anchor and M <= sweep.anchor_max_order and warm is not None:
-        plans.append((cold, sweep.anchor_search or search))
-    if anchor and M > sweep.anchor_max_order and warm is not None and base is not None:
-        plans.append((base, method))
-    if deep:
-        plans.append((cold, sweep.deep_search))
+    plans = [(WARM if warm else COLD, method)]
+    if anchor and M <= sweep.anchor_max_order and warm:
+        plans.append((COLD, sweep.anchor_search or search))
+    if anchor and M > sweep.anchor_max_order and warm and base:
+        plans.append((BASE, method))
+    if M in (sweep.deep_anchors or ()) and sweep.deep_search is not None:
+        plans.append((COLD, sweep.deep_search))
     cap = sweep.evolution_max_order
     if sweep.cold_restart and (cap is None or M <= cap):
-        if warm is not None:
-            plans.append((cold, method))
+        if warm:
+            plans.append((COLD, method))
         if sweep.cold_strategy is not None:
-            plans.append((cold, dataclasses.replace(method, strategy=sweep.cold_strategy)))
+            plans.append((COLD, dataclasses.replace(method, strategy=sweep.cold_strategy)))
     return plans
+
+
+@dataclasses.dataclass(frozen=True)
+class _Run:
+    """One search of an order: its score (the fitness on the report grid), what it found,
+    the search and where it started."""
+
+    score: float
+    found: Searched
+    how: SearchSpec
+    start: str
+
+
+def _run_plans(
+    problem: Problem, report: Problem, plans: list[tuple[str, SearchSpec]], starts: dict[str, jax.Array], sweep: SweepSpec,
+    seed: int, label: str, layout: PopulationLayout, side_by_side: bool = False,
+) -> list[_Run]:  # fmt: skip
+    """Every search of ``plans`` from its start, each evolutionary one with
+    ``evolution_restarts`` seeds, in order (``side_by_side``: on the machine's cores at
+    once, :func:`~jaxpallet.search.programs.in_parallel`; the same runs)."""
+
+    def one(start: str, how: SearchSpec, r: int) -> _Run:
+        found = run_method(how.quiet(), problem, starts[start], seed + 1000 * r, label=label, layout=layout)
+        score = float(fitness_and_energy(report, jnp.asarray(found.z))[0])  # on the report grid, one program per bucket
+        return _Run(score, found, how, start)
+
+    calls = [functools.partial(one, start, how, r) for start, how in plans for r in range(_seeds(sweep, how))]
+    return in_parallel(calls) if side_by_side else [call() for call in calls]
+
+
+def _cold_start(robot: Robot, task: Task, problem: Problem, search: SearchSpec) -> jax.Array:
+    return start_point(robot, task, problem, search).z
 
 
 @dataclasses.dataclass(frozen=True)
@@ -311,23 +354,67 @@ class _Found:
     from_base: bool = False
 
 
-def _best_search(
-    problem: Problem, report: Problem, plans, sweep: SweepSpec, seed: int, label: str, layout: PopulationLayout, warm: jax.Array | None,
-    base: jax.Array | None = None,
-) -> _Found:  # fmt: skip
-    """Every search of an order, each evolutionary one with ``evolution_restarts`` seeds:
-    the best by fitness on the report grid (the first among equals)."""
-    runs = []
-    for z_start, how in plans:
-        for r in range(sweep.evolution_restarts if how.evolutionary else 1):
-            found = run_method(how.quiet(), problem, z_start, seed + 1000 * r, label=label, layout=layout)
-            score = float(fitness_and_energy(report, jnp.asarray(found.z))[0])  # on the report grid, one program per bucket
-            runs.append((score, len(runs), found, how, z_start))
-    _, _, best, won, start = min(runs, key=lambda run: run[:2])
-    timing = functools.reduce(lambda a, b: a + b, (run[2].time for run in runs))
-    info = dataclasses.replace(best.info, evaluations=sum(run[2].info.evaluations for run in runs))
-    is_ = lambda z: z is not None and start is z
-    return _Found(Searched(best.z, info, timing), won, len(runs), is_(warm), is_(base))
+def _best_search(runs: list[_Run]) -> _Found:
+    """The best of an order's searches by fitness on the report grid (the first among
+    equals), with the evaluations and times of all of them."""
+    best = min(range(len(runs)), key=lambda i: (runs[i].score, i))
+    won = runs[best]
+    timing = functools.reduce(lambda a, b: a + b, (run.found.time for run in runs))
+    info = dataclasses.replace(won.found.info, evaluations=sum(run.found.info.evaluations for run in runs))
+    return _Found(Searched(won.found.z, info, timing), won.how, len(runs), won.start == WARM, won.start == BASE)
+
+
+SIDE_WORKERS = 2
+"""Threads of a sweep's side lane (:class:`_Side`)."""
+
+
+class _Side:
+    """The sweep's side lane: the searches of the orders to come that start from the
+    polynomial path (:data:`COLD`: the anchors' best preset, the deep searches, the cold
+    restarts), run in :data:`SIDE_WORKERS` threads beside the chain, queued in the chain's
+    order when it starts; :meth:`runs` waits for an order's. They need nothing another
+    order finds, so while the chain refines one order from the one below on one core, the
+    cold searches of the orders to come run on the other. Each is the same search, from the
+    same start, as in the chain's turn, so the sweep's answers, and its records, are the same
+    either way (only the time differs)."""
+
+    parallel = True  # (and an order's own searches run side by side, :func:`sweep_order`)
+
+    def __init__(self, run: SweepRun, todo: Sequence[int], warm: Callable[[int], bool]):
+        self._run = run
+        self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=SIDE_WORKERS, thread_name_prefix="jaxpallet-side")
+        self._cold: dict[int, concurrent.futures.Future] = {}
+        for M in todo:
+            cold = [p for p in _searches(run.search, run.sweep, M, warm(M)) if p[0] == COLD]
+            if cold:
+                self._cold[M] = self._pool.submit(self._search, M, cold)
+
+    def _search(self, M: int, plans: list[tuple[str, SearchSpec]]) -> list[_Run]:
+        r = self._run
+        problem, report = r.problems(M)
+        starts = {COLD: _cold_start(r.robot, r.task, problem, r.search)}
+        return _run_plans(problem, report, plans, starts, r.sweep, r.seed, f"M = {M} (ahead)", r.layout)
+
+    def runs(self, M: int) -> list[_Run] | None:
+        """Order M's cold searches run ahead (None: none were)."""
+        future = self._cold.pop(M, None)
+        return None if future is None else future.result()
+
+    def close(self) -> None:
+        """Cancel what has not started, wait for what has."""
+        self._pool.shutdown(wait=True, cancel_futures=True)
+
+
+class _Serial:
+    """No side lane (one core, or ``look_ahead=False``): everything runs in the chain's turn."""
+
+    parallel = False
+
+    def runs(self, M: int) -> None:
+        return None
+
+    def close(self) -> None:
+        return None
 
 
 def _order_problems(robot: Robot, task: Task, sweep: SweepSpec, M: int, limits: LimitsSpec, energy: EnergySpec) -> tuple[Problem, Problem]:
@@ -417,16 +504,31 @@ def sweep_order(
     limits: LimitsSpec = DEFAULT,
     energy: EnergySpec = PAPER,
     base: tuple[int, np.ndarray] | None = None,
+    cold_runs: list[_Run] | None = None,
+    side_by_side: bool = False,
 ) -> SweepRecord:
     """Optimise order M (from the previous order's optimum if given; at a high anchor also
     from ``base``, another lower order's, see ``SweepSpec.anchor_base``) under ``limits``
     and return its record (assessed on the common report grid, with its feasibility on the
-    dense grid)."""
+    dense grid). ``cold_runs``: the order's searches from the polynomial path, already run
+    (:class:`_Side`; None: run them here); ``side_by_side``: the searches run here run on
+    the machine's cores at once (the same runs)."""
     t_start = time.perf_counter()
     problem, report = _order_problems(robot, task, sweep, M, limits, energy)
     warm, z_base = _warm_start(problem, task, previous, limits), _warm_start(problem, task, base, limits)
-    plans = _searches(robot, task, problem, search, sweep, M, warm, z_base)
-    found = _best_search(problem, report, plans, sweep, seed, label, layout, warm, z_base)
+    plans = _searches(search, sweep, M, warm is not None, z_base is not None)
+    ahead = cold_runs is not None
+    here = [p for p in plans if not (ahead and p[0] == COLD)]
+    starts = {WARM: warm, BASE: z_base}
+    if any(p[0] == COLD for p in here):
+        starts[COLD] = _cold_start(robot, task, problem, search)
+    runs_here = iter(_run_plans(problem, report, here, starts, sweep, seed, label, layout, side_by_side=side_by_side))
+    runs_ahead = iter(cold_runs or ())
+    # every run in the plans' order (a plan: as many runs as its seeds), wherever it ran
+    merged = [next(runs_ahead if ahead and start == COLD else runs_here) for start, how in plans for _ in range(_seeds(sweep, how))]
+    if next(runs_ahead, None) is not None:
+        raise RuntimeError(f"M = {M}: the searches run ahead are not this order's")
+    found = _best_search(merged)
     warm_candidate = [] if warm is None else [Candidate(np.asarray(warm), "warm_start")]
     candidates = [*warm_candidate, Candidate(np.asarray(found.searched.z), "search")]
     below = previous[0] if previous is not None else None
@@ -437,6 +539,10 @@ def sweep_order(
         warm_start=warm is not None, sweep_warm_starts=sweep.warm_start, started_from=below if below is not None else "poly345",
     )  # fmt: skip
     return _timed(record, t_start)
+
+
+def _seeds(sweep: SweepSpec, how: SearchSpec) -> int:
+    return sweep.evolution_restarts if how.evolutionary else 1
 
 
 def _timed(record: SweepRecord, t_start: float) -> SweepRecord:
@@ -618,12 +724,18 @@ def run_chain(
     say: Callable[[str], None] = print,
     limits: LimitsSpec = DEFAULT,
     energy: EnergySpec = PAPER,
+    look_ahead: bool | None = None,
 ) -> list[SweepRecord]:
     """Optimise every order of the sweep not yet in ``store`` (each warm-started from the
     highest finished order below it, when ``sweep.warm_start``), appending each record as
     it finishes; with ``sweep.descend`` then the pass down and the carry up (each new
     record appended too: the file's last record of an order is the order's); returns the
-    records of all orders of the range, in order."""
+    records of all orders of the range, in order.
+
+    ``look_ahead``: the orders' searches from the polynomial path run in a side lane ahead
+    of the chain, and an order's own searches side by side (:class:`_Side`; None: on a
+    machine of more than one core); the answers and records are the same as without it,
+    only sooner."""
     done = store.load()
     orders, visited = sweep.orders(), sweep.visited()
     todo = [M for M in visited if M not in done]
@@ -635,6 +747,7 @@ def run_chain(
         f"buckets {list(sweep.buckets)}, report grid {sweep.common_samples} samples; records in {store.path}"
     )
     eta = _ETA(search, sweep, todo)
+    context = SweepRun(robot, task, search, sweep, seed, layout, limits, energy)
 
     def keep(record: SweepRecord) -> None:
         if record.M in done:  # a later pass's record of an order: its time and evaluations add to the order's
@@ -648,21 +761,26 @@ def run_chain(
         store.append(record)
         done[record.M] = record
 
-    for i, M in enumerate(todo, 1):
-        previous = None
-        if sweep.warm_start:
-            lower = [k for k in done if k < M]
-            if lower:
-                k = max(lower)
-                previous = (k, done[k].z)
-        record = sweep_order(
-            robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout, limits=limits, energy=energy,
-            base=_base(sweep, done, M),
-        )  # fmt: skip
-        keep(record)
-        elapsed, left = eta.update(M, record.run.time.wall_s)
-        say(_line(f"[{i:3d}/{len(todo)}]", record, energy_345) + f"  elapsed {clock(elapsed)}  ETA {clock(left)}")
-    context = SweepRun(robot, task, search, sweep, seed, layout, limits, energy)
+    first = min(done, default=None)
+    warm = lambda M: sweep.warm_start and (M != todo[0] or (first is not None and first < M))
+    side = _Side(context, todo, warm) if (workers() > 1 if look_ahead is None else look_ahead) else _Serial()
+    try:
+        for i, M in enumerate(todo, 1):
+            previous = None
+            if sweep.warm_start:
+                lower = [k for k in done if k < M]
+                if lower:
+                    k = max(lower)
+                    previous = (k, done[k].z)
+            record = sweep_order(
+                robot, task, search, sweep, M, seed, previous, label=f"M = {M}", layout=layout, limits=limits, energy=energy,
+                base=_base(sweep, done, M), cold_runs=side.runs(M), side_by_side=side.parallel,
+            )  # fmt: skip
+            keep(record)
+            elapsed, left = eta.update(M, record.run.time.wall_s)
+            say(_line(f"[{i:3d}/{len(todo)}]", record, energy_345) + f"  elapsed {clock(elapsed)}  ETA {clock(left)}")
+    finally:
+        side.close()
     if sweep.descend:
         descend = lambda M, above, current: descend_order(context, M, above, current, label=f"M = {M} (down)")
         _pass_down(sweep, done, descend, keep, say, energy_345)
@@ -695,10 +813,15 @@ def _line(head: str, record: SweepRecord, energy_345: float) -> str:
 
 def _pass_down(sweep: SweepSpec, done: dict, descend: Callable, keep: Callable, say: Callable, energy_345: float) -> None:
     """The pass down (``sweep.descend``): from each anchor of the range, and its top order,
-    down to the anchor below (itself included), each visited order (:meth:`SweepSpec.visited`) refined from the order above's answer
-    truncated to it (:func:`descend_order`) until ``descend_misses`` orders in a row gain
-    nothing. An order already reached so, or carried up after it (a resumed run), counts as
-    a gain and is not redone."""
+    down to the anchor below (itself included), each visited order (:meth:`SweepSpec.visited`)
+    refined from the order above's answer truncated to it (:func:`descend_order`) until
+    ``descend_misses`` orders in a row gain nothing. An order already reached so, or carried
+    up after it (a resumed run), counts as a gain and is not redone.
+
+    The walks run one after another, from the top anchor down: a walk often reaches its
+    floor with a gain, and the walk below starts from that answer (run side by side from the
+    chain's answers, 12 of the 32 walks of the default-limits sweep had to walk again, the
+    costly ones of the high orders among them)."""
     orders = sweep.visited()
     tops = sorted({M for M in (sweep.anchors or ()) if M in done} | {orders[-1]}, reverse=True)
     for top in tops:
