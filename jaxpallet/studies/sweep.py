@@ -749,18 +749,7 @@ def run_chain(
     eta = _ETA(search, sweep, todo)
     context = SweepRun(robot, task, search, sweep, seed, layout, limits, energy)
 
-    def keep(record: SweepRecord) -> None:
-        if record.M in done:  # a later pass's record of an order: its time and evaluations add to the order's
-            before, run = done[record.M].run, record.run
-            timing = dataclasses.replace(run.time, wall_s=run.time.wall_s + before.time.wall_s)
-            info = run.search_info and dataclasses.replace(
-                run.search_info, evaluations=run.search_info.evaluations + before.search_info.evaluations
-            )
-            record = dataclasses.replace(record, run=dataclasses.replace(run, time=timing, search_info=info))
-        record = dataclasses.replace(record, fingerprint=store.fingerprint, energy_345=energy_345)
-        store.append(record)
-        done[record.M] = record
-
+    keep = functools.partial(_keep, store, done, energy_345)
     first = min(done, default=None)
     warm = lambda M: sweep.warm_start and (M != todo[0] or (first is not None and first < M))
     side = _Side(context, todo, warm) if (workers() > 1 if look_ahead is None else look_ahead) else _Serial()
@@ -789,6 +778,21 @@ def run_chain(
         constrained = context.problems(orders[0])[0].constrained
         _carry_up(orders, done, functools.partial(fill_order, context, reached=CARRIED_UP), keep, say, energy_345, constrained)
     return [done[M] for M in orders]
+
+
+def _keep(store: SweepStore, done: dict, energy_345: float, record: SweepRecord) -> None:
+    """Append an order's record to the store and make it the order's answer in ``done``; a
+    later pass's record of an order adds its time and evaluations to the order's."""
+    if record.M in done:
+        before, run = done[record.M].run, record.run
+        timing = dataclasses.replace(run.time, wall_s=run.time.wall_s + before.time.wall_s)
+        info = run.search_info and dataclasses.replace(
+            run.search_info, evaluations=run.search_info.evaluations + before.search_info.evaluations
+        )
+        record = dataclasses.replace(record, run=dataclasses.replace(run, time=timing, search_info=info))
+    record = dataclasses.replace(record, fingerprint=store.fingerprint, energy_345=energy_345)
+    store.append(record)
+    done[record.M] = record
 
 
 def _base(sweep: SweepSpec, done: dict, M: int) -> tuple[int, np.ndarray] | None:
