@@ -376,15 +376,16 @@ class _Side:
     order finds, so while the chain refines one order from the one below on one core, the
     cold searches of the orders to come run on the other. Each is the same search, from the
     same start, as in the chain's turn, so the sweep's answers, and its records, are the same
-    either way (only the time differs)."""
+    either way (only the time differs). ``enabled=False`` (one core, or
+    ``look_ahead=False``): no lane, everything runs in the chain's turn."""
 
-    parallel = True  # (and an order's own searches run side by side, :func:`sweep_order`)
-
-    def __init__(self, run: SweepRun, todo: Sequence[int], warm: Callable[[int], bool]):
+    def __init__(self, run: SweepRun, todo: Sequence[int], warm: Callable[[int], bool], enabled: bool = True):
         self._run = run
-        self._pool = concurrent.futures.ThreadPoolExecutor(max_workers=SIDE_WORKERS, thread_name_prefix="jaxpallet-side")
+        self.parallel = enabled  # (and an order's own searches run side by side, :func:`sweep_order`)
+        pool = concurrent.futures.ThreadPoolExecutor
+        self._pool = pool(max_workers=SIDE_WORKERS, thread_name_prefix="jaxpallet-side") if enabled else None
         self._cold: dict[int, concurrent.futures.Future] = {}
-        for M in todo:
+        for M in todo if enabled else ():
             cold = [p for p in _searches(run.search, run.sweep, M, warm(M)) if p[0] == COLD]
             if cold:
                 self._cold[M] = self._pool.submit(self._search, M, cold)
@@ -396,25 +397,14 @@ class _Side:
         return _run_plans(problem, report, plans, starts, r.sweep, r.seed, f"M = {M} (ahead)", r.layout)
 
     def runs(self, M: int) -> list[_Run] | None:
-        """Order M's cold searches run ahead (None: none were)."""
+        """Order M's cold searches run ahead (None: none were, or the lane is off)."""
         future = self._cold.pop(M, None)
         return None if future is None else future.result()
 
     def close(self) -> None:
         """Cancel what has not started, wait for what has."""
-        self._pool.shutdown(wait=True, cancel_futures=True)
-
-
-class _Serial:
-    """No side lane (one core, or ``look_ahead=False``): everything runs in the chain's turn."""
-
-    parallel = False
-
-    def runs(self, M: int) -> None:
-        return None
-
-    def close(self) -> None:
-        return None
+        if self._pool is not None:
+            self._pool.shutdown(wait=True, cancel_futures=True)
 
 
 def _order_problems(robot: Robot, task: Task, sweep: SweepSpec, M: int, limits: LimitsSpec, energy: EnergySpec) -> tuple[Problem, Problem]:
@@ -752,7 +742,7 @@ def run_chain(
     keep = functools.partial(_keep, store, done, energy_345)
     first = min(done, default=None)
     warm = lambda M: sweep.warm_start and (M != todo[0] or (first is not None and first < M))
-    side = _Side(context, todo, warm) if (workers() > 1 if look_ahead is None else look_ahead) else _Serial()
+    side = _Side(context, todo, warm, enabled=workers() > 1 if look_ahead is None else look_ahead)
     try:
         for i, M in enumerate(todo, 1):
             previous = None
