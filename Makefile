@@ -44,12 +44,17 @@ run: $(STAMP) ## run the paper experiment: 3-4-5 vs Fourier M0 = 8, 600 (ARGS="k
 # The tests run in one process per core (pytest-xdist), each test file in one process, so
 # that a module's fixtures are built once; TEST_WORKERS=0 runs them in this process.
 TEST_WORKERS ?= auto
+# The tests spend most of their time compiling (from a fresh cache 70% in XLA's backend,
+# 15% tracing and lowering): they compile without LLVM's optimisations, which cuts the
+# backend's share by about a third and slows the programs' runs by less than that; the
+# programs are the same, their results the same to rounding. TEST_XLA_FLAGS= turns it off.
+TEST_XLA_FLAGS ?= --xla_backend_optimization_level=0
 
 test: $(IPOPT) ## run the tests (slow ones excluded), one process per core
-	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
+	XLA_FLAGS="$(TEST_XLA_FLAGS) $$XLA_FLAGS" $(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
 
 test-slow: $(IPOPT) ## run only the slow tests
-	$(PY) -m pytest -m slow -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
+	XLA_FLAGS="$(TEST_XLA_FLAGS) $$XLA_FLAGS" $(PY) -m pytest -m slow -n $(TEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
 
 lint: $(STAMP) ## ruff check, format check, and the import-layer contracts (lint-imports)
 	$(PY) -m ruff check jaxpallet tests experiments

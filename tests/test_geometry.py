@@ -4,6 +4,7 @@ clearance as limits, a transfer pushed clear of a case, and one-line errors at t
 import dataclasses
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -39,12 +40,13 @@ def test_signed_distance_of_two_boxes(other, distance, separation):
 
 def test_the_separation_never_exceeds_the_distance_and_is_vectorised_exactly():
     rng = np.random.default_rng(0)
+    one_separation, one_distance = jax.jit(jp.box_separation), jax.jit(jp.box_distance)  # the scalar functions, one pair at a time
     for _ in range(50):
         a = jnp.asarray(np.concatenate([rng.normal(size=3), rng.uniform(0.05, 0.6, 3), rng.uniform(-3, 3, 1)]))
         many = jnp.asarray(np.concatenate([rng.normal(size=(6, 3)), rng.uniform(0.05, 0.6, (6, 3)), rng.uniform(-3, 3, (6, 1))], axis=1))
         sep = np.asarray(separations(many, a))
-        np.testing.assert_allclose(sep, [float(jp.box_separation(a, b)) for b in many], atol=1e-12)
-        dist = np.array([float(jp.box_distance(a, b)) for b in many])
+        np.testing.assert_allclose(sep, [float(one_separation(a, b)) for b in many], atol=1e-12)
+        dist = np.array([float(one_distance(a, b)) for b in many])
         assert np.all(sep <= dist + 1e-12)
         np.testing.assert_allclose(sep[dist < 0], dist[dist < 0], atol=1e-12)  # overlapping: both are the depth
 
