@@ -62,10 +62,10 @@ def test_calls_served_in_threads_equal_each_served_alone_and_honour_the_budget(r
     together = serve_calls(robot, calls, SHORT, 2, 0.003, "test", threads=2)
     alone = [serve_calls(robot, [c], SHORT, 2, 0.003, "test", threads=1)[0] for c in calls]
     # one program of both calls, one of each: the same to rounding (bit for bit at XLA's
-    # default optimisation, 2e-9 apart at make test's -O0)
+    # default optimisation; at make test's -O0 the answers 2e-9 apart, their energies 2e-10)
     for a, b in zip(together, alone, strict=True):
         np.testing.assert_allclose(a.answer.z, b.answer.z, rtol=1e-7, atol=1e-9)
-        assert a.record.total == pytest.approx(b.record.total, rel=1e-10)
+        assert a.record.total == pytest.approx(b.record.total, rel=1e-8)
         assert a.record.search_info.served in (Verdict.ACCEPTED, Verdict.ABOVE_PREDICTION)
     budget = dataclasses.replace(SHORT, evaluations=8)
     cut = serve_calls(robot, calls[:1], budget, 1, 0.003, "test", threads=1)[0]
