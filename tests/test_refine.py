@@ -185,3 +185,31 @@ def test_one_trajectory_computes_with_the_fft_at_high_orders_and_the_same_values
     monkeypatch.setattr(module, "run_program", run_program)
     with pytest.raises(Ran, match=r"^fft$"):
         jp.run_refine(QUICK, high, z)
+
+
+def test_the_lbfgs_direction_is_optaxs_with_its_memory_kept_apart():
+    """The engine's L-BFGS keeps its memory (past steps and gradient changes) outside the
+    loop's branches and skips unused rows instead of zeroing them; its direction must be
+    optax's ``scale_by_lbfgs`` update bit for bit, through the ring buffer's wrap, a pair of
+    zero curvature, and a fresh minimisation that leaves the old rows in place."""
+    import jax
+    import optax
+
+    from jaxpallet.search.refine import STEPPERS
+
+    memory, dim = 3, 7
+    rng = np.random.default_rng(5)
+    stepper, reference = STEPPERS["lbfgs"](memory), optax.scale_by_lbfgs(memory_size=memory)
+    points = [jnp.asarray(rng.standard_normal(dim)) for _ in range(9)]
+    grads = [jnp.asarray(rng.standard_normal(dim)) for _ in range(9)]
+    grads[4] = grads[3] + jnp.zeros(dim).at[0].set(1.0) * 0.0  # no gradient change: optax's weight 0
+    for fresh_at in (None, 5):
+        ours, kept, theirs = stepper.init(points[0]), stepper.memory(points[0]), reference.init(points[0])
+        for i, (x, g) in enumerate(zip(points, grads, strict=True)):
+            if i == fresh_at:  # a new minimisation: optax's state afresh, ours keeps the stale rows
+                ours, theirs = stepper.init(x), reference.init(x)
+            ours, kept = stepper.settle(stepper.begin(ours, x, jnp.asarray(1.0), g, None), kept, None)
+            direction, theirs = reference.update(g, theirs, x)
+            np.testing.assert_array_equal(np.asarray(ours.direction), -np.asarray(direction))
+        assert int(ours.count) == int(theirs.count)
+    assert jax.tree_util.tree_leaves(kept)[0].shape == (memory, dim)

@@ -394,3 +394,20 @@ def test_the_searches_run_ahead_of_the_chain_give_the_same_sweep(tmp_path, robot
     lines = {ahead: [(r["M"], r["reached"]) for r in _records(tmp_path / f"ahead_{ahead}.jsonl")] for ahead in (False, True)}
     assert lines[True] == lines[False]
     assert "searched" in {r.reached for r in records[True]} and any(reached.startswith("truncated") for _, reached in lines[True])
+
+
+def test_an_evolution_anchor_adds_the_long_cma_search_from_the_polynomial_path():
+    """``sweep.evolution_anchors``: at such an order ``evolution_search`` (the sweep's
+    ``cma_long`` preset: CMA-ES, then its continuation, on the order's own grid) also runs
+    from the 3-4-5 path, once per CMA-ES seed; other orders do not run it."""
+    from jaxpallet.jobs.sweep import _specs
+    from jaxpallet.studies.sweep import COLD, _searches, _seeds
+
+    _, search, sweep, *_ = _specs(compose_config(["experiment=sweep_m"]))
+    assert sweep.evolution_anchors == (10,) and sweep.evolution_search.name == "cma_long"
+    extra = sweep.evolution_search
+    assert extra.evolutionary and extra.population_size == 100 and extra.refine.stages == 10
+    assert extra.min_samples is None  # the order's own grid (1000 samples at M = 10), not the presets' 300
+    assert (COLD, extra) in _searches(search, sweep, 10, warm=True)
+    assert all(extra not in [how for _, how in _searches(search, sweep, M, warm=True)] for M in (9, 11, 20))
+    assert _seeds(sweep, extra) == sweep.evolution_restarts == 3

@@ -12,7 +12,8 @@
 # from the M = 40 answer embedded (as the best preset's from_order_40); the best answer is
 # kept. At the deep anchors (M = 20, 25, 32, 40, 50, 64) the deep preset also runs from the
 # 3-4-5 path (12 stages of 6000 steps: where the middle orders' continuations end depends on
-# how far each stage converges; about a minute an order). Then the pass down: from each
+# how far each stage converges; about a minute an order); at the evolution anchor M = 10
+# CMA-ES (cma_long, 3 seeds) on the order's own 1000 samples. Then the pass down: from each
 # anchor towards the one below, every order refined from the answer of the order above
 # truncated to it (fitted on the move: fourier.truncate; 3 stages, widths 0.25 -> 0.01,
 # 150 steps) until two orders in a row gain nothing. Above
@@ -23,11 +24,13 @@ defaults:
   - fast
   - /search@anchor_search: best
   - /search@deep_search: deep
+  - /search@evolution_search: cma_long
   - _self_
 
 anchors: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 22, 24, 25, 32, 40, 50, 64, 80, 100, 128, 200, 256, 400, 600]
 anchor_max_order: 52
 deep_anchors: [20, 25, 32, 40, 50, 64]   # also the deep preset (stages run to convergence) from the 3-4-5 path
+evolution_anchors: [10]  # also CMA-ES (cma_long, 3 seeds) from the 3-4-5 path on the order's 1000 samples: M = 10's basin
 anchor_base: 40
 anchor_refine:
   optimizer: lbfgs

@@ -83,8 +83,13 @@ def basis_at(family: FourierFamily, t: jax.Array) -> SynthesisBasis:
 
 
 def synthesis_basis(family: FourierFamily, grid: TimeGrid, method: str) -> SynthesisBasis:
-    """The basis for ``method`` on a grid (empty for the FFT)."""
-    return EMPTY_BASIS if method == "fft" else basis_at(family, grid.t)
+    """The basis for ``method`` on a grid (empty for the FFT), held by the device: computed
+    on the host when the grid is (NumPy's values), it is copied once here, not into every
+    program run that reads it (at M = 600 on 4800 samples the table is 46 MB, and copying
+    it made a report-grid evaluation 8 times slower)."""
+    if method == "fft":
+        return EMPTY_BASIS
+    return SynthesisBasis(table=jnp.asarray(basis_at(family, grid.t).table))
 
 
 def resolve_synthesis(method: str, M: int) -> str:

@@ -92,7 +92,15 @@ def compiler_options() -> dict[str, str]:
 def signature(tree: Any) -> tuple:
     """Tree structure (static fields included) and leaf shapes and dtypes."""
     leaves, treedef = jax.tree_util.tree_flatten(tree)
-    return treedef, tuple((np.shape(x), str(jnp.asarray(x).dtype)) for x in leaves)
+    return treedef, tuple((np.shape(x), str(_dtype(x))) for x in leaves)
+
+
+def _dtype(x: Any) -> np.dtype:
+    """The dtype a leaf has as a program's argument, without copying it to the device (a
+    host array of tens of MB took longer to copy than the program it keyed ran)."""
+    if isinstance(x, jax.Array):
+        return x.dtype
+    return jax.dtypes.canonicalize_dtype(x.dtype) if hasattr(x, "dtype") else jnp.asarray(x).dtype
 
 
 def _key(build: Callable[..., Callable], settings: tuple[Hashable, ...], args: tuple) -> tuple:

@@ -56,6 +56,7 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 from optax._src import linesearch as _optax_linesearch
+from optax._src import numerics as _optax_numerics
 
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.io.configs import load_preset
@@ -271,16 +272,29 @@ class Stepper:
     """An optimizer as the refinement's loop drives it, one evaluation at a time:
 
     - ``init(x) -> state``: a fresh optimizer state at x (a new minimisation);
+    - ``memory(x) -> memory``: the optimizer's large arrays (L-BFGS's past steps and
+      gradient changes), kept apart from ``state``;
     - ``begin(state, x, value, grad, sched) -> state``: start a step from x, whose merit
-      and gradient are known;
+      and gradient are known (it may only note that a step is to begin: ``settle`` does the
+      rest);
+    - ``settle(state, memory, sched) -> (state, memory)``: after each loop turn, outside
+      the state machine's branches, whatever ``begin`` left to do with the memory;
     - ``point(state, x) -> point``: where the step's next evaluation is;
     - ``advance(state, evaluation, x) -> (state, finished, x_new, value_new, grad_new,
       grad_start)``: take the evaluation; when the step is finished, the new iterate, its
       merit and gradient (a non-finite merit: unknown, to be evaluated at x_new) and the
-      gradient at the step's start (its norm is the stopping test)."""
+      gradient at the step's start (its norm is the stopping test).
+
+    Why the memory is apart: the loop's state machine is a ``lax.switch`` of nested
+    ``lax.cond`` calls, and XLA copies every array a branch hands back unchanged. L-BFGS's
+    memory (2 x 200 x the decision's length) went through them each evaluation: at M = 600
+    the copies cost about as much as the model. Outside the branches it is written in place,
+    one row a step, and only read inside them."""
 
     init: Callable
+    memory: Callable
     begin: Callable
+    settle: Callable
     point: Callable
     advance: Callable
 
@@ -303,34 +317,103 @@ def _next_stepsize(ls: Any, increase_factor: float = 2.0) -> jax.Array:
     return jnp.where(ls.interval_found, middle, search)
 
 
+def _precondition(
+    updates: jax.Array, steps: jax.Array, changes: jax.Array, rhos: jax.Array, scale: jax.Array, index: jax.Array
+) -> jax.Array:
+    """optax's L-BFGS direction (``optax._src.transform._precondition_by_lbfgs``, the
+    two-loop recursion, the same operations in the same order) over a memory whose unused
+    rows (weight 0) are skipped rather than zero: a fresh minimisation resets the weights,
+    not the rows (with zero rows optax's pass leaves the vector as it is, and so does this)."""
+    m = rhos.shape[0]
+    indices = (index + jnp.arange(m)) % m
+
+    def right_product(vec, i):
+        alpha = jnp.where(rhos[i] == 0.0, 0.0, rhos[i] * optax.tree.real(optax.tree.vdot(steps[i], vec)))
+        new = optax.tree.cast_like(optax.tree.add_scale(vec, -alpha, changes[i]), vec)
+        return jnp.where(rhos[i] == 0.0, vec, new), alpha
+
+    out, alphas = jax.lax.scan(right_product, updates, indices, reverse=True)
+    out = optax.tree.scale(scale, out)
+
+    def left_product(vec, i_alpha):
+        i, alpha = i_alpha
+        beta = rhos[i] * optax.tree.real(optax.tree.vdot(changes[i], vec))
+        new = optax.tree.cast_like(optax.tree.add_scale(vec, alpha - beta, steps[i]), vec)
+        return jnp.where(rhos[i] == 0.0, vec, new), beta
+
+    out, _ = jax.lax.scan(left_product, out, (indices, alphas))
+    return out
+
+
 @pytree_dataclass
 class LbfgsState:
-    """L-BFGS inside the loop: optax's preconditioner state, the line search's state, the
-    direction of the current step, the merit's gradient at the step's start, and the
-    largest trial-point mismatch seen."""
+    """L-BFGS inside the loop: optax's preconditioner state (``optax.scale_by_lbfgs``'s:
+    the step count, the last iterate and gradient, the pairs' weights; its two memories
+    are the loop's ``memory``), the line search's state, the direction of the current
+    step, the merit's gradient at the step's start, the largest trial-point mismatch seen,
+    and a step to begin (``settle``) at ``at`` with merit ``value`` and gradient ``grad``."""
 
-    lbfgs: Any
+    count: jax.Array
+    params: jax.Array
+    updates: jax.Array
+    weights: jax.Array
     ls: Any
     direction: jax.Array
     grad_start: jax.Array
     mismatch: jax.Array
+    pending: jax.Array
+    at: jax.Array
+    value: jax.Array
+    grad: jax.Array
 
 
 def _lbfgs(memory: int) -> Stepper:
     """optax's L-BFGS (``optax.lbfgs`` with its defaults: the scaled-identity start, the
-    zoom line search of 20 trials from the step size 1), one evaluation per loop turn."""
-    precondition = optax.scale_by_lbfgs(memory_size=memory)
+    zoom line search of 20 trials from the step size 1), one evaluation per loop turn. The
+    preconditioner is ``optax.scale_by_lbfgs``'s update, its memory kept by the loop
+    (:class:`Stepper`): the same arithmetic."""
     init_ls, step_ls, continue_ls = _optax_linesearch.zoom_linesearch(max_linesearch_steps=MAX_LINESEARCH_STEPS)
 
     def init(x):
         ls = init_ls(x, x, value=jnp.zeros((), x.dtype), grad=x, initial_guess_strategy="one")
-        return LbfgsState(precondition.init(x), ls, jnp.zeros_like(x), jnp.zeros_like(x), jnp.zeros((), x.dtype))
+        zero, zeros = jnp.zeros((), x.dtype), jnp.zeros_like(x)
+        return LbfgsState(
+            count=jnp.asarray(0, dtype=jnp.int32), params=zeros, updates=zeros, weights=jnp.zeros(memory), ls=ls,
+            direction=zeros, grad_start=zeros, mismatch=zero, pending=jnp.asarray(False), at=zeros, value=zero, grad=zeros,
+        )  # fmt: skip
+
+    def stacked(x):
+        return (jnp.zeros((memory, *x.shape), x.dtype), jnp.zeros((memory, *x.shape), x.dtype))
 
     def begin(s, x, value, grad, sched):
-        direction, lbfgs = precondition.update(grad, s.lbfgs, x)
-        d = -direction
-        ls = init_ls(d, x, value=value, grad=grad, initial_guess_strategy="one")
-        return s.replace(lbfgs=lbfgs, ls=ls, direction=d, grad_start=grad)
+        return s.replace(pending=jnp.asarray(True), at=x, value=value, grad=grad)
+
+    def settle(s, mem, sched):
+        # optax.scale_by_lbfgs's update_fn (its formulas in its order), the pair written in place
+        steps, changes = mem
+        go, count, x, grad = s.pending, s.count, s.at, s.grad
+        index, previous = count % memory, (count - 1) % memory
+        diff_params, diff_updates = optax.tree.sub(x, s.params), optax.tree.sub(grad, s.updates)
+        vdot = optax.tree.real(optax.tree.vdot(diff_updates, diff_params))
+        weight = jnp.where(vdot == 0.0, 0.0, 1.0 / vdot)
+        diff_params, diff_updates, weight = (jnp.where(count > 0, a, jnp.zeros_like(a)) for a in (diff_params, diff_updates, weight))
+        steps = steps.at[previous].set(jnp.where(go, diff_params, steps[previous]))
+        changes = changes.at[previous].set(jnp.where(go, diff_updates, changes[previous]))
+
+        def start(s):
+            weights = s.weights.at[previous].set(weight)
+            numerator = optax.tree.real(optax.tree.vdot(diff_updates, diff_params))
+            denominator = optax.tree.norm(diff_updates, squared=True)
+            scale = jnp.where(denominator > 0.0, numerator / denominator, 1.0)
+            capped_inv_norm = jnp.minimum(1.0, 1.0 / optax.tree.norm(jax.lax.stop_gradient(grad)))
+            scale = jnp.where(count > 0, scale, capped_inv_norm)
+            d = -_precondition(grad, steps, changes, weights, scale, index)
+            ls = init_ls(d, x, value=s.value, grad=grad, initial_guess_strategy="one")
+            count_next = _optax_numerics.safe_increment(count)
+            s = s.replace(count=count_next, params=x, updates=grad, weights=weights, ls=ls, direction=d, grad_start=grad)
+            return s.replace(pending=jnp.asarray(False))
+
+        return jax.lax.cond(go, start, lambda s: s, s), (steps, changes)
 
     def point(s, x):
         return s.ls.params + _next_stepsize(s.ls) * s.ls.updates
@@ -344,7 +427,7 @@ def _lbfgs(memory: int) -> Stepper:
         s = s.replace(ls=ls, mismatch=jnp.maximum(s.mismatch, gap))
         return s, ~continue_ls(ls), x_new, ls.value, ls.grad, s.grad_start
 
-    return Stepper(init, begin, point, advance)
+    return Stepper(init, stacked, begin, settle, point, advance)
 
 
 def _adam() -> Stepper:
@@ -360,7 +443,7 @@ def _adam() -> Stepper:
         updates, s = transform.update(ev.grad, s, x)
         return s, jnp.asarray(True), x + updates, ev.merit, ev.grad, ev.grad
 
-    return Stepper(transform.init, begin, lambda s, x: x, advance)
+    return Stepper(transform.init, lambda x: (), begin, lambda s, memory, sched: (s, memory), lambda s, x: x, advance)
 
 
 STEPPERS: dict[str, Callable[[int], Stepper]] = {"lbfgs": _lbfgs, "adam": lambda memory: _adam()}
@@ -409,6 +492,7 @@ class Loop:
     al: Lagrangian
     best: Best
     evaluations: jax.Array
+    memory: Any = ()  # the optimizer's large arrays (Stepper.memory): never inside the branches
 
 
 def _transitions(stepper: Stepper, problem: Problem, sched: Schedule) -> dict[Mode, Callable[[Loop, Evaluation], Loop]]:
@@ -494,7 +578,9 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
             w = jnp.where(c.mode == Mode.EXACT, 0.0, sched.widths[jnp.clip(c.stage, 0, cap - 1)])
             at = jnp.where(c.mode == Mode.STEP, stepper.point(c.opt, c.x), c.x)
             ev = _evaluate(problem, at, w, c.al.lam, c.al.rho, c.scale)
-            return jax.lax.switch(c.mode, transitions, c.replace(evaluations=c.evaluations + 1), ev)
+            c = jax.lax.switch(c.mode, transitions, c.replace(evaluations=c.evaluations + 1, memory=()), ev).replace(memory=c.memory)
+            opt, memory = stepper.settle(c.opt, c.memory, sched)
+            return c.replace(opt=opt, memory=memory)
 
         def spent(c: Loop) -> Loop:  # the budget is spent: the current iterate's exact check ends it
             over = (c.evaluations >= sched.evaluations - 1) & (c.mode != Mode.EXACT) & (c.stage >= 0)
@@ -511,6 +597,7 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
             al=Lagrangian(round=jnp.asarray(0), lam=lam0, rho=jnp.asarray(sched.penalty, x0.dtype), worst=inf),
             best=Best(x=x0, energy=inf, violation=inf, stage_energy=unset, stage_violation=unset),
             evaluations=jnp.asarray(0),
+            memory=stepper.memory(x0),
         )
         end = jax.lax.while_loop(lambda c: c.mode != Mode.DONE, lambda c: body(spent(c)), start)
         return RefineResult(

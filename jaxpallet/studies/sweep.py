@@ -107,6 +107,12 @@ class SweepSpec:
         held 816.7), at M = 25 816.7 against 813.1 J. It costs about a minute an order, so
         it runs at a few orders, and the pass down and the carry up take its answers to the
         orders between.
+      evolution_anchors, evolution_search: orders at which ``evolution_search`` (an
+        evolutionary search, ``evolution_restarts`` seeds, then its refinement) also runs
+        from the polynomial path on the order's own grid (None: none). At M = 10 the lowest
+        basin known is a CMA-ES one that no continuation from the 3-4-5 path reaches: the
+        ``cma_long`` preset reaches it on the sweep's 1000 samples, not on the best preset's
+        300 (there it ends 0.42% higher).
       descend: after the chain, the pass down: from each anchor (and the top order) down to
         the anchor below (that one included), each order is refined from the answer of the order above it
         truncated to it (:func:`descend_order`), until ``descend_misses`` orders in a row
@@ -147,6 +153,8 @@ class SweepSpec:
     anchor_base: int | None = field(None, rule=Maybe(Whole(min=3)), added="0.4.0")
     deep_anchors: tuple[int, ...] | None = field(None, rule=Maybe(Wholes(min=3)), added="0.5.0")
     deep_search: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)), added="0.5.0")
+    evolution_anchors: tuple[int, ...] | None = field(None, rule=Maybe(Wholes(min=3)), added="0.6.0")
+    evolution_search: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)), added="0.6.0")
     descend: bool = field(False, rule=Flag(), added="0.3.0")
     descend_misses: int = field(2, rule=Whole(min=1), added="0.3.0")
     descend_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.3.0")
@@ -283,8 +291,8 @@ def _searches(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool, base: bo
     """The (start, search) pairs of an order, in the order they rank among equals: from
     the warm start (else the polynomial path), at an anchor up to ``anchor_max_order``
     also ``anchor_search`` from the polynomial path and above it ``anchor_refine`` from
-    ``base`` (``anchor_base``'s answer), at a deep anchor also ``deep_search`` from the
-    polynomial path, and up to ``evolution_max_order`` with ``cold_restart`` also from the
+    ``base`` (``anchor_base``'s answer), at a deep anchor also ``deep_search`` and at an
+    evolution anchor ``evolution_search`` from the polynomial path, and up to ``evolution_max_order`` with ``cold_restart`` also from the
     polynomial path, by the same search and by ``cold_strategy``. ``warm``, ``base``:
     whether the order has that start. A pair that starts from the polynomial path
     (:data:`COLD`) depends on nothing another order finds, so a sweep runs it ahead
@@ -298,8 +306,9 @@ def _searches(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool, base: bo
         plans.append((COLD, sweep.anchor_search or search))
     if anchor and M > sweep.anchor_max_order and warm and base:
         plans.append((BASE, method))
-    if M in (sweep.deep_anchors or ()) and sweep.deep_search is not None:
-        plans.append((COLD, sweep.deep_search))
+    for orders, extra in ((sweep.deep_anchors, sweep.deep_search), (sweep.evolution_anchors, sweep.evolution_search)):
+        if M in (orders or ()) and extra is not None:
+            plans.append((COLD, extra))
     cap = sweep.evolution_max_order
     if sweep.cold_restart and (cap is None or M <= cap):
         if warm:
