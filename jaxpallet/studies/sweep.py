@@ -292,11 +292,11 @@ def _searches(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool, base: bo
     the warm start (else the polynomial path), at an anchor up to ``anchor_max_order``
     also ``anchor_search`` from the polynomial path and above it ``anchor_refine`` from
     ``base`` (``anchor_base``'s answer), at a deep anchor also ``deep_search`` and at an
-    evolution anchor ``evolution_search`` from the polynomial path, and up to ``evolution_max_order`` with ``cold_restart`` also from the
-    polynomial path, by the same search and by ``cold_strategy``. ``warm``, ``base``:
-    whether the order has that start. A pair that starts from the polynomial path
-    (:data:`COLD`) depends on nothing another order finds, so a sweep runs it ahead
-    (:class:`_Side`)."""
+    evolution anchor ``evolution_search`` from the polynomial path, and up to
+    ``evolution_max_order`` with ``cold_restart`` also from the polynomial path, by the
+    same search and by ``cold_strategy``. ``warm``, ``base``: whether the order has that
+    start. A pair that starts from the polynomial path (:data:`COLD`) depends on nothing
+    another order finds, so a sweep runs it ahead (:class:`_Side`)."""
     method = method_for(search, sweep, M, warm)
     anchor = M in (sweep.anchors or ())
     if anchor and warm and sweep.anchor_refine is not None:
