@@ -191,7 +191,8 @@ def test_the_lbfgs_direction_is_optaxs_with_its_memory_kept_apart():
     """The engine's L-BFGS keeps its memory (past steps and gradient changes) outside the
     loop's branches and skips unused rows instead of zeroing them; its direction must be
     optax's ``scale_by_lbfgs`` update bit for bit, through the ring buffer's wrap, a pair of
-    zero curvature, and a fresh minimisation that leaves the old rows in place."""
+    zero curvature, and a fresh minimisation that leaves the old rows in place (one of them
+    not finite: optax zeroes it, the engine must skip it)."""
     import jax
     import optax
 
@@ -203,13 +204,15 @@ def test_the_lbfgs_direction_is_optaxs_with_its_memory_kept_apart():
     points = [jnp.asarray(rng.standard_normal(dim)) for _ in range(9)]
     grads = [jnp.asarray(rng.standard_normal(dim)) for _ in range(9)]
     grads[4] = grads[3] + jnp.zeros(dim).at[0].set(1.0) * 0.0  # no gradient change: optax's weight 0
-    for fresh_at in (None, 5):
+    poisoned = [*grads[:5], jnp.full(dim, jnp.nan), *grads[6:]]  # a non-finite gradient (into row 1), then a fresh start
+    for sequence, fresh_at in ((grads, None), (grads, 5), (poisoned, 6)):
         ours, kept, theirs = stepper.init(points[0]), stepper.memory(points[0]), reference.init(points[0])
-        for i, (x, g) in enumerate(zip(points, grads, strict=True)):
+        for i, (x, g) in enumerate(zip(points, sequence, strict=True)):
             if i == fresh_at:  # a new minimisation: optax's state afresh, ours keeps the stale rows
                 ours, theirs = stepper.init(x), reference.init(x)
             ours, kept = stepper.settle(stepper.begin(ours, x, jnp.asarray(1.0), g, None), kept, None)
             direction, theirs = reference.update(g, theirs, x)
             np.testing.assert_array_equal(np.asarray(ours.direction), -np.asarray(direction))
         assert int(ours.count) == int(theirs.count)
+        assert np.all(np.isfinite(np.asarray(ours.direction)))  # (after the poisoned row: skipped, not read)
     assert jax.tree_util.tree_leaves(kept)[0].shape == (memory, dim)
