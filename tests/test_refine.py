@@ -210,7 +210,7 @@ def test_the_lbfgs_direction_is_optaxs_with_its_memory_kept_apart():
         for i, (x, g) in enumerate(zip(points, sequence, strict=True)):
             if i == fresh_at:  # a new minimisation: optax's state afresh, ours keeps the stale rows
                 ours, theirs = stepper.init(x), reference.init(x)
-            ours, kept = stepper.settle(stepper.begin(ours, x, jnp.asarray(1.0), g, None), kept, None)
+            ours, kept = stepper.settle(stepper.begin(ours, x, jnp.asarray(1.0), g, None), kept)
             direction, theirs = reference.update(g, theirs, x)
             np.testing.assert_array_equal(np.asarray(ours.direction), -np.asarray(direction))
         assert int(ours.count) == int(theirs.count)

@@ -277,7 +277,7 @@ class Stepper:
     - ``begin(state, x, value, grad, sched) -> state``: start a step from x, whose merit
       and gradient are known (it may only note that a step is to begin: ``settle`` does the
       rest);
-    - ``settle(state, memory, sched) -> (state, memory)``: after each loop turn, outside
+    - ``settle(state, memory) -> (state, memory)``: after each loop turn, outside
       the state machine's branches, whatever ``begin`` left to do with the memory;
     - ``point(state, x) -> point``: where the step's next evaluation is;
     - ``advance(state, evaluation, x) -> (state, finished, x_new, value_new, grad_new,
@@ -388,7 +388,7 @@ def _lbfgs(memory: int) -> Stepper:
     def begin(s, x, value, grad, sched):
         return s.replace(pending=jnp.asarray(True), at=x, value=value, grad=grad)
 
-    def settle(s, mem, sched):
+    def settle(s, mem):
         # optax.scale_by_lbfgs's update_fn (its formulas in its order), the pair written in place
         steps, changes = mem
         go, count, x, grad = s.pending, s.count, s.at, s.grad
@@ -443,7 +443,7 @@ def _adam() -> Stepper:
         updates, s = transform.update(ev.grad, s, x)
         return s, jnp.asarray(True), x + updates, ev.merit, ev.grad, ev.grad
 
-    return Stepper(transform.init, lambda x: (), begin, lambda s, memory, sched: (s, memory), lambda s, x: x, advance)
+    return Stepper(transform.init, lambda x: (), begin, lambda s, memory: (s, memory), lambda s, x: x, advance)
 
 
 STEPPERS: dict[str, Callable[[int], Stepper]] = {"lbfgs": _lbfgs, "adam": lambda memory: _adam()}
@@ -579,7 +579,7 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
             at = jnp.where(c.mode == Mode.STEP, stepper.point(c.opt, c.x), c.x)
             ev = _evaluate(problem, at, w, c.al.lam, c.al.rho, c.scale)
             c = jax.lax.switch(c.mode, transitions, c.replace(evaluations=c.evaluations + 1, memory=()), ev).replace(memory=c.memory)
-            opt, memory = stepper.settle(c.opt, c.memory, sched)
+            opt, memory = stepper.settle(c.opt, c.memory)
             return c.replace(opt=opt, memory=memory)
 
         def spent(c: Loop) -> Loop:  # the budget is spent: the current iterate's exact check ends it
