@@ -254,6 +254,27 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
 
 
 @pytest.mark.slow
+def test_a_rejected_transfer_is_served_afresh_and_keeps_the_better_answer(robot, quick_plan, tmp_path):
+    """With ``accept = 0`` the warm-start rule rejects every served answer above the atlas's
+    prediction; with the fast planning (``experiment=pallet_fast``: fresh, no full search)
+    each such move is served again by the fresh continuation from the polynomial paths,
+    side by side, and keeps the better answer: never above what the same warm serving
+    gives without the fresh stage."""
+    spec = pallet(layers=1, rows=1, columns=2)
+    strict = PlanningSpec(atlas="default", return_atlas="default", accept=0.0, refined=1, rounds=0, fresh=True, improve=False)
+    lines = []
+    fresh = jp.plan_pallet(quick_plan, robot, spec, tmp_path / "fresh", planning=strict, progress=lines.append)
+    plain = jp.plan_pallet(quick_plan, robot, spec, tmp_path / "plain", planning=dataclasses.replace(strict, fresh=False))
+    started = [m.optimum.search_info.started_from for m in fresh.moves]
+    assert any("served afresh" in line for line in lines) and not any("full search" in s for s in started)
+    assert all(m.optimum.feasible for m in fresh.moves)
+    for a, b in zip(fresh.moves, plain.moves, strict=True):
+        assert a.optimum.total <= b.optimum.total * (1 + 1e-12), a.transfer.key
+    again = [s for s, m in zip(started, fresh.moves, strict=True) if "fresh continuation" in s]
+    assert all(s.startswith(("poly345: fresh continuation (", "poly4567: fresh continuation (")) for s in again)
+
+
+@pytest.mark.slow
 def test_retimed_pallet_keeps_the_time_budget_and_saves_energy(robot, quick_plan, tmp_path):
     spec = pallet(layers=1, rows=1, columns=2, retime="energy_per_cycle_time")
     out = jp.plan_pallet(quick_plan, robot, spec, tmp_path)

@@ -13,7 +13,7 @@ import pytest
 import jaxpallet as jp
 from jaxpallet.cell.atlas import PACKAGED, PACKAGED_RETURN, load_atlas
 from jaxpallet.cell.serve import LAWS, Call, answer_of, serve_calls
-from jaxpallet.cell.transfers import PlanningSpec, atlas_starts, planning_atlases, transfer_fingerprints
+from jaxpallet.cell.transfers import FRESH, Hint, PlanningSpec, WarmMoves, atlas_starts, planning_atlases, transfer_fingerprints
 from jaxpallet.plan.answer import Candidate
 from jaxpallet.plan.execute import problem_of
 from jaxpallet.records import Fallback, Verdict
@@ -101,8 +101,14 @@ def test_a_transfer_replans_when_the_return_atlas_or_the_serving_changes(robot, 
         dataclasses.replace(base, rounds=0),
         dataclasses.replace(base, coarse=300),
         dataclasses.replace(base, candidates=8),
+        dataclasses.replace(base, fresh=True),
+        dataclasses.replace(base, free_refine=RefineSpec(iterations=150)).free,  # the moves without the cell: their own refinement
     ):
         assert all(fps(planning)[k] != same[k] for k in same), planning
+    assert fps(base.free) == same  # (without a refinement of their own: the warm one)
+    fresh = dataclasses.replace(base, fresh=True)
+    for planning in (dataclasses.replace(fresh, fresh_samples=200), dataclasses.replace(fresh, fresh_refined=2)):
+        assert all(fps(planning)[k] != fps(fresh)[k] for k in same), planning
     back.write_bytes(PACKAGED_RETURN.read_bytes() + b"\0")
     assert all(fps(base)[k] != same[k] for k in same)
 
@@ -110,3 +116,20 @@ def test_a_transfer_replans_when_the_return_atlas_or_the_serving_changes(robot, 
 def test_more_refined_than_candidates_is_one_line():
     with pytest.raises(jp.ConfigError, match=r"planning\.refined"):
         from_config(PlanningSpec, {"candidates": 3, "refined": 4}, "planning")
+
+
+def test_a_fresh_call_starts_from_the_polynomial_paths_on_its_grid_held_to_the_warm_prediction(robot, moves):
+    """What the warm starts did not serve is served again from the 3-4-5 and 4-5-6-7 paths
+    alone, on ``fresh_samples`` cells, and judged against the same prediction as its warm
+    call (the same move without the cell where there is one; else the atlas's)."""
+    plan = jp.run_plan(name="pallet", M=8, search="best")
+    planning = PlanningSpec(atlas="default", return_atlas="default", fresh_samples=240)
+    warm = WarmMoves(robot, plan, planning_atlases(planning), planning)
+    move = moves[0]
+    call = warm.fresh_call(move)
+    assert call.sources == LAWS and call.coarse.grid.size == 240 and call.plan.search.refine == FRESH
+    np.testing.assert_array_equal(call.starts, np.asarray(polynomial_starts(call.report, None, LAWS)))
+    assert call.predicted == pytest.approx(warm.call(move, []).predicted, rel=1e-12) and call.predicted is not None
+    hint = Hint(np.asarray(call.starts[0]), 1234.5, "the move without the cell")
+    held = warm.fresh_call(move, hint)
+    assert held.predicted == 1234.5 == warm.call(move, [], hint).predicted and held.inside

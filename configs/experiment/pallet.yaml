@@ -1,8 +1,10 @@
 # @package _global_
 # A whole pallet: every transfer of the pattern optimised under the robot's default limits
 # (M = 8) and clear of the stack as it stands (cell/default: board, conveyor, the cases
-# placed before, 5 cm margin), each warm-started from the nearest transfer planned before
-# (or an atlas), the best preset as the fallback; moves.csv, pallet.json, pallet_top.png,
+# placed before, 5 cm margin), each served from warm starts (the same move without the
+# cell, the atlas, the nearest transfers planned before), the full search for what the
+# warm-start rule rejects (experiment=pallet_fast: a fresh continuation instead, about three
+# times faster, some transfers higher); moves.csv, pallet.json, pallet_top.png,
 # pallet_layers.png, pallet_3d.png.
 #   python -m jaxpallet experiment=pallet
 #   python -m jaxpallet experiment=pallet planning.atlas=/path/to/atlas.npz
@@ -20,13 +22,17 @@ planning:
   atlas: default  # an atlas file (experiment=atlas) to start from; default: the packaged one (the default pallet); null: none
   return_atlas: default  # an atlas of the return moves; default: the packaged one (atlas/return.yaml); null: the atlas's answers run backwards
   refine: null    # the warm refinement (null: configs/refine/pallet.yaml)
-  accept: 0.003   # the largest excess over the atlas's prediction a served answer may have (else: served again, then the full search)
+  free_refine: null  # ... of the moves planned without the cell, the price of clearance (null: refine)
+  accept: 0.003   # the largest excess over the atlas's prediction (with the cell: over the move's answer without it) a served answer may have (else: served again)
   candidates: 6   # warm starts a move is served from (the atlas's, the nearest moves accepted, the 3-4-5 and 4-5-6-7 paths)
   refined: 2      # ... of them refined, the best by fitness first
-  rounds: 1       # times the moves the rule rejects are served again from their neighbours' answers
+  rounds: 1       # times the moves the rule rejects are served again from their neighbours' answers (configs/refine/pallet_rescue.yaml)
   coarse: 150     # midpoint cells of the grid a move is refined on (measured and checked on the plan's grid and the dense grid)
-  improve: true   # the moves the rule still rejects after the rounds: by the full search, one a core (the better answer kept)
-  threads: null   # slices of the moves served side by side (null: the machine's cores, at most 4)
+  fresh: false    # the moves the rule still rejects after the rounds: a fresh continuation from the polynomial paths (configs/refine/pallet_fresh.yaml), side by side (the better answer kept; on in experiment=pallet_fast)
+  fresh_samples: 300  # ... on this many midpoint cells
+  fresh_refined: 1    # ... from the better of the two paths (2: from both)
+  improve: true   # then the moves the rule still rejects: by the full search (what optimize runs), one a core (the better answer kept)
+  threads: null   # moves served side by side, one a thread (null: the machine's cores, at most 4)
   chunk: 16       # warm: false: transfers per compiled program
   vmap: 1         # ... of them side by side under vmap (1: one after another, fastest on a CPU)
   free_reference: true  # also plan every move without the cell: the price of clearance

@@ -1,11 +1,12 @@
 """A whole pallet planned, against every transfer planned alone by ``jaxpallet.optimize``.
 
-    .venv/bin/python experiments/bench/pallet.py [--atlas default] [--references-only]
+    .venv/bin/python experiments/bench/pallet.py [--experiment pallet_fast] [--atlas default] [--references-only]
     .venv/bin/python experiments/bench/pallet.py --pallet pallet.layers=3 pallet.yaw=30 pallet.case=[0.5,0.35,0.3] \
         --reference experiments/results/pallet_reference_own --out experiments/results/pallet_bench_own.json
 
-Runs ``experiment=pallet`` (the default pattern: 80 transfers with the cell, the robot's
-default limits, M = 8; ``--pallet`` overrides another pattern) into a fresh folder, with
+Runs ``experiment=pallet`` (or ``--experiment pallet_fast``; the default pattern: 80
+transfers with the cell, the robot's default limits, M = 8; ``--pallet`` overrides
+another pattern) into a fresh folder, with
 the compilation cache as it is (run it twice for the warm-cache figure), and reports the
 whole command's wall clock, its planning time, how each transfer was served, and each
 transfer's energy against ``jaxpallet.optimize`` (its default search, the ``best``
@@ -41,9 +42,11 @@ from jaxpallet.spec import from_config
 
 def _start_kind(started_from: str) -> str:
     """How a move started, without the move's name: the atlas, the same move without the cell,
-    a move planned before, or the full search."""
+    a move planned before, a fresh continuation or the full search."""
     if "full search" in started_from:
         return "the full search"
+    if "fresh continuation" in started_from:
+        return "a fresh continuation"
     if "without the cell" in started_from:
         return "the move without the cell"
     return "the atlas" if started_from.startswith("atlas") else "a move planned before"
@@ -66,9 +69,9 @@ def references(robot, moves, store: RunStore, tag: str) -> dict[str, float]:
     return out
 
 
-def pattern(overrides: list[str]):
+def pattern(overrides: list[str], experiment: str = "pallet"):
     """The robot, the pattern's transfers with its cell and without (the experiment's config)."""
-    cfg = compose_config(["experiment=pallet", *overrides])
+    cfg = compose_config([f"experiment={experiment}", *overrides])
     robot = robot_from_config(cfg.robot)
     spec = from_config(jp.PalletSpec, cfg.get("pallet"), "pallet")
     cell = from_config(CellSpec, cfg.get("cell"), "cell")
@@ -78,6 +81,7 @@ def pattern(overrides: list[str]):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--experiment", default="pallet", help="pallet, or pallet_fast")
     ap.add_argument("--atlas", default=None, help="planning.atlas (default: the experiment's)")
     ap.add_argument("--reference", default="experiments/results/pallet_reference")
     ap.add_argument("--references-only", action="store_true")
@@ -85,7 +89,7 @@ def main() -> None:
     ap.add_argument("--out", default="experiments/results/pallet_bench.json")
     ap.add_argument("--pallet", nargs="*", default=[], help="config overrides of the pattern (pallet.layers=3 ...)")
     args = ap.parse_args()
-    robot, moves, free_moves = pattern(args.pallet)
+    robot, moves, free_moves = pattern(args.pallet, args.experiment)
     stores = RunStore(Path(args.reference) / "cell"), RunStore(Path(args.reference) / "free")
     if args.references_only:
         k, n = (int(x) for x in args.shard.split("/"))
@@ -93,7 +97,7 @@ def main() -> None:
         references(robot, free_moves[k::n], stores[1], "@free")
         return
     folder = Path(tempfile.mkdtemp(prefix="pallet_bench_"))
-    overrides = ["experiment=pallet", f"output_dir={folder}", "figures=false", *args.pallet]
+    overrides = [f"experiment={args.experiment}", f"output_dir={folder}", "figures=false", *args.pallet]
     overrides += [f"planning.atlas={args.atlas}"] if args.atlas else []
     t0 = time.perf_counter()
     result = run(compose_config(overrides))
@@ -106,6 +110,7 @@ def main() -> None:
     searched = lambda records: sum("full search" in r.search_info.started_from for r in records)
     summary = {
         "machine": machine(),
+        "experiment": args.experiment,
         "pattern": args.pallet,
         "wall_s": wall,
         "planning_s": result.planning_s,

@@ -38,11 +38,14 @@ from jaxpallet.model.drive import drive_energy
 from jaxpallet.model.energy import power
 from jaxpallet.model.geometry import CellSpec
 from jaxpallet.model.kinematics import forward_kinematics
+from jaxpallet.model.limits import check_peaks
 from jaxpallet.model.pallet import PalletSpec, Placement, Transfer, approach, transfers
 from jaxpallet.model.robot import Robot
+from jaxpallet.model.task import joint_boundary
+from jaxpallet.plan.assess import measure
 from jaxpallet.plan.execute import execute_polynomial
 from jaxpallet.plan.runs import RunPlan
-from jaxpallet.records import DriveEnergy, RunRecord
+from jaxpallet.records import DriveEnergy, Feasibility, RunRecord
 
 RETIME_FACTORS = (0.8, 0.9, 1.0, 1.15, 1.3)
 """Candidate durations of a re-timed transfer, as multiples of ``cycle.transfer``."""
@@ -122,16 +125,31 @@ def segment(robot: Robot, p0, p1, duration: float, payload: float, law: str, eff
     return Segment(drive_energy(grid, p, efficiency), off, float(payload), float(duration))
 
 
-def vertical_segments(robot: Robot, spec: PalletSpec, place: Placement, efficiency: float) -> dict[str, Segment]:
-    """The four vertical segments of a case's cycle (lift and lower, loaded and empty)."""
+def pick_segments(robot: Robot, spec: PalletSpec, efficiency: float) -> dict[str, Segment]:
+    """The two vertical segments at the pick point (lift loaded, lower empty): the same for
+    every case of a pattern."""
     c, mass = spec.cycle, spec.case_mass
     pick = np.asarray(spec.pick, dtype=float)
-    up_pick, up_place = approach(pick, c.approach), approach(place.pose, c.approach)
+    up_pick = approach(pick, c.approach)
     return {
         "lift at pick": segment(robot, pick, up_pick, c.lift, mass, c.vertical_law, efficiency),
+        "lower at pick": segment(robot, up_pick, pick, c.lower, 0.0, c.vertical_law, efficiency),
+    }
+
+
+def vertical_segments(
+    robot: Robot, spec: PalletSpec, place: Placement, efficiency: float, at_pick: dict[str, Segment] | None = None
+) -> dict[str, Segment]:
+    """The four vertical segments of a case's cycle (lift and lower, loaded and empty);
+    ``at_pick``: the pattern's :func:`pick_segments` (None: computed here)."""
+    c, mass = spec.cycle, spec.case_mass
+    at_pick = pick_segments(robot, spec, efficiency) if at_pick is None else at_pick
+    up_place = approach(place.pose, c.approach)
+    return {
+        "lift at pick": at_pick["lift at pick"],
         "lower at place": segment(robot, up_place, place.pose, c.lower, mass, c.vertical_law, efficiency),
         "lift at place": segment(robot, place.pose, up_place, c.lift, 0.0, c.vertical_law, efficiency),
-        "lower at pick": segment(robot, up_pick, pick, c.lower, 0.0, c.vertical_law, efficiency),
+        "lower at pick": at_pick["lower at pick"],
     }
 
 
@@ -140,18 +158,34 @@ DETOURS = tuple(0.05 * k for k in range(1, 41))
 clears the cell (:func:`clear_polynomial`): 5 cm to 2 m."""
 
 
+def _law_plan(plan: RunPlan, transfer: Transfer, law: str, detour: float) -> RunPlan:
+    name = law if not detour else f"{law} +{detour:.2f} m"
+    return dataclasses.replace(plan, name=name, law=law, M=None, search=None, seed=None, cell=transfer.cell, detour=float(detour))
+
+
 def baseline(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, detour: float = 0.0) -> RunRecord:
     """A polynomial law of a transfer (lifted by ``detour`` m at its middle), with the
     plan's limits and accounting, checked against the transfer's cell."""
-    name = law if not detour else f"{law} +{detour:.2f} m"
-    one = dataclasses.replace(plan, name=name, law=law, M=None, search=None, seed=None, cell=transfer.cell, detour=float(detour))
-    return execute_polynomial(one, robot, transfer.task)
+    return execute_polynomial(_law_plan(plan, transfer, law, detour), robot, transfer.task)
+
+
+def _clear(check: Feasibility) -> bool:
+    clearance = check.limits.get("clearance")
+    return clearance is None or clearance.ratio[0] <= 1.0 + check.tolerance
 
 
 def clears(record: RunRecord) -> bool:
     """Whether a motion keeps its cell's clearance (True without a cell)."""
-    check = record.limits.limits.get("clearance")
-    return check is None or check.ratio[0] <= 1.0 + record.limits.tolerance
+    return _clear(record.limits)
+
+
+def _lifted_clears(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, detour: float, boundary) -> bool:
+    """Whether a polynomial law lifted by ``detour`` m keeps the cell's clearance: the
+    check :func:`baseline`'s record makes (the same dense measures and peaks), without the record."""
+    one = _law_plan(plan, transfer, law, detour)
+    measures, grid = measure(one, robot, transfer.task, boundary=boundary)
+    q0, qf = boundary
+    return _clear(check_peaks(robot, one.limits, q0, qf, float(transfer.task.duration), measures.peaks, grid, one.cell))
 
 
 def clear_polynomial(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, record: RunRecord) -> RunRecord | None:
@@ -163,29 +197,29 @@ def clear_polynomial(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, 
     lifted higher)."""
     if transfer.cell is None or clears(record):
         return None
-    tried: dict[int, RunRecord | None] = {}
+    boundary = joint_boundary(robot, transfer.task)
+    tried: dict[int, bool | None] = {}
 
-    def at(i: int) -> RunRecord | None:  # the lifted law, None when it is out of reach
+    def at(i: int) -> bool | None:  # whether the lifted law clears, None when it is out of reach
         if i not in tried:
             try:
-                tried[i] = baseline(plan, robot, transfer, law, DETOURS[i])
+                tried[i] = _lifted_clears(plan, robot, transfer, law, DETOURS[i], boundary)
             except UnreachablePoseError:
                 tried[i] = None
         return tried[i]
 
     low, high = -1, 0  # DETOURS[low] does not clear (-1: the law itself), DETOURS[high] is tried next
-    while not (at(high) is not None and clears(at(high))):
+    while not at(high):
         if at(high) is None or high == len(DETOURS) - 1:  # out of reach, or the highest: no detour clears
             return None
         low, high = high, min(2 * high + 1, len(DETOURS) - 1)
     while high - low > 1:
         mid = (low + high) // 2
-        lifted = at(mid)
-        if lifted is not None and clears(lifted):
+        if at(mid):
             high = mid
         else:
             low = mid
-    return at(high)
+    return baseline(plan, robot, transfer, law, DETOURS[high])
 
 
 def _with_duration(transfer: Transfer, T: float) -> Transfer:
@@ -284,13 +318,13 @@ def plan_pallet(
     store = RunStore(Path(folder) / "moves")
     progress(f"[pallet] {spec.name}: {len(moves) // 2} cases, {len(moves)} transfers of T = {spec.cycle.transfer:g} s, M = {plan.M}")
 
-    def plan_at(timed: list[Transfer], tag: str = "", hints=None) -> tuple[dict[str, RunRecord], float]:
-        return plan_transfers(plan, robot, timed, store, planning, progress=progress, tag=tag, hints=hints)
+    def plan_at(timed: list[Transfer], tag: str = "", hints=None, how: PlanningSpec = planning) -> tuple[dict[str, RunRecord], float]:
+        return plan_transfers(plan, robot, timed, store, how, progress=progress, tag=tag, hints=hints)
 
     free: dict[str, RunRecord] = {}
     planning_s, hints = 0.0, None
     if cell is not None and planning.free_reference:  # first: each move's answer without the cell starts it with the cell
-        found, planning_s = plan_at([dataclasses.replace(m, cell=None) for m in moves], "@free")
+        found, planning_s = plan_at([dataclasses.replace(m, cell=None) for m in moves], "@free", how=planning.free)
         free = {m.key: found[m.key + "@free"] for m in moves}
         if planning.warm:
             zs = {m.key: store.load(m.key + "@free") for m in moves}
@@ -312,9 +346,10 @@ def plan_pallet(
     efficiency = float(plan.energy.efficiency)
     cases = {f"L{m.placement.layer:02d}-C{m.placement.case:02d}": m.placement for m in moves}
     with ThreadPoolExecutor(cores()) as pool:  # each is its own small program: the cores run two at once
-        planned = list(pool.map(baselines, moves))
-        done = pool.map(lambda place: vertical_segments(robot, spec, place, efficiency), cases.values())
-        segments = dict(zip(cases, done, strict=True))
+        at_pick = pool.submit(pick_segments, robot, spec, efficiency)
+        planned = pool.map(baselines, moves)
+        done = pool.map(lambda place: vertical_segments(robot, spec, place, efficiency, at_pick.result()), cases.values())
+        planned, segments = list(planned), dict(zip(cases, done, strict=True))
     return PalletPlan(moves=planned, segments=segments, skipped=skipped, planning_s=planning_s, retime=retiming)
 
 
@@ -327,6 +362,7 @@ __all__ = [
     "Segment",
     "clear_polynomial",
     "clears",
+    "pick_segments",
     "plan_pallet",
     "retime",
     "vertical_segments",

@@ -10,10 +10,10 @@ prediction of its minimum. Serving it is
 1. every candidate scored and the ``refined`` best (by energy times one plus the worst
    violation: a start that grazes a limit still ranks by its energy) refined one after another (a
    continuation at small smoothing widths, a :class:`~jaxpallet.search.refine.RefineSpec`),
-   in one compiled program (:func:`serve_program`); calls of one shape are served in one
-   program (:func:`calls_program`, one after another inside it: on a CPU a ``vmap`` of
-   these loops costs more than running them in turn), split over the machine's cores in
-   threads (:func:`serve_calls`);
+   in one compiled program (:func:`serve_program`); many calls are served by the machine's
+   cores in threads, each thread taking the next call (:func:`serve_calls`): every call of
+   one shape runs the same program, whichever round or pass it comes from (on a CPU a
+   ``vmap`` of these loops costs more than running them in turn);
 2. the answer :func:`~jaxpallet.plan.answer.checked_answer` decides (:func:`answer_of`):
    the refined candidates in feasibility-first order on the refinement's grid, each
    measured on the report grid and against every limit on the dense grid until one is
@@ -47,7 +47,6 @@ from jaxpallet.model.task import Task
 from jaxpallet.plan.answer import Answer, Candidate, checked_answer, feasibility_first
 from jaxpallet.plan.runs import RunPlan
 from jaxpallet.records import Fallback, RunRecord, SearchInfo, StopReason, Timing
-from jaxpallet.search.method import stack
 from jaxpallet.search.objective import fitness, start_score
 from jaxpallet.search.problem import Problem
 from jaxpallet.search.programs import compiled
@@ -136,15 +135,8 @@ def serve_program(optimizer: str, memory: int, refined: int):
     return run
 
 
-def calls_program(optimizer: str, memory: int, refined: int):
-    """:func:`serve_program` over a leading axis of problems and candidates, one call after
-    another in one program."""
-    one = serve_program(optimizer, memory, refined)
-    return lambda problems, candidates, sched: jax.lax.map(lambda a: one(a[0], a[1], sched), (problems, candidates))
-
-
 def refined_of(call: Call, f, result: RefineResult, best) -> Refined:
-    """One call's :class:`Refined` from the serving program's output (its own slice)."""
+    """One call's :class:`Refined` from the serving program's output."""
     energy, violation = np.asarray(result.best_energy), np.asarray(result.best_violation)
     slack = float(call.coarse.slack)
     order = sorted(range(len(energy)), key=lambda i: feasibility_first(violation[i] <= slack, energy[i], violation[i]))
@@ -195,42 +187,33 @@ def cores() -> int:
 def refine_calls(
     calls: Sequence[Call], spec: RefineSpec, refined: int, then: Callable[[Call, Refined, float], T], threads: int | None = None
 ) -> list[T]:
-    """Refine calls of one shape (their problems stack: one order, grid and cell capacity;
-    as many candidates each): one compiled program per thread, ``threads`` (None:
-    :func:`cores`) slices of the calls side by side; ``then(call, refined, seconds)`` runs on
-    each call's :class:`Refined` in its slice's thread (``seconds``: the call's share of its
-    slice's time); returns what it gave, in the calls' order."""
+    """Refine calls (:func:`serve_program`, one compiled program for every call of one shape,
+    each call its own run of it), ``threads`` (None: :func:`cores`) of them at a time, each
+    thread taking the next call as it finishes one; ``then(call, refined, seconds)`` runs on
+    each call's :class:`Refined` in the thread that refined it (``seconds``: its run);
+    returns what it gave, in the calls' order."""
     if not calls:
         return []
-    threads = max(1, min(threads or cores(), len(calls)))
-    size = -(-len(calls) // threads)
-    slices = [list(calls[i : i + size]) for i in range(0, len(calls), size)]
     sched = schedule(spec)
     settings = (*engine_settings(spec), int(refined))
-    padded = lambda part: part + [part[-1]] * (size - len(part))  # one shape: one program
-    inputs = [(stack([c.coarse for c in padded(p)]), jnp.asarray(np.stack([c.starts for c in padded(p)]))) for p in slices]
-    program = compiled(calls_program, settings, *inputs[0], sched)
 
-    def run(part: list[Call], problems, candidates) -> list[T]:
+    def run(call: Call) -> T:
+        starts = jnp.asarray(call.starts)
+        program = compiled(serve_program, settings, call.coarse, starts, sched)
         t0 = time.perf_counter()
-        f, result, best = jax.device_get(program(problems, candidates, sched))
-        run_s = (time.perf_counter() - t0) / len(part)
-        return [
-            then(call, refined_of(call, f[i], jax.tree_util.tree_map(lambda a, i=i: a[i], result), best[i]), run_s)
-            for i, call in enumerate(part)
-        ]
+        f, result, best = jax.device_get(program(call.coarse, starts, sched))
+        return then(call, refined_of(call, f, result, best), time.perf_counter() - t0)
 
-    with ThreadPoolExecutor(len(slices)) as pool:
-        parts = list(pool.map(lambda a: run(*a), [(p, *x) for p, x in zip(slices, inputs, strict=True)]))
-    return [out for part in parts for out in part]
+    with ThreadPoolExecutor(max(1, min(threads or cores(), len(calls)))) as pool:
+        return list(pool.map(run, calls))
 
 
 def serve_calls(
     robot: Robot, calls: Sequence[Call], spec: RefineSpec, refined: int, accept: float, strategy: str, threads: int | None = None
 ) -> list[Served]:
-    """Serve calls of one shape side by side (:func:`refine_calls`), each answer checked,
-    tightened where need be and judged (``accept``) in its slice's thread. A served
-    record's time is its share of its slice's refinement and its own check."""
+    """Serve calls side by side (:func:`refine_calls`), each answer checked, tightened where
+    need be and judged (``accept``) in the thread that refined it. A served record's time
+    is its refinement's and its own check's."""
 
     def served(call: Call, mine: Refined, run_s: float) -> Served:
         t1 = time.perf_counter()
@@ -249,7 +232,6 @@ __all__ = [
     "Refined",
     "Served",
     "answer_of",
-    "calls_program",
     "record_of",
     "refine_calls",
     "refined_of",

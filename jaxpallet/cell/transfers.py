@@ -1,21 +1,24 @@
 """Planning many moves of one kind (a pallet's transfers): all served at once from warm
-starts, the full search for what the warm-start rule rejects; or batched cold searches.
+starts, the full search or a fresh continuation for what the warm-start rule rejects; or
+batched cold searches.
 
 Neighbouring moves of a pallet differ by a case width, so their minima are close, and an
 atlas of solved moves holds starts near most of them. :func:`plan_transfers` serves every
 move the way the online planner serves one (:mod:`jaxpallet.cell.serve`): its candidates
 are the starts of the atlases (:func:`atlas_starts`: the atlas whose region holds the move,
-the loaded moves' and the return moves' atlases of the default pallet; a return leg
-without one runs the loaded atlas's answers backwards), the answers of the nearest moves
-of its leg planned before, and the polynomial paths; the best few are refined (:data:`WARM`,
-on a coarse grid), every move in one compiled program, the moves split over the cores;
-each answer is measured on the dense grid and judged by the warm-start rule
-(:func:`jaxpallet.cell.warm.judge`: within the limits, at most ``accept`` above the atlas's
-prediction). A move it rejects is served again from its own and its neighbours' answers
-with a wider continuation (:data:`RESCUE`), and where it is still rejected the plan's full
-search (the ``best`` preset, what ``optimize`` runs) plans it and the better answer stands.
-Every record says how its move started (``search_info.started_from``) and how it was
-served (``served``, ``expected_gap_pct``).
+the loaded moves' and the return moves' atlases of the default pallet; a return leg without
+one runs the loaded atlas's answers backwards), the answers of the nearest moves of its leg
+planned before, and the polynomial paths; the best few are refined (:data:`WARM`, on a
+coarse grid), the moves served by the cores side by side; each answer is measured on the
+dense grid and judged by the warm-start rule (:func:`jaxpallet.cell.warm.judge`: within the
+limits, at most ``accept`` above the atlas's prediction, or with a cell above the same
+move's answer without it). A move it rejects can be served again from its own and its
+neighbours' answers with a wider continuation (:data:`RESCUE`, ``planning.rounds``); what
+it still rejects is served by a fresh continuation from the polynomial paths
+(``planning.fresh``: :data:`FRESH`, all such moves side by side) and planned by the plan's
+full search (``planning.improve``: the ``best`` preset, what ``optimize`` runs); the better
+answer stands. Every record says how its move started (``search_info.started_from``) and
+how it was served (``served``, ``expected_gap_pct``).
 """
 
 from __future__ import annotations
@@ -53,9 +56,12 @@ WARM = load_refine("pallet")
 RESCUE = load_refine("pallet_rescue")
 """The refinement of a move the warm-start rule rejected: a continuation from wider widths
 (configs/refine/pallet_rescue.yaml)."""
+FRESH = load_refine("pallet_fresh")
+"""The fresh continuation of a move the warm starts did not serve: from the polynomial
+paths, widths 100 -> 0.01 (configs/refine/pallet_fresh.yaml)."""
 NEIGHBOURS = 2
 """The answers of the nearest moves of its leg accepted so far a move is served from."""
-SERVING = 2
+SERVING = 3
 """The version of how moves are served (a stored move served otherwise is planned anew)."""
 
 
@@ -68,23 +74,32 @@ class PlanningSpec:
         as the fallback; false: every move by the full search, in batches of ``chunk``
         moves (``vmap`` of them side by side), each batch one compiled program.
       atlas: an atlas file (experiment=atlas) to start moves from; None: none.
-      refine: the warm refinement (None: :data:`WARM`).
+      refine: the warm refinement (None: :data:`WARM`); free_refine: the one of the moves
+        planned without the cell for the price of clearance (None: ``refine``).
       accept: the largest excess over the atlas's prediction a warm answer may have before
-        the full search runs (relative).
+        the move is served again (relative).
       chunk, vmap: the batches of ``warm: false``.
       free_reference: with a cell, also plan every move without it (the price of clearance).
       candidates: the warm starts a move is served from (the atlas's, the nearest moves
         accepted before, the polynomial paths); refined: how many of the best are refined.
       rounds: times the moves the rule rejected are served again from their neighbours'
         answers.
-      threads: the moves are served in this many slices side by side (None: the
+      threads: the moves are served this many at a time, one a thread (None: the
         machine's cores, at most 4).
       return_atlas: an atlas of the return moves (the pallet to the pick point, empty);
         ``default``: the packaged one; None: the return legs start from the atlas's
         answers run backwards.
-      improve: after the rounds, the moves the rule still rejects are planned by the plan's
-        full search, one a core, and keep the better answer; false:
-        they keep their served answer, flagged (``served``, ``expected_gap_pct``).
+      fresh: after the rounds, the moves the rule still rejects are served again by a fresh
+        continuation from the polynomial paths (:data:`FRESH`, on ``fresh_samples`` cells),
+        all of them side by side, and keep the better answer; fresh_samples: its grid;
+        fresh_refined: how many of the two paths it refines (1: the better start).
+      improve: then the moves the rule still rejects are planned by the plan's full search
+        (what ``optimize`` runs), one a core, and keep the better answer; false: they keep
+        their better served answer, flagged (``served``, ``expected_gap_pct``: an answer
+        with the cell is held to the same move's answer without it, a lower bound, so a
+        move whose clearance costs more than ``accept`` stays flagged at its optimum).
+        ``experiment=pallet_fast`` serves afresh instead of searching (one refined start,
+        no second round): about three times faster, some transfers higher.
       coarse: the midpoint cells of the grid a move is refined on (its answer is
         measured and checked on the plan's own grid and the dense grid).
     """
@@ -105,6 +120,16 @@ class PlanningSpec:
     return_atlas: str | None = field(None, rule=Maybe(Text()), added="0.3.0")
     improve: bool = field(True, rule=Flag(), added="0.3.0")
     coarse: int = field(150, rule=Whole(min=50, max=10000), added="0.3.0")
+    free_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.7.0")
+    fresh: bool = field(False, rule=Flag(), added="0.7.0")
+    fresh_samples: int = field(300, rule=Whole(min=50, max=10000), added="0.7.0")
+    fresh_refined: int = field(1, rule=Whole(min=1, max=2), added="0.7.0")
+
+    @property
+    def free(self) -> PlanningSpec:
+        """The planning of the moves without the cell (the price of clearance): the warm
+        refinement ``free_refine``."""
+        return dataclasses.replace(self, refine=self.free_refine or self.refine)
 
     def check(self, prefix: str) -> None:
         """Rules between fields (``spec.from_config`` calls this last)."""
@@ -217,14 +242,36 @@ class WarmMoves:
         starts, sources = with_laws(report, starts[: k - len(LAWS)], sources[: k - len(LAWS)], k)
         return Call(move.task, plan, coarse, report, starts, tuple(sources), predicted, inside)
 
-    def serve(self, calls: list[Call], spec: RefineSpec) -> list[Served]:
+    @property
+    def fresh(self) -> RunPlan:
+        """The plan a fresh continuation is checked and recorded under: the plan, its search
+        :data:`FRESH` on the ``planning.fresh_samples`` grid."""
+        search = SearchSpec(name=f"{self.plan.search.name} fresh", strategy="none", min_samples=self.planning.fresh_samples, refine=FRESH)
+        return dataclasses.replace(self.plan, search=search)
+
+    def fresh_call(self, move, hint: Hint | None = None) -> Call:
+        """A move's fresh :class:`~jaxpallet.cell.serve.Call`: the polynomial paths as its
+        candidates, on the fresh grid; held to the same prediction as its warm call."""
+        plan = move_plan(self.fresh, move)
+        report = problem_of(plan, self.robot, move.task)
+        coarse = resampled(report, plan.search.grid_for(report.family.bucket, report.grid.size))
+        starts, sources = with_laws(report, [], [], len(LAWS))
+        if hint is not None:
+            predicted, inside = hint.energy, True
+        else:
+            predicted, inside = atlas_starts(self.robot, move, self.atlases, report.family, 1)[2:]
+        return Call(move.task, plan, coarse, report, starts, tuple(sources), predicted, inside)
+
+    def serve(self, calls: list[Call], spec: RefineSpec, refined: int | None = None) -> list[Served]:
         """Serve calls side by side (:func:`~jaxpallet.cell.serve.serve_calls`) with the
-        refinement ``spec``, grouped by shape (with a cell or without)."""
+        refinement ``spec``, the ``refined`` best candidates of each (None:
+        ``planning.refined``), grouped by shape (with a cell or without)."""
         out: dict[int, Served] = {}
+        refined = refined or self.planning.refined
         for kind in (True, False):
             index = [i for i, c in enumerate(calls) if (c.plan.cell is not None) is kind]
             group = [calls[i] for i in index]
-            served = serve_calls(self.robot, group, spec, self.planning.refined, self.planning.accept, STRATEGY, self.planning.threads)
+            served = serve_calls(self.robot, group, spec, refined, self.planning.accept, STRATEGY, self.planning.threads)
             out.update(zip(index, served, strict=True))
         return [out[i] for i in range(len(calls))]
 
@@ -266,7 +313,8 @@ def planning_fingerprint(planning: PlanningSpec) -> str:
     content = {"refine": settings(planning.refine or WARM), "accept": planning.accept, "atlas": atlas, "serve": SERVING}
     content |= {"candidates": planning.candidates, "refined": planning.refined, "rounds": planning.rounds, "coarse": planning.coarse}
     content |= {} if back is None else {"return_atlas": back}
-    content |= {} if planning.improve else {"improve": False}
+    content |= {"improve": planning.improve, "fresh": settings(FRESH) if planning.fresh else None}
+    content |= {"fresh_samples": planning.fresh_samples, "fresh_refined": planning.fresh_refined} if planning.fresh else {}
     return "warm" + fingerprint(content, ())
 
 
@@ -326,10 +374,12 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
     read back); then, up to ``planning.rounds`` times, the moves the warm-start rule rejected
     (or that had no warm start) again, from the answers of the nearest moves of their leg
     accepted so far and their own answer; without an atlas the first move of each leg
-    without a warm start by the full search. Then (``planning.improve``) the moves still
-    rejected by the full search, the better answer kept (:func:`_improved`; a move no warm
-    start reached is searched whatever ``improve`` says); without it a rejected move keeps
-    its better served answer, and its record says why (``served``, ``expected_gap_pct``)."""
+    without a warm start by the full search (not counted as a round). Then
+    (``planning.fresh``) the moves still rejected by the fresh continuation, side by side
+    (:func:`_served_afresh`), and (``planning.improve``) those still rejected by the full
+    search, each keeping the better answer (:func:`_improved`; a move no warm start reached
+    is searched whatever ``improve`` says); a move still rejected keeps its better answer,
+    and its record says why (``served``, ``expected_gap_pct``)."""
     atlases = planning_atlases(planning)
     for atlas in atlases:
         check_atlas(atlas, robot, plan.limits, plan.M)
@@ -338,9 +388,8 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
     served: dict[str, Served] = {}
     accepted = list(planned)  # (moves read back count as accepted)
     pending = list(todo)
-    for round_ in range(1 + planning.rounds):
-        if not pending:
-            break
+    round_ = 0
+    while pending and round_ <= planning.rounds:
         warm = {m.key: _warm_starts(robot, m, accepted, served.get(m.key)) for m in pending}
         ready = [m for m in pending if warm[m.key] or m.key in hints or in_region(atlases, m.task)]
         if not ready:  # no atlas, nothing planned yet: the first move of each leg by the full search
@@ -357,6 +406,12 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
         pending = [m for m in pending if m.key not in served or not served[m.key].decision.accepted]
         done = f"{len(todo) - len(pending)}/{len(todo)}"
         progress(f"[pallet] round {round_ + 1}: {done} transfers{tag} accepted, {time.perf_counter() - t0:.1f} s")
+        round_ += 1
+    if planning.fresh and pending:
+        pending = _served_afresh(moves, pending, served, hints)
+        afresh = len([m for m in todo if "fresh continuation" in served[m.key].record.search_info.started_from])
+        done = f"{len(todo) - len(pending)}/{len(todo)}"
+        progress(f"[pallet] {afresh} transfers{tag} served afresh, {done} accepted, {time.perf_counter() - t0:.1f} s")
     searched = pending if planning.improve else [m for m in pending if m.key not in served]  # (a move with no answer is searched)
     improved = _improved(plan, robot, searched, served, planning.threads)
     if improved:
@@ -366,6 +421,19 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
             yield m.key + tag, *improved[m.key]
         elif m.key in served:
             yield m.key + tag, served[m.key].record, served[m.key].answer.z
+
+
+def _served_afresh(moves: WarmMoves, pending: list, served: dict[str, Served], hints: Mapping[str, Hint]) -> list:
+    """Serve ``pending`` again by the fresh continuation (:meth:`WarmMoves.fresh_call`, all
+    side by side), each keeping the better of that and its served answer in ``served`` (a
+    fresh answer's ``started_from`` says why it ran); returns the moves still rejected."""
+    calls = [moves.fresh_call(m, hints.get(m.key)) for m in pending]
+    for m, one in zip(pending, moves.serve(calls, FRESH, moves.planning.fresh_refined), strict=True):
+        before = served.get(m.key)
+        why = NO_CANDIDATE.reason if before is None else before.decision.reason
+        one = dataclasses.replace(one, record=_searched(one.record, why, how="fresh continuation"))
+        served[m.key] = one if before is None else _better(before, one)
+    return [m for m in pending if not served[m.key].decision.accepted]
 
 
 def _improved(plan: RunPlan, robot: Robot, moves: list, served: dict[str, Served], threads: int | None) -> dict[str, tuple]:
@@ -397,9 +465,10 @@ def _full_searches(plan: RunPlan, robot: Robot, moves: list, threads: int | None
         return list(pool.map(search, moves))
 
 
-def _searched(record: RunRecord, why: str, **info) -> RunRecord:
-    """A full search's record, its ``started_from`` saying why it ran (and ``info`` more fields)."""
-    started = f"{record.search_info.started_from}: full search ({why})"
+def _searched(record: RunRecord, why: str, how: str = "full search", **info) -> RunRecord:
+    """A search's record (``how``: the full search, or the fresh continuation), its
+    ``started_from`` saying why it ran (and ``info`` more fields)."""
+    started = f"{record.search_info.started_from}: {how} ({why})"
     return dataclasses.replace(record, search_info=dataclasses.replace(record.search_info, started_from=started, **info))
 
 

@@ -205,7 +205,8 @@ def _reachable(robot: Robot, pose: np.ndarray, where: str) -> str | None:
 
 def case_box(spec: PalletSpec, p: Placement) -> Box:
     """A placed case as an obstacle: the case's size, its top face at the place pose."""
-    return Box.standing(p.pose[:2], spec.case, top=float(p.pose[2]), yaw=float(p.pose[3]), name=f"case L{p.layer:02d}-C{p.case:02d}")
+    pose = np.asarray(p.pose)  # (one read of the pose, not four array ops)
+    return Box.standing(pose[:2], spec.case, top=float(pose[2]), yaw=float(pose[3]), name=f"case L{p.layer:02d}-C{p.case:02d}")
 
 
 def fixed_obstacles(spec: PalletSpec, cell: CellSpec) -> list[Box]:
@@ -240,7 +241,7 @@ def _layer_block(spec: PalletSpec, layer: list[Placement]) -> Box | None:
     centre = np.asarray(spec.origin[:2]) + np.array(
         [math.cos(yaw0) * mid[0] - math.sin(yaw0) * mid[1], math.sin(yaw0) * mid[0] + math.cos(yaw0) * mid[1]]
     )
-    top = float(layer[0].pose[2])
+    top = float(np.asarray(layer[0].pose)[2])
     return Box.standing(centre, (float(size[0]), float(size[1]), float(spec.case[2])), top=top, yaw=yaw0, name=f"layer {layer[0].layer}")
 
 
