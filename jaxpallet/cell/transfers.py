@@ -47,7 +47,7 @@ from jaxpallet.plan.execute import execute_fourier, problem_of
 from jaxpallet.plan.runs import RunPlan, plan_fingerprint
 from jaxpallet.records import RunRecord
 from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.problem import resampled
+from jaxpallet.search.problem import Problem, resampled
 from jaxpallet.search.refine import RefineSpec, load_refine
 from jaxpallet.spec import Flag, Maybe, Nested, Real, Text, Whole, field, invalid, settings
 
@@ -226,13 +226,18 @@ class WarmMoves:
         search = SearchSpec(name=f"{self.plan.search.name} warm", strategy="none", min_samples=self.planning.coarse, refine=self.refine)
         return dataclasses.replace(self.plan, search=search)
 
+    def _problems(self, run: RunPlan, move) -> tuple[RunPlan, Problem, Problem]:
+        """A move's plan under ``run`` (with its cell), its problem on the report grid and on
+        the grid ``run``'s search refines on."""
+        plan = move_plan(run, move)
+        report = problem_of(plan, self.robot, move.task)
+        return plan, report, resampled(report, plan.search.grid_for(report.family.bucket, report.grid.size))
+
     def call(self, move, warm: list[tuple[np.ndarray, str]], hint: Hint | None = None) -> Call:
         """A move's :class:`~jaxpallet.cell.serve.Call`: the atlas's starts, then ``warm``
         (answers of moves planned before, nearest first), then the polynomial paths, the
         list cut or padded (with its first entry) to ``planning.candidates``."""
-        plan = move_plan(self.warm, move)
-        report = problem_of(plan, self.robot, move.task)
-        coarse = resampled(report, plan.search.grid_for(report.family.bucket, report.grid.size))
+        plan, report, coarse = self._problems(self.warm, move)
         k = self.planning.candidates
         starts, sources, predicted, inside = atlas_starts(self.robot, move, self.atlases, report.family, k)
         if hint is not None:  # the same move without the cell: the first start, and a lower bound of the optimum
@@ -252,9 +257,7 @@ class WarmMoves:
     def fresh_call(self, move, hint: Hint | None = None) -> Call:
         """A move's fresh :class:`~jaxpallet.cell.serve.Call`: the polynomial paths as its
         candidates, on the fresh grid; held to the same prediction as its warm call."""
-        plan = move_plan(self.fresh, move)
-        report = problem_of(plan, self.robot, move.task)
-        coarse = resampled(report, plan.search.grid_for(report.family.bucket, report.grid.size))
+        plan, report, coarse = self._problems(self.fresh, move)
         starts, sources = with_laws(report, [], [], len(LAWS))
         if hint is not None:
             predicted, inside = hint.energy, True
@@ -408,8 +411,7 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
         progress(f"[pallet] round {round_ + 1}: {done} transfers{tag} accepted, {time.perf_counter() - t0:.1f} s")
         round_ += 1
     if planning.fresh and pending:
-        pending = _served_afresh(moves, pending, served, hints)
-        afresh = len([m for m in todo if "fresh continuation" in served[m.key].record.search_info.started_from])
+        afresh, pending = len(pending), _served_afresh(moves, pending, served, hints)
         done = f"{len(todo) - len(pending)}/{len(todo)}"
         progress(f"[pallet] {afresh} transfers{tag} served afresh, {done} accepted, {time.perf_counter() - t0:.1f} s")
     searched = pending if planning.improve else [m for m in pending if m.key not in served]  # (a move with no answer is searched)
