@@ -109,20 +109,18 @@ def test_every_result_reports_the_joints_ranges(column_moves):
 def test_a_polynomial_law_through_the_column_is_lifted_by_the_lowest_detour_that_clears(robot, task):
     """The 3-4-5 path of the paper's move runs through the column; its collision-free
     version is the lowest detour height that clears it: the next lower one does not."""
-    from jaxpallet.cell.pallet import DETOURS, baseline, clear_polynomial, clears
-    from jaxpallet.model.pallet import Placement, Transfer
+    from jaxpallet.cell.detour import DETOURS, clear_polynomial, clears, law_record
 
     column = jp.Box.standing((-0.19, 1.94), (0.6, 0.6, 0.7), top=0.70, name="column")
     cell = jp.Cell(obstacles=(column,), carried=(0.3, 0.3, 0.15), margin=0.05)
-    transfer = Transfer(placement=Placement(layer=1, case=1, pose=np.zeros(4)), leg="loaded", task=task, cell=cell)
     plan = jp.run_plan(name="detour", law="poly345", samples=300)
-    plain = baseline(plan, robot, transfer, "poly345")
+    plain = law_record(plan, robot, task, cell, "poly345")
     assert not clears(plain)
-    lifted = clear_polynomial(plan, robot, transfer, "poly345", plain)
+    lifted = clear_polynomial(plan, robot, task, cell, "poly345", plain)
     assert lifted is not None and clears(lifted) and lifted.name.startswith("poly345 +")
     height = float(lifted.name.split("+")[1].split()[0])
     k = int(np.argmin(np.abs(np.asarray(DETOURS) - height)))
-    assert k == 0 or not clears(baseline(plan, robot, transfer, "poly345", DETOURS[k - 1]))
+    assert k == 0 or not clears(law_record(plan, robot, task, cell, "poly345", DETOURS[k - 1]))
     assert lifted.total > plain.total  # the detour costs energy
 
 

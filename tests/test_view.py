@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet.cell.pallet import baseline
+from jaxpallet.cell.detour import law_record
 from jaxpallet.model.energy import power
 from jaxpallet.model.geometry import CellSpec, clearances
 from jaxpallet.model.kinematics import forward_kinematics
@@ -36,7 +36,7 @@ def small_pallet(robot):
     spec = from_config(jp.PalletSpec, {"layers": 1, "rows": 1, "columns": 2}, "pallet")
     moves, _ = jp.transfers(robot, spec, CellSpec())
     plan = jp.run_plan(name="pallet", M=8, samples=300)
-    return spec, [(t, baseline(plan, robot, t, "poly345"), None) for t in moves]
+    return spec, [(t, law_record(plan, robot, t.task, t.cell, "poly345"), None) for t in moves]
 
 
 @pytest.fixture(scope="module")

@@ -32,7 +32,7 @@ import numpy as np
 from common import machine
 
 import jaxpallet as jp
-from jaxpallet.cell.pallet import clears
+from jaxpallet.cell.detour import clears
 from jaxpallet.cli import compose_config, run
 from jaxpallet.io.stores import RunStore, fingerprint
 from jaxpallet.model.geometry import CellSpec

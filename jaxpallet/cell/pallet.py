@@ -29,23 +29,20 @@ from pathlib import Path
 import jax.numpy as jnp
 import numpy as np
 
+from jaxpallet.cell.detour import clear_polynomial, law_record
 from jaxpallet.cell.serve import cores
 from jaxpallet.cell.transfers import DEFAULT_PLANNING, Hint, PlanningSpec, plan_transfers
-from jaxpallet.errors import ConfigError, UnreachablePoseError
+from jaxpallet.errors import ConfigError
 from jaxpallet.io.stores import RunStore
 from jaxpallet.model.cycle import line_energy
 from jaxpallet.model.drive import drive_energy
 from jaxpallet.model.energy import power
 from jaxpallet.model.geometry import CellSpec
 from jaxpallet.model.kinematics import forward_kinematics
-from jaxpallet.model.limits import check_peaks
 from jaxpallet.model.pallet import PalletSpec, Placement, Transfer, approach, transfers
 from jaxpallet.model.robot import Robot
-from jaxpallet.model.task import joint_boundary
-from jaxpallet.plan.assess import measure
-from jaxpallet.plan.execute import execute_polynomial
 from jaxpallet.plan.runs import RunPlan
-from jaxpallet.records import DriveEnergy, Feasibility, RunRecord
+from jaxpallet.records import DriveEnergy, RunRecord
 
 RETIME_FACTORS = (0.8, 0.9, 1.0, 1.15, 1.3)
 """Candidate durations of a re-timed transfer, as multiples of ``cycle.transfer``."""
@@ -151,75 +148,6 @@ def vertical_segments(
         "lift at place": segment(robot, place.pose, up_place, c.lift, 0.0, c.vertical_law, efficiency),
         "lower at pick": at_pick["lower at pick"],
     }
-
-
-DETOURS = tuple(0.05 * k for k in range(1, 41))
-"""Heights (m) a polynomial law's path is lifted by at its middle, tried in turn until it
-clears the cell (:func:`clear_polynomial`): 5 cm to 2 m."""
-
-
-def _law_plan(plan: RunPlan, transfer: Transfer, law: str, detour: float) -> RunPlan:
-    name = law if not detour else f"{law} +{detour:.2f} m"
-    return dataclasses.replace(plan, name=name, law=law, M=None, search=None, seed=None, cell=transfer.cell, detour=float(detour))
-
-
-def baseline(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, detour: float = 0.0) -> RunRecord:
-    """A polynomial law of a transfer (lifted by ``detour`` m at its middle), with the
-    plan's limits and accounting, checked against the transfer's cell."""
-    return execute_polynomial(_law_plan(plan, transfer, law, detour), robot, transfer.task)
-
-
-def _clear(check: Feasibility) -> bool:
-    clearance = check.limits.get("clearance")
-    return clearance is None or clearance.ratio[0] <= 1.0 + check.tolerance
-
-
-def clears(record: RunRecord) -> bool:
-    """Whether a motion keeps its cell's clearance (True without a cell)."""
-    return _clear(record.limits)
-
-
-def _lifted_clears(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, detour: float, boundary) -> bool:
-    """Whether a polynomial law lifted by ``detour`` m keeps the cell's clearance: the
-    check :func:`baseline`'s record makes (the same dense measures and peaks), without the record."""
-    one = _law_plan(plan, transfer, law, detour)
-    measures, grid = measure(one, robot, transfer.task, boundary=boundary)
-    q0, qf = boundary
-    return _clear(check_peaks(robot, one.limits, q0, qf, float(transfer.task.duration), measures.peaks, grid, one.cell))
-
-
-def clear_polynomial(plan: RunPlan, robot: Robot, transfer: Transfer, law: str, record: RunRecord) -> RunRecord | None:
-    """A polynomial law made collision-free: where the law itself does not clear the
-    transfer's cell, its path lifted at the middle by the lowest of :data:`DETOURS` that
-    clears it (None: the law clears the cell, or no detour does). The heights are tried
-    doubling (5, 10, 20, 40 cm, ...) up to the first that clears, then bisected below it:
-    a few motions, not forty (an arc that clears the stack below it also clears it when
-    lifted higher)."""
-    if transfer.cell is None or clears(record):
-        return None
-    boundary = joint_boundary(robot, transfer.task)
-    tried: dict[int, bool | None] = {}
-
-    def at(i: int) -> bool | None:  # whether the lifted law clears, None when it is out of reach
-        if i not in tried:
-            try:
-                tried[i] = _lifted_clears(plan, robot, transfer, law, DETOURS[i], boundary)
-            except UnreachablePoseError:
-                tried[i] = None
-        return tried[i]
-
-    low, high = -1, 0  # DETOURS[low] does not clear (-1: the law itself), DETOURS[high] is tried next
-    while not at(high):
-        if at(high) is None or high == len(DETOURS) - 1:  # out of reach, or the highest: no detour clears
-            return None
-        low, high = high, min(2 * high + 1, len(DETOURS) - 1)
-    while high - low > 1:
-        mid = (low + high) // 2
-        if at(mid):
-            high = mid
-        else:
-            low = mid
-    return baseline(plan, robot, transfer, law, DETOURS[high])
 
 
 def _with_duration(transfer: Transfer, T: float) -> Transfer:
@@ -338,8 +266,8 @@ def plan_pallet(
 
     def baselines(m: Transfer) -> Move:  # the move's polynomial laws beside its optimum (and their detours)
         t = chosen[m.key]
-        p345, p4567 = (baseline(plan, robot, t, law) for law in ("poly345", "poly4567"))
-        clear = [clear_polynomial(plan, robot, t, law, r) for law, r in (("poly345", p345), ("poly4567", p4567))]
+        p345, p4567 = (law_record(plan, robot, t.task, t.cell, law) for law in ("poly345", "poly4567"))
+        clear = [clear_polynomial(plan, robot, t.task, t.cell, law, r) for law, r in (("poly345", p345), ("poly4567", p4567))]
         found = None if retiming is not None else store.load(m.key)
         return Move(t, records[m.key], p345, p4567, *clear, free=free.get(m.key), z=None if found is None else found[1])
 
@@ -354,14 +282,11 @@ def plan_pallet(
 
 
 __all__ = [
-    "DETOURS",
     "RETIME_FACTORS",
     "Move",
     "PalletPlan",
     "Retiming",
     "Segment",
-    "clear_polynomial",
-    "clears",
     "pick_segments",
     "plan_pallet",
     "retime",

@@ -37,10 +37,11 @@ from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, check_ends_clear, joint_boundary, task_from_config
 from jaxpallet.motion.fourier import FourierFamily, coefficients, make_family
 from jaxpallet.motion.grid import TimeGrid
-from jaxpallet.motion.polynomial import poly345_coefficients, poly4567_coefficients, polynomial
+from jaxpallet.motion.polynomial import detoured, poly345_coefficients, poly4567_coefficients, polynomial
 from jaxpallet.motion.sampled import Motion
 from jaxpallet.motion.synthesis import evaluate_chunked, with_wrist
 from jaxpallet.plan import export, view
+from jaxpallet.plan.assess import detour_bump
 from jaxpallet.plan.best_known import with_gap
 from jaxpallet.plan.execute import evaluate, execute
 from jaxpallet.plan.runs import POLYNOMIAL_LAWS, RunPlan, plan_fingerprint, run_plan
@@ -175,6 +176,8 @@ class Result:
         t = jnp.asarray(t, dtype=jnp.float64).reshape(-1)
         q0, qf = self.joint_boundary()
         T = self.task.duration
+        if self.law in POLYNOMIAL_LAWS and self.plan.detour:  # the law's path lifted at its middle (a cell's detour)
+            return detoured(self.law, q0, qf, T, t, jnp.asarray(detour_bump(self.robot, self.law, q0, qf, float(T), self.plan.detour)))
         if self.law in POLYNOMIAL_LAWS:
             return polynomial(self.law, q0, qf, T, t)
         family, c = self._coefficients()
@@ -183,11 +186,19 @@ class Result:
     @property
     def coefficients(self) -> FourierCoefficients | np.ndarray:
         """For a Fourier law, its :class:`FourierCoefficients` (radians); for a polynomial
-        law, the coefficients of t⁰, t¹, … per joint, (4, 6) or (4, 8)."""
+        law, the coefficients of t⁰, t¹, … per joint, (4, 6) or (4, 8); a law lifted by a
+        detour (``plan.detour``) adds its bump β 64 s³ (1 − s)³, s = t/T: (4, 7) or (4, 8)."""
         if self.law in POLYNOMIAL_LAWS:
             q0, qf = self.joint_boundary()
+            T = float(self.task.duration)
             fn = poly345_coefficients if self.law == "poly345" else poly4567_coefficients
-            return np.asarray(fn(q0, qf, self.task.duration))
+            c = np.asarray(fn(q0, qf, T))
+            if self.plan.detour:
+                beta = detour_bump(self.robot, self.law, q0, qf, T, self.plan.detour)
+                c = np.pad(c, ((0, 0), (0, max(0, 7 - c.shape[1]))))
+                for n, k in ((3, 64.0), (4, -192.0), (5, 192.0), (6, -64.0)):  # 64 (s³ − 3 s⁴ + 3 s⁵ − s⁶)
+                    c[:, n] += k * beta / T**n
+            return c
         c = np.asarray(self._coefficients()[1])
         return FourierCoefficients(a0=c[:, 0], a=c[:, 1::2], b=c[:, 2::2], duration=float(self.task.duration))
 

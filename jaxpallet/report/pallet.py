@@ -15,7 +15,8 @@ from typing import Any
 import jax.numpy as jnp
 import numpy as np
 
-from jaxpallet.cell.pallet import Move, PalletPlan, Segment, clears
+from jaxpallet.cell.detour import clears
+from jaxpallet.cell.pallet import Move, PalletPlan, Segment
 from jaxpallet.io.files import atomic_write
 from jaxpallet.io.record_json import drive_to_json
 from jaxpallet.model.drive import ACCOUNTINGS
