@@ -8,14 +8,20 @@ import dataclasses
 import json
 from pathlib import Path
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import jaxpallet as jp
 from jaxpallet.cell.atlas import atlas_document
+from jaxpallet.cell.detour import clears, law_record
 from jaxpallet.io.atlas_files import write_atlas
+from jaxpallet.model.geometry import CellSpec, clearances
+from jaxpallet.model.kinematics import forward_kinematics
 from jaxpallet.plan.answer import checked
 from jaxpallet.plan.execute import problem_of
+from jaxpallet.records import Fallback
 from jaxpallet.spec import from_config
 
 PICK = [0.0, 1.9, 1.1, 0.0]
@@ -252,3 +258,42 @@ def test_the_background_worker_stops_on_close_and_leaves_the_queue(robot, monkey
     assert not worker.is_alive() and done == ["first"]
     assert planner.pending == 2 and [planner.queue.get_nowait() for _ in range(2)] == ["second", "third"]
     planner.close()  # idempotent
+
+
+@pytest.fixture(scope="module")
+def stacked(robot):
+    """The default pattern's loaded transfer to the 7th case of layer 4, with its cell: the
+    stack of three layers below it and six cases beside it (its 3-4-5 path runs through them)."""
+    spec = from_config(jp.PalletSpec, {"layers": 4}, "pallet")
+    moves = jp.transfers(robot, spec, from_config(CellSpec, {}, "cell"))[0]
+    return next(m for m in moves if m.key == "L04-C07-loaded")
+
+
+def _nearest_approach(robot, r, cell) -> float:
+    """The least clearance (m) of the carried case to the cell along a Result's motion, 2 ms apart."""
+    q = np.asarray(r.motion(np.linspace(0.0, float(r.task.duration), 1501)).q)
+    tool = np.asarray(jax.vmap(lambda x: forward_kinematics(robot, x))(jnp.asarray(q)))[:, :3]
+    arrays = cell.arrays()
+    each = jax.vmap(lambda p, y: clearances(arrays, (p[0], p[1], p[2]), y, exact=True))(jnp.asarray(tool), jnp.asarray(q[:, 0] + q[:, 3]))
+    return float(np.min(np.asarray(each)))
+
+
+def test_an_online_call_with_the_stack_clears_it_and_else_returns_a_law_that_does(robot, stacked):
+    m, cell = stacked, stacked.cell
+    move = (m.task.start, m.task.end)
+    planner = jp.Planner(robot, M=8, atlas="default", deadline_ms=np.inf, learn=False)
+    r = planner.plan(*move, payload=float(m.task.payload), duration=float(m.task.duration), obstacles=cell)
+    assert r.feasible and clears(r.record) and r.record.search_info.fallback is Fallback.NONE and r.law == "fourier"
+    assert _nearest_approach(robot, r, cell) >= cell.margin * (1 - 2e-3)
+    # a refinement far too short to leave the cell-free start's path through the stack: the
+    # 3-4-5 law lifted until it clears, within the limits (its Result follows the detour)
+    short = dataclasses.replace(jp.load_refine("online_cell"), iterations=1, al_rounds=1, sign_widths=(0.05,), abs_widths=(0.05,))
+    lazy = jp.Planner(robot, M=8, atlas="default", refine_cell=short, deadline_ms=np.inf, learn=False)
+    r = lazy.plan(*move, payload=float(m.task.payload), duration=float(m.task.duration), obstacles=cell)
+    info = r.record.search_info
+    assert r.feasible and clears(r.record) and info.fallback is Fallback.POLYNOMIAL and info.served == "above_prediction"
+    assert r.law == "poly345" and r.plan.detour > 0 and info.started_from == f"poly345 +{r.plan.detour:.2f} m"
+    assert _nearest_approach(robot, r, cell) >= cell.margin * (1 - 2e-3)
+    plain = law_record(r.plan, robot, m.task, cell, "poly345")
+    assert not clears(plain) and r.total > plain.total  # the law itself runs through the stack; the detour costs energy
+    assert r.coefficients.shape == (4, 7)  # the 3-4-5 law's and its bump's, t⁰ … t⁶

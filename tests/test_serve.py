@@ -6,19 +6,23 @@ give the answers each gives alone; a pallet's return legs start from the return 
 from __future__ import annotations
 
 import dataclasses
+from concurrent.futures import ThreadPoolExecutor
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import jaxpallet as jp
 from jaxpallet.cell.atlas import PACKAGED, PACKAGED_RETURN, load_atlas
-from jaxpallet.cell.serve import LAWS, Call, answer_of, serve_calls
+from jaxpallet.cell.serve import LAWS, Call, answer_of, serve_calls, serve_program, serve_side_by_side
 from jaxpallet.cell.transfers import FRESH, Hint, PlanningSpec, WarmMoves, atlas_starts, planning_atlases, transfer_fingerprints
 from jaxpallet.plan.answer import Candidate
 from jaxpallet.plan.execute import problem_of
 from jaxpallet.records import Fallback, Verdict
 from jaxpallet.search.problem import resampled
-from jaxpallet.search.refine import RefineSpec
+from jaxpallet.search.programs import compiled
+from jaxpallet.search.refine import RefineSpec, engine_settings, schedule
 from jaxpallet.search.starts import polynomial_starts
 from jaxpallet.spec import from_config
 
@@ -51,6 +55,25 @@ def test_a_candidate_outside_the_limits_leads_to_the_next_and_the_fallback_is_a_
     assert answer.source == "atlas" and answer.feasible and answer.fallback is Fallback.NONE and answer.measured == 2
     alone = answer_of(call, [Candidate(wild, "wild")], tighten=False)
     assert alone.feasible and alone.fallback is Fallback.POLYNOMIAL and alone.source in LAWS
+
+
+def test_a_call_refined_side_by_side_equals_its_one_program(robot, moves):
+    # the online planner's way (the candidates' refinements on threads, one each) and the
+    # pallet's (one program refining them in turn): the same scores, choice and refinements
+    atlas = load_atlas("default")
+    offered, predicted = atlas.candidates(moves[1].task, 3)
+    call = _call(robot, moves[1], [c.z for c in offered], [c.source for c in offered], predicted)
+    sched, starts = schedule(SHORT), jnp.asarray(call.starts)
+    program = compiled(serve_program, (*engine_settings(SHORT), 2), call.coarse, starts, sched)
+    one = jax.device_get(program(call.coarse, starts, sched))
+    with ThreadPoolExecutor(2) as pool:
+        split = serve_side_by_side(call.coarse, call.starts, sched, SHORT, 2, pool)
+    np.testing.assert_array_equal(split[0], one[0])
+    np.testing.assert_array_equal(split[2], one[2])
+    assert split[1].best.shape == one[1].best.shape == (2, call.starts.shape[1])
+    np.testing.assert_allclose(split[1].best, one[1].best, rtol=1e-7, atol=1e-9)  # (bit for bit at XLA's default optimisation)
+    np.testing.assert_allclose(split[1].best_energy, one[1].best_energy, rtol=1e-10)
+    np.testing.assert_array_equal(split[1].evaluations, one[1].evaluations)
 
 
 @pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow

@@ -1,5 +1,5 @@
 # The online planner's refinement (jaxpallet.Planner): a short continuation at small
-# smoothing widths on the coarse grid, run on the best candidates one after another; the
+# smoothing widths on the coarse grid, run on the best candidates side by side (a core each); the
 # atlas's starts are near a minimum already. Each call sets an evaluation budget from the
 # time left to its deadline (evaluations: 0 here, no budget of its own); the steps below
 # are the most a call takes when time allows.

@@ -192,14 +192,16 @@ def _first_within(plan: RunPlan, problem: Problem, candidates: Sequence[Candidat
     return best[0].source, best[1], measured
 
 
-def _tightened(plan: RunPlan, problem: Problem, target: Problem, best: Checked) -> tuple[Checked, int, int, Timing]:
+def _tightened(
+    plan: RunPlan, problem: Problem, target: Problem, best: Checked, most: int = TIGHTENINGS
+) -> tuple[Checked, int, int, Timing]:
     """Step 2: tighten what the dense check found broken and refine again on the search's
-    grid (``target``), up to :data:`TIGHTENINGS` times; a result replaces the answer when it
-    is within the limits or breaks them by less."""
+    grid (``target``), up to ``most`` times; a result replaces the answer when it is within
+    the limits or breaks them by less."""
     search, spec = plan.search, plan.limits
     rounds = evaluations = 0
     timing = Timing()
-    while not best.feasibility.feasible and rounds < TIGHTENINGS:
+    while not best.feasibility.feasible and rounds < most:
         tightened = tighten(target, best.feasibility, spec)
         if tightened is None:
             break
@@ -255,6 +257,18 @@ def checked_answer(
     return dataclasses.replace(answer, fallback=Fallback.INFEASIBLE)
 
 
+def tightened(plan: RunPlan, problem: Problem, target: Problem, answer: Answer, rounds: int = 1) -> Answer:
+    """An answer outside the limits tightened (step 2 of :func:`checked_answer`, up to
+    ``rounds`` times) without measuring its candidates again: for a caller that decided
+    step 1 without the time to tighten, and has it after all."""
+    if answer.feasible or not problem.constrained:
+        return answer
+    best, n, evaluations, timing = _tightened(plan, problem, target, answer.checked, rounds)
+    return dataclasses.replace(
+        answer, checked=best, tightenings=answer.tightenings + n, evaluations=answer.evaluations + evaluations, time=answer.time + timing
+    )
+
+
 def checked_each(plan: RunPlan, problem: Problem, candidates: Sequence[Candidate], *, target: Problem | None = None) -> Answer:
     """Every candidate decided as a run of its own decides its answer (:func:`checked_answer`
     of that candidate alone: its dense check and, outside the limits, its tightenings), and
@@ -290,4 +304,5 @@ __all__ = [
     "checked_each",
     "feasibility_first",
     "tighten",
+    "tightened",
 ]
