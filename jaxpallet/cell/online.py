@@ -81,6 +81,12 @@ _STOP = object()
 """What :meth:`Planner.close` queues to stop the background worker."""
 
 
+def planned_evaluations(spec: RefineSpec) -> float:
+    """The evaluations a refinement's whole schedule is planned to take: 1.5 a step (the
+    line search's trials), and each stage's exact check."""
+    return (1.5 * spec.iterations + 1) * spec.stages
+
+
 @dataclasses.dataclass(frozen=True)
 class PlanTiming:
     """One :meth:`Planner.plan` call's seconds: checking the settings, inverse kinematics
@@ -126,12 +132,12 @@ class Costs:
 
     def tightening_s(self, spec: RefineSpec, threads: int) -> float:
         """The time a tightening by ``spec`` is planned to take (inf until the costs are
-        known): its evaluations (1.5 a step, and each stage's exact check) on one thread
+        known): its evaluations (:func:`planned_evaluations`) on one thread
         (an evaluation of a call's refinement, its candidates on ``threads`` side by side,
         costs ``evaluation_s`` of the call's time), and its check."""
         if self.evaluation_s is None or self.after_s is None:
             return math.inf
-        return (1.5 * spec.iterations + 1) * spec.stages * threads * self.evaluation_s + self.check_s
+        return planned_evaluations(spec) * threads * self.evaluation_s + self.check_s
 
     def _mean(self, old: float | None, new: float) -> float:
         return new if old is None else (1 - self.WEIGHT) * old + self.WEIGHT * new
@@ -263,7 +269,7 @@ class Planner:
         self.tighten = tighten or load_refine("online_tighten")
         self.tighten_search = SearchSpec(name="online tightening", strategy="none", refine=self.tighten)
         self.learned: list[Learned] = []
-        self.queue: queue.Queue[Task] = queue.Queue()
+        self.queue: queue.Queue[Queued] = queue.Queue()
         self._templates: dict[tuple[float, bool], tuple[Problem, Problem]] = {}
         self._lock = threading.Lock()
         self.last = PlanTiming()
@@ -383,7 +389,7 @@ class Planner:
             return sched
         cap = spec.evaluations or UNBUDGETED  # each candidate its share of the call's
         share = min(cap, max(Costs.FLOOR, budget // self.refined))
-        whole = (1.5 * spec.iterations + 1) * spec.stages  # evaluations the schedule takes (1.5 a step)
+        whole = planned_evaluations(spec)
         if cell and share < whole:
             steps = max(spec.al_rounds, int(spec.iterations * share / whole))
             sched = sched.replace(iterations=np.asarray(steps, np.asarray(sched.iterations).dtype))
