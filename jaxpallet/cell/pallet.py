@@ -65,7 +65,7 @@ class Move:
     """One planned transfer: the transfer, its optimum's record and those of the 3-4-5 and
     4-5-6-7 laws of the same move; with a cell, each law's collision-free version where the
     law itself does not clear the cell (its path lifted at the middle until it does: a
-    detour, :func:`clear_polynomial`; None: the law clears it, or none was found), and the
+    detour, :func:`~jaxpallet.cell.detour.clear_polynomial`; None: the law clears it, or none was found), and the
     optimum of the same move planned without the cell (the price of clearance)."""
 
     transfer: Transfer
