@@ -278,7 +278,7 @@ def _nearest_approach(robot, r, cell) -> float:
     return float(np.min(np.asarray(each)))
 
 
-def test_an_online_call_with_the_stack_clears_it_and_else_returns_a_law_that_does(robot, stacked):
+def test_an_online_call_with_the_stack_clears_it_and_else_returns_a_law_that_does(robot, stacked, tmp_path):
     m, cell = stacked, stacked.cell
     move = (m.task.start, m.task.end)
     planner = jp.Planner(robot, M=8, atlas="default", deadline_ms=np.inf, learn=False)
@@ -297,3 +297,9 @@ def test_an_online_call_with_the_stack_clears_it_and_else_returns_a_law_that_doe
     plain = law_record(r.plan, robot, m.task, cell, "poly345")
     assert not clears(plain) and r.total > plain.total  # the law itself runs through the stack; the detour costs energy
     assert r.coefficients.shape == (4, 7)  # the 3-4-5 law's and its bump's, t⁰ … t⁶
+    t = np.linspace(0.0, float(m.task.duration), 7)
+    powers = np.vander(t, 7, increasing=True)  # the coefficients give the motion the controller gets: the lifted one
+    np.testing.assert_allclose(powers @ r.coefficients.T, np.asarray(r.motion(t).q), atol=1e-9)
+    rows = [line for line in r.export(tmp_path / "lifted.csv", dt=0.5).read_text().splitlines() if not line.startswith("#")]
+    exported = np.array([[float(v) for v in row.split(",")[1:5]] for row in rows[1:]])
+    np.testing.assert_allclose(exported, np.asarray(r.motion(t).q), atol=1e-9)
