@@ -410,4 +410,6 @@ def test_an_evolution_anchor_adds_the_long_cma_search_from_the_polynomial_path()
     assert extra.min_samples is None  # the order's own grid (1000 samples at M = 10), not the presets' 300
     assert (COLD, extra) in _searches(search, sweep, 10, warm=True)
     assert all(extra not in [how for _, how in _searches(search, sweep, M, warm=True)] for M in (9, 11, 20))
-    assert _seeds(sweep, extra) == sweep.evolution_restarts == 3
+    assert _seeds(sweep, extra) == sweep.evolution_anchor_restarts == 1  # seeds 0 and 1 both reach M = 10's basin
+    cold = dataclasses.replace(extra, name="auto_cma, the cold strategy")  # another evolutionary search: the sweep's seeds
+    assert _seeds(sweep, cold) == sweep.evolution_restarts == 3 and _seeds(sweep, search) == 1

@@ -13,7 +13,7 @@
 # kept. At the deep anchors (M = 20, 25, 32, 40, 50, 64) the deep preset also runs from the
 # 3-4-5 path (12 stages of 6000 steps: where the middle orders' continuations end depends on
 # how far each stage converges; about a minute an order); at the evolution anchor M = 10
-# CMA-ES (cma_long, 3 seeds) on the order's own 1000 samples. Then the pass down: from each
+# CMA-ES (cma_long, one seed) on the order's own 1000 samples. Then the pass down: from each
 # anchor towards the one below, every order refined from the answer of the order above
 # truncated to it (fitted on the move: fourier.truncate; 3 stages, widths 0.25 -> 0.01,
 # 150 steps) until two orders in a row gain nothing. Above
@@ -30,7 +30,8 @@ defaults:
 anchors: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 22, 24, 25, 32, 40, 50, 64, 80, 100, 128, 200, 256, 400, 600]
 anchor_max_order: 52
 deep_anchors: [20, 25, 32, 40, 50, 64]   # also the deep preset (stages run to convergence) from the 3-4-5 path
-evolution_anchors: [10]  # also CMA-ES (cma_long, 3 seeds) from the 3-4-5 path on the order's 1000 samples: M = 10's basin
+evolution_anchors: [10]  # also CMA-ES (cma_long) from the 3-4-5 path on the order's 1000 samples: M = 10's basin
+evolution_anchor_restarts: 1  # its seeds (seeds 0 and 1 both reach that basin; the sweep ran 3 before, about 90 core-s more)
 anchor_base: 40
 anchor_refine:
   optimizer: lbfgs

@@ -107,12 +107,13 @@ class SweepSpec:
         held 816.7), at M = 25 816.7 against 813.1 J. It costs about a minute an order, so
         it runs at a few orders, and the pass down and the carry up take its answers to the
         orders between.
-      evolution_anchors, evolution_search: orders at which ``evolution_search`` (an
-        evolutionary search, ``evolution_restarts`` seeds, then its refinement) also runs
-        from the polynomial path on the order's own grid (None: none). At M = 10 the lowest
-        basin known is a CMA-ES one that no continuation from the 3-4-5 path reaches: the
-        ``cma_long`` preset reaches it on the sweep's 1000 samples, not on the best preset's
-        300 (there it ends 0.42% higher).
+      evolution_anchors, evolution_search, evolution_anchor_restarts: orders at which
+        ``evolution_search`` (an evolutionary search, ``evolution_anchor_restarts`` seeds,
+        None: ``evolution_restarts``, then its refinement) also runs from the polynomial
+        path on the order's own grid (None: none). At M = 10 the lowest basin known is a
+        CMA-ES one that no continuation from the 3-4-5 path reaches: the ``cma_long``
+        preset reaches it on the sweep's 1000 samples with seeds 0 and 1 alike, not on the
+        best preset's 300 (there it ends 0.42% higher).
       descend: after the chain, the pass down: from each anchor (and the top order) down to
         the anchor below (that one included), each order is refined from the answer of the order above it
         truncated to it (:func:`descend_order`), until ``descend_misses`` orders in a row
@@ -155,6 +156,7 @@ class SweepSpec:
     deep_search: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)), added="0.5.0")
     evolution_anchors: tuple[int, ...] | None = field(None, rule=Maybe(Wholes(min=3)), added="0.6.0")
     evolution_search: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)), added="0.6.0")
+    evolution_anchor_restarts: int | None = field(None, rule=Maybe(Whole(min=1)), added="0.7.0")
     descend: bool = field(False, rule=Flag(), added="0.3.0")
     descend_misses: int = field(2, rule=Whole(min=1), added="0.3.0")
     descend_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.3.0")
@@ -541,7 +543,13 @@ def sweep_order(
 
 
 def _seeds(sweep: SweepSpec, how: SearchSpec) -> int:
-    return sweep.evolution_restarts if how.evolutionary else 1
+    """The seeds an order runs a search with: one for a gradient search; for an evolutionary
+    one ``evolution_restarts``, at the evolution anchors ``evolution_anchor_restarts``."""
+    if not how.evolutionary:
+        return 1
+    if how == sweep.evolution_search and sweep.evolution_anchor_restarts is not None:
+        return sweep.evolution_anchor_restarts
+    return sweep.evolution_restarts
 
 
 def _timed(record: SweepRecord, t_start: float) -> SweepRecord:
