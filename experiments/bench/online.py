@@ -32,14 +32,12 @@ from pathlib import Path
 
 import numpy as np
 from common import machine
+from pallet import pattern
 from pallet import references as pallet_references
 
 import jaxpallet as jp
 from jaxpallet.cell.detour import clears
-from jaxpallet.cli import compose_config
 from jaxpallet.io.stores import RunStore
-from jaxpallet.model.geometry import CellSpec
-from jaxpallet.spec import from_config
 
 PICK = np.array([0.0, 1.9, 1.1, 0.0])
 VOLUME = (np.array([1.45, -0.25, 0.7]), np.array([2.35, 0.25, 1.7]))  # approach points above the case centres of the pallet's volume
@@ -120,14 +118,12 @@ def summary(planner, rows: list[dict]) -> dict:
     return {"summary": summary, "rows": rows}
 
 
-def stack_moves(robot) -> list:
-    """The default pattern's loaded transfers (``experiment=pallet``): from the approach
-    point above the pick to the one above each case's place, carrying the case, each with
-    its cell (the board, the conveyor, the cell's boxes and the cases placed before it: a
-    partly built stack)."""
-    cfg = compose_config(["experiment=pallet"])
-    spec = from_config(jp.PalletSpec, cfg.get("pallet"), "pallet")
-    return [m for m in jp.transfers(robot, spec, from_config(CellSpec, cfg.get("cell"), "cell"))[0] if m.leg == "loaded"]
+def stack_moves() -> list:
+    """The default pattern's loaded transfers (``experiment=pallet``, as the pallet benchmark
+    builds them): from the approach point above the pick to the one above each case's place,
+    carrying the case, each with its cell (the board, the conveyor, the cell's boxes and the
+    cases placed before it: a partly built stack)."""
+    return [m for m in pattern([])[1] if m.leg == "loaded"]
 
 
 def run_stack(planner, robot, transfers, store: RunStore) -> dict:
@@ -208,7 +204,7 @@ def main() -> None:
     learnt = improve(planner)
     results["inside, second pass"] = run(planner, robot, inside, store, "in")
     results["outside"] = run(planner, robot, moves(args.outside, OUTSIDE, 1), store, "out")
-    stack = stack_moves(robot)
+    stack = stack_moves()
     planner.plan(stack[0].task.start, stack[0].task.end, payload=float(stack[0].task.payload), obstacles=stack[0].cell)  # compile
     results["loaded transfers of the default pallet, obstacles= its stack"] = run_stack(
         planner, robot, stack, RunStore(Path(args.pallet_reference))
