@@ -1,11 +1,11 @@
 # The sweep of experiment=sweep_m: sweep=fast, with the warm chain's refinement near the
 # exact model (widths 0.05 -> 0.01: at sweep=fast's 1.0 -> 0.25 the embedded optimum is not a
 # minimum of the smoothed model, the iterate moves away and the exact check keeps the start),
-# and more effort at the anchor orders (every order up to M = 20, where the curve falls
-# fastest, and above it the orders the best-known table holds, jaxpallet/best_known.csv,
-# M = 22 and 24 (limits off the best preset finds 814.54 and 813.48 J there, where the deep
-# M = 20 answer carried up gives 815.79 and the M = 25 answer does not truncate down) and
-# M = 256):
+# and more effort at the anchor orders (every order up to M = 32, where the curve falls
+# fastest: limits off the chain between the table's orders 20, 25 and 32 stayed up to 0.15%
+# above jaxpallet.optimize alone (M = 23, 27: the orders above carry the one below and a
+# truncation down does not reach it); above it the orders the best-known table holds,
+# jaxpallet/best_known.csv, and M = 256):
 # up to M = 52 the best preset (jaxpallet.optimize's search, its member chosen by the true M)
 # from the 3-4-5 path beside the warm chain, and a longer refinement of the warm start
 # (5 stages, widths 5 -> 0.01, 400 steps) at every anchor; above M = 52 that refinement also
@@ -27,7 +27,7 @@ defaults:
   - /search@evolution_search: cma_long
   - _self_
 
-anchors: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 22, 24, 25, 32, 40, 50, 64, 80, 100, 128, 200, 256, 400, 600]
+anchors: [3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29, 30, 31, 32, 40, 50, 64, 80, 100, 128, 200, 256, 400, 600]
 anchor_max_order: 52
 deep_anchors: [20, 25, 32, 40, 50, 64]   # also the deep preset (stages run to convergence) from the 3-4-5 path
 evolution_anchors: [10]  # also CMA-ES (cma_long) from the 3-4-5 path on the order's 1000 samples: M = 10's basin
