@@ -1,33 +1,19 @@
-import json
+"""Corners of the worst moves refined from the move's reference answer (README section 1)."""
+
 import sys
 import time
 
 import numpy as np
+from probe_common import atlas, move, nodes, refinement, robot, rows, worst
 
-sys.path.insert(0, "experiments/bench")
-from pathlib import Path
-
-from online import VOLUME, moves
-
-import jaxpallet as jp
 from jaxpallet.cell.atlas import move_task, optimize_from
-from jaxpallet.io.stores import RunStore
 from jaxpallet.model.limits import DEFAULT
-from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.refine import load_refine
 
-robot = jp.load_robot()
-atlas = jp.load_atlas("jaxpallet/atlas_default.npz")
-store = RunStore(Path("experiments/results/online_reference"))
-d = json.load(open("experiments/results/online.json"))["inside, first pass"]["rows"]
-ms = moves(200, VOLUME, 0)
-worst = sorted(range(200), key=lambda i: -d[i]["gap_pct"])[: int(sys.argv[1])]
-warm = SearchSpec(name="probe", strategy="none", refine=load_refine("atlas"))
-nodes = atlas.spec.nodes()
+d = rows
+worst = worst(int(sys.argv[1]))
+warm = refinement("atlas")
 for i in worst:
-    rec, z = store.load(f"in{i:03d}")
-    task = jp.task_from_config({"name": "x", "start": ms[i][0], "end": ms[i][1], "duration": 3.0, "payload": ms[i][2]})
-    w = atlas._weights(np.concatenate([ms[i][0][:3], ms[i][1][:3], [ms[i][2]]]))
+    rec, z, task, w = move(i)
     out = []
     t0 = time.time()
     for node, wt in w.items():

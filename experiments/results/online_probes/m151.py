@@ -1,30 +1,17 @@
+"""From each corner's optimize answer, a long refinement at the move (README section 3)."""
+
 import sys
 
 import numpy as np
-
-sys.path.insert(0, "experiments/bench")
-from pathlib import Path
-
-from online import VOLUME, moves
+from probe_common import atlas, move, ms, nodes, refinement, robot
 
 import jaxpallet as jp
 from jaxpallet.cell.atlas import move_task, optimize_from
-from jaxpallet.io.stores import RunStore
 from jaxpallet.model.limits import DEFAULT
-from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.refine import load_refine
 
-robot = jp.load_robot()
-atlas = jp.load_atlas("jaxpallet/atlas_default.npz")
-store = RunStore(Path("experiments/results/online_reference"))
-ms = moves(200, VOLUME, 0)
-warm = SearchSpec(name="probe", strategy="none", refine=load_refine("atlas"))
-nodes = atlas.spec.nodes()
+warm = refinement("atlas")
 for i in [int(a) for a in sys.argv[1:]]:
-    rec, zs = store.load(f"in{i:03d}")
-    zs = np.asarray(zs)
-    task = jp.task_from_config({"name": "x", "start": ms[i][0], "end": ms[i][1], "duration": 3.0, "payload": ms[i][2]})
-    w = atlas._weights(np.concatenate([ms[i][0][:3], ms[i][1][:3], [ms[i][2]]]))
+    rec, zs, task, w = move(i)
     print("move", i, "ref", rec.total, "end", ms[i][1][:3], ms[i][2])
     for node, wt in sorted(w.items(), key=lambda a: -a[1])[:6]:
         b = jp.optimize(robot, move_task(atlas.spec, nodes[node]), M=8, search="best")

@@ -1,33 +1,18 @@
-import dataclasses
+"""Three refinements at the move from the interpolation and the corners (README section 3)."""
+
 import sys
 
 import numpy as np
-
-sys.path.insert(0, "experiments/bench")
-from pathlib import Path
-
-from online import VOLUME, moves
+from probe_common import atlas, move, nodes, refinement, robot
 
 import jaxpallet as jp
 from jaxpallet.cell.atlas import move_task, optimize_from
-from jaxpallet.io.stores import RunStore
 from jaxpallet.model.limits import DEFAULT
-from jaxpallet.search.evolution import SearchSpec
-from jaxpallet.search.refine import load_refine
 
-robot = jp.load_robot()
-atlas = jp.load_atlas("jaxpallet/atlas_default.npz")
-store = RunStore(Path("experiments/results/online_reference"))
-ms = moves(200, VOLUME, 0)
-specs = {k: SearchSpec(name="probe", strategy="none", refine=load_refine(k)) for k in ("online", "atlas_fill")}
-wide = dataclasses.replace(load_refine("online"), sign_widths=(1.0, 0.2, 0.05, 0.01), abs_widths=(1.0, 0.2, 0.05, 0.01))
-specs["online4"] = SearchSpec(name="probe", strategy="none", refine=wide)
-nodes = atlas.spec.nodes()
+wide = (1.0, 0.2, 0.05, 0.01)
+specs = {k: refinement(k) for k in ("online", "atlas_fill")} | {"online4": refinement("online", sign_widths=wide, abs_widths=wide)}
 for i in [int(a) for a in sys.argv[1:]]:
-    rec, zs = store.load(f"in{i:03d}")
-    zs = np.asarray(zs)
-    task = jp.task_from_config({"name": "x", "start": ms[i][0], "end": ms[i][1], "duration": 3.0, "payload": ms[i][2]})
-    w = atlas._weights(np.concatenate([ms[i][0][:3], ms[i][1][:3], [ms[i][2]]]))
+    rec, zs, task, w = move(i)
     zi_old = sum(wt * atlas.z[n, 0] for n, wt in w.items())
     best = {}
     for node, _wt in w.items():

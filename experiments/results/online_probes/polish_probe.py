@@ -1,25 +1,16 @@
+"""The worst moves' corners replaced by optimize's answers, the moves planned again (README section 2)."""
+
 import dataclasses
-import json
 import sys
 
 import numpy as np
-
-sys.path.insert(0, "experiments/bench")
-from pathlib import Path
-
-from online import VOLUME, moves
+from probe_common import atlas, ms, nodes, robot, rows, worst
 
 import jaxpallet as jp
 from jaxpallet.cell.atlas import distinct, move_task
-from jaxpallet.io.stores import RunStore
 
-robot = jp.load_robot()
-atlas = jp.load_atlas("jaxpallet/atlas_default.npz")
-store = RunStore(Path("experiments/results/online_reference"))
-d = json.load(open("experiments/results/online.json"))["inside, first pass"]["rows"]
-ms = moves(200, VOLUME, 0)
-worst = sorted(range(200), key=lambda i: -d[i]["gap_pct"])[: int(sys.argv[1])]
-nodes = atlas.spec.nodes()
+d = rows
+worst = worst(int(sys.argv[1]))
 z, e, f = atlas.z.copy(), atlas.energy.copy(), atlas.feasible.copy()
 done = {}
 for i in worst:

@@ -1,31 +1,23 @@
+"""Each corner's answer moved to the move by its sensitivity, interpolated (README section 4)."""
+
 import sys
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-
-sys.path.insert(0, "experiments/bench")
-from pathlib import Path
-
-from online import VOLUME, moves
+from probe_common import move, refinement, robot
 
 import jaxpallet as jp
 from jaxpallet.cell.atlas import move_task, optimize_from
-from jaxpallet.io.stores import RunStore
 from jaxpallet.model.limits import DEFAULT
 from jaxpallet.model.task import joint_boundary
-from jaxpallet.search.evolution import SearchSpec
 from jaxpallet.search.objective import penalised_objective, total_energy
 from jaxpallet.search.problem import Smoothing
-from jaxpallet.search.refine import load_refine
 
-robot = jp.load_robot()
-store = RunStore(Path("experiments/results/online_reference"))
-ms = moves(200, VOLUME, 0)
 p = jp.Planner(robot, M=8, atlas="default", learn=False)
 atlas = p.atlas
 nodes = atlas.spec.nodes()
-online = SearchSpec(name="probe", strategy="none", refine=load_refine("online"))
+online = refinement("online")
 W = float(sys.argv[1]) if len(sys.argv) > 1 else 0.01
 
 
@@ -44,12 +36,10 @@ def sens(problem, z):
 
 
 for i in [int(a) for a in sys.argv[2:]]:
-    rec, zs = store.load(f"in{i:03d}")
-    zs = np.asarray(zs).ravel()
-    task = jp.task_from_config({"name": "x", "start": ms[i][0], "end": ms[i][1], "duration": 3.0, "payload": ms[i][2]})
+    rec, zs, task, w = move(i)
+    zs = zs.ravel()
     coarse, report = p._problems(task, joint_boundary(robot, task), None)
     th_i = np.concatenate([np.asarray(coarse.qf[:3]), [float(coarse.payload)]])
-    w = atlas._weights(np.concatenate([ms[i][0][:3], ms[i][1][:3], [ms[i][2]]]))
     zi = sum(wt * atlas.z[n, 0] for n, wt in w.items())
     zt = 0.0
     for n, wt in w.items():
