@@ -278,6 +278,7 @@ def _nearest_approach(robot, r, cell) -> float:
     return float(np.min(np.asarray(each)))
 
 
+@pytest.mark.slow  # two planners' first calls with a cell (its programs and fixes compiled): over a minute at -O0
 def test_an_online_call_with_the_stack_clears_it_and_else_returns_a_law_that_does(robot, stacked, tmp_path):
     m, cell = stacked, stacked.cell
     move = (m.task.start, m.task.end)
