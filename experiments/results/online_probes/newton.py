@@ -1,25 +1,19 @@
+"""A damped Newton method instead of L-BFGS at the worst moves (README section 4)."""
+
 import sys
 import time
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-
-sys.path.insert(0, "experiments/bench")
-from pathlib import Path
-
-from online import VOLUME, moves
+from probe_common import ms, robot, store
 
 import jaxpallet as jp
-from jaxpallet.io.stores import RunStore
 from jaxpallet.model.task import joint_boundary
 from jaxpallet.search.objective import limit_terms, total_energy, violation
 from jaxpallet.search.problem import Smoothing
 
 jax.config.update("jax_enable_x64", True)
-robot = jp.load_robot()
-store = RunStore(Path("experiments/results/online_reference"))
-ms = moves(200, VOLUME, 0)
 p = jp.Planner(robot, M=8, atlas="default", learn=False)
 
 

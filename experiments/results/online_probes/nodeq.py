@@ -1,14 +1,14 @@
+"""The packaged atlas's nodes against optimize at the node itself (README section 1)."""
+
 import sys
 import time
 
 import numpy as np
+from probe_common import atlas, nodes, robot
 
 import jaxpallet as jp
 from jaxpallet.cell.atlas import move_task
 
-robot = jp.load_robot()
-atlas = jp.load_atlas("jaxpallet/atlas_default.npz")
-nodes = atlas.spec.nodes()
 _, lattice = atlas.spec.lattice()
 lattice = set(int(i) for i in lattice)
 rng = np.random.default_rng(5)
