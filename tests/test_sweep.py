@@ -357,11 +357,52 @@ def test_a_deep_anchor_adds_the_deep_search_from_the_polynomial_path():
     spec = SweepSpec(anchors=(5,), deep_anchors=(5, 6), deep_search=deep, stop=8, buckets=(8,), report_samples=1000)
     plans = {M: _searches(search, spec, M, warm=True) for M in (4, 5, 6)}
     for M in spec.deep_anchors:
-        assert plans[M][0][0] == WARM and plans[M][-1] == (COLD, deep)
-    assert deep not in [how for _, how in plans[4]]
+        assert plans[M][0].start == WARM and plans[M][-1] == (COLD, deep, 1)
+    assert deep not in [p.how for p in plans[4]]
     assert deep.refine.stages == 12 and deep.refine.iterations == 6000  # the preset's schedule, as its config says
     # without a deep search nothing is added
     assert len(_searches(search, dataclasses.replace(spec, deep_search=None), 6, warm=True)) == len(plans[6]) - 1
+
+
+def test_the_polish_lowers_the_anchors_last_and_only_lowers(tmp_path, robot, task):
+    """``sweep.anchor_polish``: after the pass down, each anchor up to ``polish_max_order``
+    is refined at narrower widths and its record replaced only where that is lower (its
+    ``reached`` then ends in ", polished"); the chain and the pass down are those of the
+    same sweep without the polish, record for record, so no order ends higher than there;
+    the carry up runs after it; a resumed run does not polish again."""
+    from jaxpallet.model.baseline import polynomial_baseline
+    from jaxpallet.studies.sweep import POLISHED, SweepSpec, run_chain, sweep_store
+
+    short = jp.RefineSpec(sign_widths=(1.0, 0.05, 0.01), abs_widths=(1.0, 0.05, 0.01), iterations=30, memory=20)
+    narrow = jp.RefineSpec(sign_widths=(0.01, 0.003, 0.001), abs_widths=(0.01, 0.003, 0.001), iterations=60, memory=20)
+    search = dataclasses.replace(jp.load_search("gradient"), refine=short)
+    spec = SweepSpec(
+        stop=7, buckets=(8,), report_samples=1000, anchors=(4, 6, 7), anchor_refine=short,
+        warm_refine=dataclasses.replace(short, iterations=10), descend=True, descend_refine=short, polish_max_order=6,
+    )  # fmt: skip
+    limits, e345 = jp.limits_spec("none"), polynomial_baseline(robot, task, 1000).total
+    out = {}
+    for name, sweep in (("plain", spec), ("polished", dataclasses.replace(spec, anchor_polish=narrow))):
+        store = sweep_store(tmp_path / f"{name}.jsonl", robot, task, search, sweep, 0, limits, jp.EnergySpec())
+        out[name] = {
+            r.M: r for r in run_chain(robot, task, search, sweep, 0, store, e345, say=lambda _: None, limits=limits, look_ahead=False)
+        }
+    lines = {name: [(r["M"], r["reached"], r["energy"]["sum"]["total"]) for r in _records(tmp_path / f"{name}.jsonl")] for name in out}
+    polished = [line for line in lines["polished"] if line[1].endswith(POLISHED)]
+    assert polished and {M for M, _, _ in polished} <= {4, 6}  # anchors up to polish_max_order only
+    before_polish = [line for line in lines["polished"] if not line[1].endswith(POLISHED) and not line[1].startswith("carried up")]
+    assert before_polish == [line for line in lines["plain"] if not line[1].startswith("carried up")]  # the same chain and pass down
+    for M in range(3, 8):
+        assert out["polished"][M].total <= out["plain"][M].total * (1 + 1e-12), M
+    assert any(out["polished"][M].total < out["plain"][M].total for M, _, _ in polished)
+    E = [out["polished"][M].total for M in range(3, 8)]
+    assert all(b <= a * (1 + 1e-12) for a, b in itertools.pairwise(E)), E  # the carry up after it
+    # resumed: nothing left to do, nothing polished again
+    n = len(lines["polished"])
+    sweep = dataclasses.replace(spec, anchor_polish=narrow)
+    store = sweep_store(tmp_path / "polished.jsonl", robot, task, search, sweep, 0, limits, jp.EnergySpec())
+    run_chain(robot, task, search, sweep, 0, store, e345, say=lambda _: None, limits=limits, look_ahead=False)
+    assert not [r for r in _records(tmp_path / "polished.jsonl")[n:] if r["reached"].endswith(POLISHED)]
 
 
 @pytest.mark.slow  # two short sweeps with CMA-ES (about 15 s warm, a minute cold): make test-slow
@@ -381,7 +422,7 @@ def test_the_searches_run_ahead_of_the_chain_give_the_same_sweep(tmp_path, robot
         warm_refine=dataclasses.replace(short, iterations=10), evolution_max_order=4, cold_restart=True, cold_strategy="auto_cma",
         descend=True, descend_refine=short,
     )  # fmt: skip
-    assert [start for start, _ in _searches(search, spec, 4, warm=True)].count(COLD) == 3  # anchor_search, cold_restart, CMA-ES
+    assert [p.start for p in _searches(search, spec, 4, warm=True)].count(COLD) == 3  # anchor_search, cold_restart, CMA-ES
     limits = jp.limits_spec("none")
     e345 = polynomial_baseline(robot, task, 1000).total
     records = {}
@@ -401,15 +442,21 @@ def test_an_evolution_anchor_adds_the_long_cma_search_from_the_polynomial_path()
     ``cma_long`` preset: CMA-ES, then its continuation, on the order's own grid) also runs
     from the 3-4-5 path, once per CMA-ES seed; other orders do not run it."""
     from jaxpallet.jobs.sweep import _specs
-    from jaxpallet.studies.sweep import COLD, _searches, _seeds
+    from jaxpallet.studies.sweep import COLD, _searches
 
     _, search, sweep, *_ = _specs(compose_config(["experiment=sweep_m"]))
     assert sweep.evolution_anchors == (10,) and sweep.evolution_search.name == "cma_long"
     extra = sweep.evolution_search
     assert extra.evolutionary and extra.population_size == 100 and extra.refine.stages == 10
     assert extra.min_samples is None  # the order's own grid (1000 samples at M = 10), not the presets' 300
-    assert (COLD, extra) in _searches(search, sweep, 10, warm=True)
-    assert all(extra not in [how for _, how in _searches(search, sweep, M, warm=True)] for M in (9, 11, 20))
-    assert _seeds(sweep, extra) == sweep.evolution_anchor_restarts == 1  # seeds 0 and 1 both reach M = 10's basin
-    cold = dataclasses.replace(extra, name="auto_cma, the cold strategy")  # another evolutionary search: the sweep's seeds
-    assert _seeds(sweep, cold) == sweep.evolution_restarts == 3 and _seeds(sweep, search) == 1
+    plans = _searches(search, sweep, 10, warm=True)
+    assert (
+        COLD,
+        extra,
+        sweep.evolution_anchor_restarts,
+    ) in plans and sweep.evolution_anchor_restarts == 1  # seeds 0 and 1 both reach its basin
+    assert all(extra not in [p.how for p in _searches(search, sweep, M, warm=True)] for M in (9, 11, 20))
+    assert all(p.seeds == 1 for p in plans if not p.how.evolutionary)
+    # another evolutionary search (the cold strategy up to evolution_max_order) runs the sweep's seeds
+    cold = [p for p in _searches(search, sweep, 4, warm=True) if p.how.evolutionary]
+    assert cold and all(p.seeds == sweep.evolution_restarts == 3 for p in cold)

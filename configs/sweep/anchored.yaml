@@ -16,7 +16,9 @@
 # CMA-ES (cma_long, one seed) on the order's own 1000 samples. Then the pass down: from each
 # anchor towards the one below, every order refined from the answer of the order above
 # truncated to it (fitted on the move: fourier.truncate; 3 stages, widths 0.25 -> 0.01,
-# 150 steps) until two orders in a row gain nothing. Above
+# 150 steps) until two orders in a row gain nothing. Then the polish: every anchor up to
+# M = 64 refined once more at widths 0.01 -> 0.001 (anchor_polish; the searches end at 0.01),
+# kept where lower: after the chain and the pass down, so it only lowers. Above
 # M = 128 the chain and the pass down search an order every 2.5% of M (and the anchors); the
 # orders between take the searched order below's answer, embedded exactly. Last, an order
 # above the one below it carries that one up, so the reported curve cannot rise.
@@ -40,6 +42,14 @@ anchor_refine:
   iterations: 400
   memory: 200
   tolerance: 1.0e-10  # on |∇ merit|, merit = E / E0 (+ penalties): energy in units of the start's, per unit of z
+anchor_polish:     # after the pass down, each anchor's answer up to polish_max_order refined at narrower widths
+  optimizer: lbfgs  # (the searches end at 0.01, where the smoothed minimum is 0.01-0.03% above the exact one)
+  sign_widths: [0.01, 0.003, 0.001]
+  abs_widths: [0.01, 0.003, 0.001]
+  iterations: 400
+  memory: 200
+  tolerance: 1.0e-10
+polish_max_order: 64
 warm_refine:
   optimizer: lbfgs
   sign_widths: [0.05, 0.01]

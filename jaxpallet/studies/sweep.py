@@ -39,6 +39,7 @@ import functools
 import itertools
 import time
 from collections.abc import Callable, Sequence
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -114,6 +115,14 @@ class SweepSpec:
         CMA-ES one that no continuation from the 3-4-5 path reaches: the ``cma_long``
         preset reaches it on the sweep's 1000 samples with seeds 0 and 1 alike, not on the
         best preset's 300 (there it ends 0.42% higher).
+      anchor_polish, polish_max_order: after the pass down and the carry up, every anchor's
+        answer up to ``polish_max_order`` is refined once more by ``anchor_polish`` (narrower
+        widths than the searches end at) and kept where it ranks better on the report grid,
+        then the carry up runs again (None: not; :func:`polish_order`). The searches'
+        continuations end at width 0.01, where the smoothed model's minimum is 0.01-0.03%
+        above the exact model's (limits off at M = 16, 20, 50, 64: 821.262 -> 821.081,
+        815.879 -> 815.707, 805.694 -> 805.607, 804.002 -> 803.841 J with widths 0.01,
+        0.003, 0.001; about a second an order).
       descend: after the chain, the pass down: from each anchor (and the top order) down to
         the anchor below (that one included), each order is refined from the answer of the order above it
         truncated to it (:func:`descend_order`), until ``descend_misses`` orders in a row
@@ -157,6 +166,8 @@ class SweepSpec:
     evolution_anchors: tuple[int, ...] | None = field(None, rule=Maybe(Wholes(min=3)), added="0.6.0")
     evolution_search: SearchSpec | None = field(None, rule=Maybe(Nested(SearchSpec)), added="0.6.0")
     evolution_anchor_restarts: int | None = field(None, rule=Maybe(Whole(min=1)), added="0.7.0")
+    anchor_polish: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.8.0")
+    polish_max_order: int = field(64, rule=Whole(min=3), added="0.8.0")
     descend: bool = field(False, rule=Flag(), added="0.3.0")
     descend_misses: int = field(2, rule=Whole(min=1), added="0.3.0")
     descend_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)), added="0.3.0")
@@ -289,34 +300,47 @@ exactly, the polynomial path (3-4-5, as :func:`~jaxpallet.plan.execute.start_poi
 it), the base order's answer (``anchor_base``)."""
 
 
-def _searches(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool, base: bool = False) -> list[tuple[str, SearchSpec]]:
-    """The (start, search) pairs of an order, in the order they rank among equals: from
-    the warm start (else the polynomial path), at an anchor up to ``anchor_max_order``
-    also ``anchor_search`` from the polynomial path and above it ``anchor_refine`` from
-    ``base`` (``anchor_base``'s answer), at a deep anchor also ``deep_search`` and at an
-    evolution anchor ``evolution_search`` from the polynomial path, and up to
-    ``evolution_max_order`` with ``cold_restart`` also from the polynomial path, by the
-    same search and by ``cold_strategy``. ``warm``, ``base``: whether the order has that
-    start. A pair that starts from the polynomial path (:data:`COLD`) depends on nothing
-    another order finds, so a sweep runs it ahead (:class:`_Side`)."""
+class Plan(NamedTuple):
+    """One search of an order: where it starts (:data:`WARM`, :data:`COLD`, :data:`BASE`),
+    the search, and how many seeds it runs with (an evolutionary search: each seed a run of
+    its own, the best kept; a gradient search: 1)."""
+
+    start: str
+    how: SearchSpec
+    seeds: int = 1
+
+
+def _searches(search: SearchSpec, sweep: SweepSpec, M: int, warm: bool, base: bool = False) -> list[Plan]:
+    """The plans of an order, in the order they rank among equals: from the warm start
+    (else the polynomial path), at an anchor up to ``anchor_max_order`` also
+    ``anchor_search`` from the polynomial path and above it ``anchor_refine`` from ``base``
+    (``anchor_base``'s answer), at a deep anchor also ``deep_search`` and at an evolution
+    anchor ``evolution_search`` (``evolution_anchor_restarts`` seeds) from the polynomial
+    path, and up to ``evolution_max_order`` with ``cold_restart`` also from the polynomial
+    path, by the same search and by ``cold_strategy``; an evolutionary search runs
+    ``evolution_restarts`` seeds unless said otherwise. ``warm``, ``base``: whether the
+    order has that start. A plan that starts from the polynomial path (:data:`COLD`)
+    depends on nothing another order finds, so a sweep runs it ahead (:class:`_Side`)."""
     method = method_for(search, sweep, M, warm)
     anchor = M in (sweep.anchors or ())
     if anchor and warm and sweep.anchor_refine is not None:
         method = dataclasses.replace(method, strategy="none", refine=sweep.anchor_refine, portfolio=None)
-    plans = [(WARM if warm else COLD, method)]
+    plan = lambda start, how, seeds=None: Plan(start, how, (seeds or sweep.evolution_restarts) if how.evolutionary else 1)
+    plans = [plan(WARM if warm else COLD, method)]
     if anchor and M <= sweep.anchor_max_order and warm:
-        plans.append((COLD, sweep.anchor_search or search))
+        plans.append(plan(COLD, sweep.anchor_search or search))
     if anchor and M > sweep.anchor_max_order and warm and base:
-        plans.append((BASE, method))
-    for orders, extra in ((sweep.deep_anchors, sweep.deep_search), (sweep.evolution_anchors, sweep.evolution_search)):
-        if M in (orders or ()) and extra is not None:
-            plans.append((COLD, extra))
+        plans.append(plan(BASE, method))
+    if M in (sweep.deep_anchors or ()) and sweep.deep_search is not None:
+        plans.append(plan(COLD, sweep.deep_search))
+    if M in (sweep.evolution_anchors or ()) and sweep.evolution_search is not None:
+        plans.append(plan(COLD, sweep.evolution_search, sweep.evolution_anchor_restarts))
     cap = sweep.evolution_max_order
     if sweep.cold_restart and (cap is None or M <= cap):
         if warm:
-            plans.append((COLD, method))
+            plans.append(plan(COLD, method))
         if sweep.cold_strategy is not None:
-            plans.append((COLD, dataclasses.replace(method, strategy=sweep.cold_strategy)))
+            plans.append(plan(COLD, dataclasses.replace(method, strategy=sweep.cold_strategy)))
     return plans
 
 
@@ -332,19 +356,19 @@ class _Run:
 
 
 def _run_plans(
-    problem: Problem, report: Problem, plans: list[tuple[str, SearchSpec]], starts: dict[str, jax.Array], sweep: SweepSpec,
-    seed: int, label: str, layout: PopulationLayout, side_by_side: bool = False,
+    problem: Problem, report: Problem, plans: list[Plan], starts: dict[str, jax.Array], seed: int, label: str,
+    layout: PopulationLayout, side_by_side: bool = False,
 ) -> list[_Run]:  # fmt: skip
-    """Every search of ``plans`` from its start, each evolutionary one with
-    ``evolution_restarts`` seeds, in order (``side_by_side``: on the machine's cores at
-    once, :func:`~jaxpallet.search.programs.in_parallel`; the same runs)."""
+    """Every search of ``plans`` from its start, once per seed of its plan (seed r: the
+    search's seed + 1000 r), in order (``side_by_side``: on the machine's cores at once,
+    :func:`~jaxpallet.search.programs.in_parallel`; the same runs)."""
 
     def one(start: str, how: SearchSpec, r: int) -> _Run:
         found = run_method(how.quiet(), problem, starts[start], seed + 1000 * r, label=label, layout=layout)
         score = float(fitness_and_energy(report, jnp.asarray(found.z))[0])  # on the report grid, one program per bucket
         return _Run(score, found, how, start)
 
-    calls = [functools.partial(one, start, how, r) for start, how in plans for r in range(_seeds(sweep, how))]
+    calls = [functools.partial(one, p.start, p.how, r) for p in plans for r in range(p.seeds)]
     return in_parallel(calls) if side_by_side else [call() for call in calls]
 
 
@@ -397,15 +421,15 @@ class _Side:
         self._pool = pool(max_workers=SIDE_WORKERS, thread_name_prefix="jaxpallet-side") if enabled else None
         self._cold: dict[int, concurrent.futures.Future] = {}
         for M in todo if enabled else ():
-            cold = [p for p in _searches(run.search, run.sweep, M, warm(M)) if p[0] == COLD]
+            cold = [p for p in _searches(run.search, run.sweep, M, warm(M)) if p.start == COLD]
             if cold:
                 self._cold[M] = self._pool.submit(self._search, M, cold)
 
-    def _search(self, M: int, plans: list[tuple[str, SearchSpec]]) -> list[_Run]:
+    def _search(self, M: int, plans: list[Plan]) -> list[_Run]:
         r = self._run
         problem, report = r.problems(M)
         starts = {COLD: _cold_start(r.robot, r.task, problem, r.search)}
-        return _run_plans(problem, report, plans, starts, r.sweep, r.seed, f"M = {M} (ahead)", r.layout)
+        return _run_plans(problem, report, plans, starts, r.seed, f"M = {M} (ahead)", r.layout)
 
     def runs(self, M: int) -> list[_Run] | None:
         """Order M's cold searches run ahead (None: none were, or the lane is off)."""
@@ -519,14 +543,14 @@ def sweep_order(
     warm, z_base = _warm_start(problem, task, previous, limits), _warm_start(problem, task, base, limits)
     plans = _searches(search, sweep, M, warm is not None, z_base is not None)
     ahead = cold_runs is not None
-    here = [p for p in plans if not (ahead and p[0] == COLD)]
+    here = [p for p in plans if not (ahead and p.start == COLD)]
     starts = {WARM: warm, BASE: z_base}
-    if any(p[0] == COLD for p in here):
+    if any(p.start == COLD for p in here):
         starts[COLD] = _cold_start(robot, task, problem, search)
-    runs_here = iter(_run_plans(problem, report, here, starts, sweep, seed, label, layout, side_by_side=side_by_side))
+    runs_here = iter(_run_plans(problem, report, here, starts, seed, label, layout, side_by_side=side_by_side))
     runs_ahead = iter(cold_runs or ())
     # every run in the plans' order (a plan: as many runs as its seeds), wherever it ran
-    merged = [next(runs_ahead if ahead and start == COLD else runs_here) for start, how in plans for _ in range(_seeds(sweep, how))]
+    merged = [next(runs_ahead if ahead and p.start == COLD else runs_here) for p in plans for _ in range(p.seeds)]
     if next(runs_ahead, None) is not None:
         raise RuntimeError(f"M = {M}: the searches run ahead are not this order's")
     found = _best_search(merged)
@@ -542,16 +566,6 @@ def sweep_order(
     return _timed(record, t_start)
 
 
-def _seeds(sweep: SweepSpec, how: SearchSpec) -> int:
-    """The seeds an order runs a search with: one for a gradient search; for an evolutionary
-    one ``evolution_restarts``, at the evolution anchors ``evolution_anchor_restarts``."""
-    if not how.evolutionary:
-        return 1
-    if how == sweep.evolution_search and sweep.evolution_anchor_restarts is not None:
-        return sweep.evolution_anchor_restarts
-    return sweep.evolution_restarts
-
-
 def _timed(record: SweepRecord, t_start: float) -> SweepRecord:
     run = record.run
     return dataclasses.replace(
@@ -561,11 +575,13 @@ def _timed(record: SweepRecord, t_start: float) -> SweepRecord:
 
 SEARCHED, REFINED, CARRIED, TRUNCATED = "searched", "refined from M =", "carried from M =", "truncated from M ="
 CARRIED_UP = "carried up from M ="
+POLISHED = ", polished"
 """How an order was reached (a record's ``reached``): its own search from the polynomial
 path (or by an evolutionary strategy) won; the order below's answer refined won; the order
 below's answer, embedded exactly, was kept; the order above's answer truncated to this
 order and refined (the pass down) beat what the order had; after the pass down, the order
-below's answer, embedded exactly, was better (the carry up)."""
+below's answer, embedded exactly, was better (the carry up). :data:`POLISHED` follows any
+of them where the polish (``sweep.anchor_polish``) lowered the order's answer."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -609,6 +625,22 @@ def descend_order(run: SweepRun, M: int, above: SweepRecord, current: SweepRecor
     candidates = [Candidate(np.asarray(z), source) for z, source in ((kept, "kept"), (searched.z, "search"), (truncated, "truncated"))]
     found = _Found(searched, how, 1, False)
     record = run.record(M, (problem, report), found, candidates, f"{TRUNCATED} {above.M}", above.M)
+    return None if record.chosen == "kept" else _timed(record, t_start)
+
+
+def polish_order(run: SweepRun, M: int, current: SweepRecord, label: str = "") -> SweepRecord | None:
+    """The polish at order M (``sweep.anchor_polish``): M's answer refined once more at
+    narrower widths than the searches end at, on the sweep's search grid; the new record of
+    M (``reached``: the answer's own, then :data:`POLISHED`) when that beats the answer on
+    the report grid (the dense check deciding, as for every record), else None."""
+    t_start = time.perf_counter()
+    problem, report = run.problems(M)
+    kept = _warm_start(problem, run.task, (M, current.z), run.limits)
+    how = dataclasses.replace(run.search, strategy="none", refine=run.sweep.anchor_polish, portfolio=None).quiet()
+    searched = run_method(how, problem, kept, run.seed, label=label, layout=run.layout)
+    candidates = [Candidate(np.asarray(z), source) for z, source in ((kept, "kept"), (searched.z, "search"))]
+    found = _Found(searched, how, 1, False)
+    record = run.record(M, (problem, report), found, candidates, f"{current.reached}{POLISHED}", current.started_from)
     return None if record.chosen == "kept" else _timed(record, t_start)
 
 
@@ -781,9 +813,15 @@ def run_chain(
         descend = lambda M, above, current: descend_order(context, M, above, current, label=f"M = {M} (down)")
         _pass_down(sweep, done, descend, keep, say, energy_345)
     _fill(orders, set(visited), done, functools.partial(fill_order, context), keep, say, energy_345)
+    constrained = context.problems(orders[0])[0].constrained
+    carry_up = lambda: _carry_up(
+        orders, done, functools.partial(fill_order, context, reached=CARRIED_UP), keep, say, energy_345, constrained
+    )
     if sweep.descend:
-        constrained = context.problems(orders[0])[0].constrained
-        _carry_up(orders, done, functools.partial(fill_order, context, reached=CARRIED_UP), keep, say, energy_345, constrained)
+        carry_up()
+    if sweep.anchor_polish is not None:  # (each anchor's answer as the carry up left it, then the carry up again)
+        _polish(sweep, done, lambda M, current: polish_order(context, M, current, label=f"M = {M} (polish)"), keep, say, energy_345)
+        carry_up()
     return [done[M] for M in orders]
 
 
@@ -852,6 +890,23 @@ def _pass_down(sweep: SweepSpec, done: dict, descend: Callable, keep: Callable, 
             misses = 0
             keep(record)
             say(_line("[down]", record, energy_345))
+
+
+def _polish(sweep: SweepSpec, done: dict, polish: Callable, keep: Callable, say: Callable, energy_345: float) -> None:
+    """The polish (``sweep.anchor_polish``), after the pass down and the carry up: every
+    anchor up to ``polish_max_order`` (its answer found there or carried from below)
+    refined at narrower widths (:func:`polish_order`), kept where lower. It runs last so
+    that the chain and the pass down are those of a sweep without it, and it can only lower
+    an answer; a second carry up then takes a lowered anchor's answer up to the orders above
+    it that it beats. An order polished before (a resumed run) is not redone."""
+    for M in sorted(m for m in (sweep.anchors or ()) if m <= sweep.polish_max_order and m in done):
+        current = done[M]
+        if current.reached.endswith(POLISHED):
+            continue
+        record = polish(M, current)
+        if record is not None:
+            keep(record)
+            say(_line("[polish]", record, energy_345))
 
 
 def _fill(orders: list[int], visited: set[int], done: dict, fill: Callable, keep: Callable, say: Callable, energy_345: float) -> None:
