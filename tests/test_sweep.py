@@ -338,7 +338,7 @@ def test_a_high_anchor_also_refines_the_base_order_s_answer(tmp_path):
         "search.refine.sign_widths=[1.0]", "search.refine.abs_widths=[1.0]", "sweep.warm_refine.iterations=10",
         "sweep.anchors=[3,4,7]", "sweep.anchor_max_order=3", "sweep.anchor_base=4", "sweep.anchor_refine.iterations=15",
         "sweep.anchor_refine.sign_widths=[1.0,0.05]", "sweep.anchor_refine.abs_widths=[1.0,0.05]", "sweep.descend=false",
-        "sweep.cold_restart=false", "sweep.cold_strategy=null", "sweep.stop=7", f"output_dir={tmp_path}",
+        "sweep.cold_restart=false", "sweep.cold_strategy=null", "sweep.anchor_polish=null", "sweep.stop=7", f"output_dir={tmp_path}",
     ]  # fmt: skip
     run(compose_config(args))
     r = {x["M"]: x for x in _records(tmp_path / RESULTS_FILE)}

@@ -639,7 +639,7 @@ def polish_order(run: SweepRun, M: int, current: SweepRecord, label: str = "") -
     how = dataclasses.replace(run.search, strategy="none", refine=run.sweep.anchor_polish, portfolio=None).quiet()
     searched = run_method(how, problem, kept, run.seed, label=label, layout=run.layout)
     candidates = [Candidate(np.asarray(z), source) for z, source in ((kept, "kept"), (searched.z, "search"))]
-    found = _Found(searched, how, 1, False)
+    found = _Found(searched, how, current.restarts, False)  # (the order's searches, as its record counted them)
     record = run.record(M, (problem, report), found, candidates, f"{current.reached}{POLISHED}", current.started_from)
     return None if record.chosen == "kept" else _timed(record, t_start)
 
@@ -767,9 +767,10 @@ def run_chain(
 ) -> list[SweepRecord]:
     """Optimise every order of the sweep not yet in ``store`` (each warm-started from the
     highest finished order below it, when ``sweep.warm_start``), appending each record as
-    it finishes; with ``sweep.descend`` then the pass down and the carry up (each new
-    record appended too: the file's last record of an order is the order's); returns the
-    records of all orders of the range, in order.
+    it finishes; then what follows the chain (:func:`_after_chain`: with ``sweep.descend``
+    the pass down and the carry up, with ``sweep.anchor_polish`` the polish; each new record
+    appended too: the file's last record of an order is the order's); returns the records
+    of all orders of the range, in order.
 
     ``look_ahead``: the orders' searches from the polynomial path run in a side lane ahead
     of the chain, and an order's own searches side by side (:class:`_Side`; None: on a
@@ -809,20 +810,27 @@ def run_chain(
             say(_line(f"[{i:3d}/{len(todo)}]", record, energy_345) + f"  elapsed {clock(elapsed)}  ETA {clock(left)}")
     finally:
         side.close()
+    _after_chain(context, orders, set(visited), done, keep, say, energy_345)
+    return [done[M] for M in orders]
+
+
+def _after_chain(run: SweepRun, orders: list[int], visited: set[int], done: dict, keep: Callable, say: Callable, energy_345: float) -> None:
+    """What follows the chain: the pass down (``sweep.descend``), the orders it did not
+    visit filled, the carry up (with ``descend``), the polish (``sweep.anchor_polish``) and
+    the carry up again."""
+    sweep = run.sweep
     if sweep.descend:
-        descend = lambda M, above, current: descend_order(context, M, above, current, label=f"M = {M} (down)")
+        descend = lambda M, above, current: descend_order(run, M, above, current, label=f"M = {M} (down)")
         _pass_down(sweep, done, descend, keep, say, energy_345)
-    _fill(orders, set(visited), done, functools.partial(fill_order, context), keep, say, energy_345)
-    constrained = context.problems(orders[0])[0].constrained
-    carry_up = lambda: _carry_up(
-        orders, done, functools.partial(fill_order, context, reached=CARRIED_UP), keep, say, energy_345, constrained
-    )
+    _fill(orders, visited, done, functools.partial(fill_order, run), keep, say, energy_345)
+    constrained = run.problems(orders[0])[0].constrained
+    carry = functools.partial(fill_order, run, reached=CARRIED_UP)
+    carry_up = lambda: _carry_up(orders, done, carry, keep, say, energy_345, constrained)
     if sweep.descend:
         carry_up()
     if sweep.anchor_polish is not None:  # (each anchor's answer as the carry up left it, then the carry up again)
-        _polish(sweep, done, lambda M, current: polish_order(context, M, current, label=f"M = {M} (polish)"), keep, say, energy_345)
+        _polish(sweep, done, lambda M, current: polish_order(run, M, current, label=f"M = {M} (polish)"), keep, say, energy_345)
         carry_up()
-    return [done[M] for M in orders]
 
 
 def _keep(store: SweepStore, done: dict, energy_345: float, record: SweepRecord) -> None:
