@@ -456,7 +456,8 @@ class SweepRecord:
       strategy: the search whose result was kept.
       reached: how the order was reached (``searched``, ``refined from M = k``,
         ``carried from M = k``, ``truncated from M = k``: the sweep's pass down, ``carried up
-        from M = k``: its carry up; empty in records of earlier versions).
+        from M = k``: its carry up; any of them then ``, polished``: the polish lowered it;
+        empty in records of earlier versions).
     """
 
     run: RunRecord

@@ -364,6 +364,33 @@ def test_a_deep_anchor_adds_the_deep_search_from_the_polynomial_path():
     assert len(_searches(search, dataclasses.replace(spec, deep_search=None), 6, warm=True)) == len(plans[6]) - 1
 
 
+def test_the_polish_visits_the_anchors_up_to_its_cap_once(monkeypatch):
+    """``_polish``: every anchor up to ``polish_max_order`` that the sweep holds, in order,
+    whatever reached it (carried up included), except one polished before (a resumed run);
+    a polish that gains nothing (None) keeps the order's record."""
+    from jaxpallet.studies import sweep as sw
+
+    spec = sw.SweepSpec(stop=70, anchors=(3, 5, 6, 8, 64, 80), polish_max_order=64)
+    reached = {3: "searched", 5: f"searched{sw.POLISHED}", 6: "carried up from M = 5", 8: "truncated from M = 9", 64: "searched"}
+    record = lambda M, how: type("Record", (), {"M": M, "reached": how})()
+    done = {M: record(M, how) for M, how in {**reached, 80: "searched"}.items()}
+    asked, kept = [], []
+
+    def polish(M, current):
+        asked.append(M)
+        return None if M == 8 else record(M, current.reached + sw.POLISHED)
+
+    def keep(r):
+        kept.append(r.M)
+        done[r.M] = r
+
+    monkeypatch.setattr(sw, "_line", lambda head, r, e345: "")
+    sw._polish(spec, done, polish, keep, lambda _: None, 1.0)
+    assert asked == [3, 6, 8, 64]  # 5 polished before, 80 above the cap
+    assert kept == [3, 6, 64] and done[8].reached == "truncated from M = 9" and done[6].reached == "carried up from M = 5, polished"
+
+
+@pytest.mark.slow  # three short sweeps (about 10 s warm, 19 s cold at -O0): make test-slow
 def test_the_polish_lowers_the_anchors_last_and_only_lowers(tmp_path, robot, task):
     """``sweep.anchor_polish``: after the pass down, each anchor up to ``polish_max_order``
     is refined at narrower widths and its record replaced only where that is lower (its
