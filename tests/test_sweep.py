@@ -368,24 +368,24 @@ def test_the_polish_visits_the_anchors_up_to_its_cap_once(monkeypatch):
     """``_polish``: every anchor up to ``polish_max_order`` that the sweep holds, in order,
     whatever reached it (carried up included), except one polished before (a resumed run);
     a polish that gains nothing (None) keeps the order's record."""
-    from jaxpallet.studies import sweep as sw
+    from jaxpallet.studies.sweep import POLISHED, SweepSpec, _polish
 
-    spec = sw.SweepSpec(stop=70, anchors=(3, 5, 6, 8, 64, 80), polish_max_order=64)
-    reached = {3: "searched", 5: f"searched{sw.POLISHED}", 6: "carried up from M = 5", 8: "truncated from M = 9", 64: "searched"}
+    spec = SweepSpec(stop=70, anchors=(3, 5, 6, 8, 64, 80), polish_max_order=64)
+    reached = {3: "searched", 5: f"searched{POLISHED}", 6: "carried up from M = 5", 8: "truncated from M = 9", 64: "searched"}
     record = lambda M, how: type("Record", (), {"M": M, "reached": how})()
     done = {M: record(M, how) for M, how in {**reached, 80: "searched"}.items()}
     asked, kept = [], []
 
     def polish(M, current):
         asked.append(M)
-        return None if M == 8 else record(M, current.reached + sw.POLISHED)
+        return None if M == 8 else record(M, current.reached + POLISHED)
 
     def keep(r):
         kept.append(r.M)
         done[r.M] = r
 
-    monkeypatch.setattr(sw, "_line", lambda head, r, e345: "")
-    sw._polish(spec, done, polish, keep, lambda _: None, 1.0)
+    monkeypatch.setattr("jaxpallet.studies.sweep._line", lambda head, r, e345: "")
+    _polish(spec, done, polish, keep, lambda _: None, 1.0)
     assert asked == [3, 6, 8, 64]  # 5 polished before, 80 above the cap
     assert kept == [3, 6, 64] and done[8].reached == "truncated from M = 9" and done[6].reached == "carried up from M = 5, polished"
 
