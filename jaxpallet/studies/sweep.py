@@ -610,38 +610,43 @@ class SweepRun:
         return _order_record(r.robot, r.task, r.search, M, r.seed, problems, found, candidates, how, r.limits, r.energy, **fields)
 
 
+def _refined(
+    run: SweepRun, M: int, current: SweepRecord, start: tuple[int, np.ndarray], refine: RefineSpec, reached: str, runs: int, label: str
+) -> SweepRecord | None:
+    """A later pass at order M: ``start`` (an order's answer, as a decision vector of M)
+    refined by ``refine``, decided against M's ``current`` answer (kept first among equals)
+    and, when ``start`` is another order's, the start itself; the new record of M
+    (``reached``; ``runs``: the searches it counts) when that beats ``current``, else None."""
+    t_start = time.perf_counter()
+    problem, report = run.problems(M)
+    z0 = _warm_start(problem, run.task, start, run.limits)
+    kept = z0 if start[0] == M else _warm_start(problem, run.task, (M, current.z), run.limits)
+    how = dataclasses.replace(run.search, strategy="none", refine=refine, portfolio=None).quiet()
+    searched = run_method(how, problem, z0, run.seed, label=label, layout=run.layout)
+    sources = ((kept, "kept"), (searched.z, "search")) + (() if start[0] == M else ((z0, "truncated"),))
+    candidates = [Candidate(np.asarray(z), source) for z, source in sources]
+    started_from = current.started_from if start[0] == M else start[0]
+    record = run.record(M, (problem, report), _Found(searched, how, runs, False), candidates, reached, started_from)
+    return None if record.chosen == "kept" else _timed(record, t_start)
+
+
 def descend_order(run: SweepRun, M: int, above: SweepRecord, current: SweepRecord, label: str = "") -> SweepRecord | None:
     """The pass down at order M: the answer of the order above truncated to M (its
     coefficients cut at M and projected back onto M's rest-to-rest family, :func:`carried`)
     and refined by ``sweep.descend_refine``; the new record of M when that (or the
     truncation itself) beats M's ``current`` answer, else None."""
-    t_start = time.perf_counter()
-    problem, report = run.problems(M)
-    truncated = _warm_start(problem, run.task, (above.M, above.z), run.limits)
-    kept = _warm_start(problem, run.task, (M, current.z), run.limits)
     refine = run.sweep.descend_refine or run.sweep.warm_refine or run.search.refine
-    how = dataclasses.replace(run.search, strategy="none", refine=refine, portfolio=None).quiet()
-    searched = run_method(how, problem, truncated, run.seed, label=label, layout=run.layout)
-    candidates = [Candidate(np.asarray(z), source) for z, source in ((kept, "kept"), (searched.z, "search"), (truncated, "truncated"))]
-    found = _Found(searched, how, 1, False)
-    record = run.record(M, (problem, report), found, candidates, f"{TRUNCATED} {above.M}", above.M)
-    return None if record.chosen == "kept" else _timed(record, t_start)
+    return _refined(run, M, current, (above.M, above.z), refine, f"{TRUNCATED} {above.M}", 1, label)
 
 
 def polish_order(run: SweepRun, M: int, current: SweepRecord, label: str = "") -> SweepRecord | None:
     """The polish at order M (``sweep.anchor_polish``): M's answer refined once more at
     narrower widths than the searches end at, on the sweep's search grid; the new record of
-    M (``reached``: the answer's own, then :data:`POLISHED`) when that beats the answer on
-    the report grid (the dense check deciding, as for every record), else None."""
-    t_start = time.perf_counter()
-    problem, report = run.problems(M)
-    kept = _warm_start(problem, run.task, (M, current.z), run.limits)
-    how = dataclasses.replace(run.search, strategy="none", refine=run.sweep.anchor_polish, portfolio=None).quiet()
-    searched = run_method(how, problem, kept, run.seed, label=label, layout=run.layout)
-    candidates = [Candidate(np.asarray(z), source) for z, source in ((kept, "kept"), (searched.z, "search"))]
-    found = _Found(searched, how, current.restarts, False)  # (the order's searches, as its record counted them)
-    record = run.record(M, (problem, report), found, candidates, f"{current.reached}{POLISHED}", current.started_from)
-    return None if record.chosen == "kept" else _timed(record, t_start)
+    M (``reached``: the answer's own, then :data:`POLISHED`; the order's searches as its
+    record counted them) when that beats the answer on the report grid (the dense check
+    deciding, as for every record), else None."""
+    reached = f"{current.reached}{POLISHED}"
+    return _refined(run, M, current, (M, current.z), run.sweep.anchor_polish, reached, current.restarts, label)
 
 
 def fill_order(run: SweepRun, M: int, below: SweepRecord, reached: str = CARRIED) -> SweepRecord:
