@@ -269,12 +269,21 @@ class Array(Rule):
 
 
 def field(
-    default: Any = dataclasses.MISSING, *, rule: Rule | None = None, unit: str = "", static: bool = False, added: str = "", **kwargs: Any
+    default: Any = dataclasses.MISSING,
+    *,
+    rule: Rule | None = None,
+    unit: str = "",
+    static: bool = False,
+    added: str = "",
+    fingerprinted: bool = True,
+    **kwargs: Any,
 ):
     """A dataclass field with its rule, its SI unit (for messages), for pytree dataclasses
-    whether it is static metadata rather than a leaf, and the version that added it (a
-    field added after records were first written: see :func:`settings`)."""
-    metadata = {"rule": rule, "unit": unit, "static": static, "added": added}
+    whether it is static metadata rather than a leaf, the version that added it (a field
+    added after records were first written: see :func:`settings`) and whether it is part
+    of a result's fingerprint (``fingerprinted=False``: a setting of how a result is
+    computed that cannot change it, such as a program's buffer sizes)."""
+    metadata = {"rule": rule, "unit": unit, "static": static, "added": added, "fingerprinted": fingerprinted}
     if default is not dataclasses.MISSING:
         kwargs["default"] = default
     return dataclasses.field(metadata=metadata, **kwargs)
@@ -355,7 +364,8 @@ def from_config(cls: type, cfg: Any, prefix: str) -> Any:
 def settings(spec: Any) -> Any:
     """A spec as plain data for a fingerprint: :func:`dataclasses.asdict`, but a field
     added in a later version (``field(added=...)``) is left out while it holds its default,
-    so that the records written before it keep their fingerprints (and resume)."""
+    so that the records written before it keep their fingerprints (and resume), and a field
+    that cannot change a result (``field(fingerprinted=False)``) is left out always."""
     if isinstance(spec, tuple | list):
         return [settings(v) for v in spec]
     if not dataclasses.is_dataclass(spec):
@@ -363,6 +373,8 @@ def settings(spec: Any) -> Any:
     out = {}
     for f in dataclasses.fields(spec):
         value = getattr(spec, f.name)
+        if not f.metadata.get("fingerprinted", True):
+            continue
         if f.metadata.get("added") and f.default is not dataclasses.MISSING and value == f.default:
             continue
         out[f.name] = settings(value)

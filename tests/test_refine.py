@@ -1,12 +1,14 @@
 """Gradient refinement with continuation, and the search methods that use it."""
 
 import dataclasses
+import types
 
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import jaxpallet as jp
+from jaxpallet.spec import settings
 
 QUICK = jp.RefineSpec(sign_widths=(5.0, 0.25), abs_widths=(5.0, 0.25), iterations=120, memory=30)
 """A short two-stage schedule (limits off: one plain minimisation per stage)."""
@@ -192,7 +194,8 @@ def test_the_lbfgs_direction_is_optaxs_with_its_memory_kept_apart():
     loop's branches and skips unused rows instead of zeroing them; its direction must be
     optax's ``scale_by_lbfgs`` update bit for bit, through the ring buffer's wrap, a pair of
     zero curvature, and a fresh minimisation that leaves the old rows in place (one of them
-    not finite: optax zeroes it, the engine must skip it)."""
+    not finite: optax zeroes it, the engine must skip it); in a program of more rows than
+    the schedule's memory (``memory_capacity``) too."""
     import jax
     import optax
 
@@ -200,19 +203,41 @@ def test_the_lbfgs_direction_is_optaxs_with_its_memory_kept_apart():
 
     memory, dim = 3, 7
     rng = np.random.default_rng(5)
-    stepper, reference = STEPPERS["lbfgs"](memory), optax.scale_by_lbfgs(memory_size=memory)
+    reference = optax.scale_by_lbfgs(memory_size=memory)
+    sched = types.SimpleNamespace(memory=jnp.asarray(memory, jnp.int32))  # (what settle reads of a Schedule)
     points = [jnp.asarray(rng.standard_normal(dim)) for _ in range(9)]
     grads = [jnp.asarray(rng.standard_normal(dim)) for _ in range(9)]
     grads[4] = grads[3] + jnp.zeros(dim).at[0].set(1.0) * 0.0  # no gradient change: optax's weight 0
     poisoned = [*grads[:5], jnp.full(dim, jnp.nan), *grads[6:]]  # a non-finite gradient (into row 1), then a fresh start
-    for sequence, fresh_at in ((grads, None), (grads, 5), (poisoned, 6)):
-        ours, kept, theirs = stepper.init(points[0]), stepper.memory(points[0]), reference.init(points[0])
-        for i, (x, g) in enumerate(zip(points, sequence, strict=True)):
-            if i == fresh_at:  # a new minimisation: optax's state afresh, ours keeps the stale rows
-                ours, theirs = stepper.init(x), reference.init(x)
-            ours, kept = stepper.settle(stepper.begin(ours, x, jnp.asarray(1.0), g, None), kept)
-            direction, theirs = reference.update(g, theirs, x)
-            np.testing.assert_array_equal(np.asarray(ours.direction), -np.asarray(direction))
-        assert int(ours.count) == int(theirs.count)
-        assert np.all(np.isfinite(np.asarray(ours.direction)))  # (after the poisoned row: skipped, not read)
-    assert jax.tree_util.tree_leaves(kept)[0].shape == (memory, dim)
+    for rows in (memory, memory + 4):
+        stepper = STEPPERS["lbfgs"](rows)
+        for sequence, fresh_at in ((grads, None), (grads, 5), (poisoned, 6)):
+            ours, kept, theirs = stepper.init(points[0]), stepper.memory(points[0]), reference.init(points[0])
+            for i, (x, g) in enumerate(zip(points, sequence, strict=True)):
+                if i == fresh_at:  # a new minimisation: optax's state afresh, ours keeps the stale rows
+                    ours, theirs = stepper.init(x), reference.init(x)
+                ours, kept = stepper.settle(stepper.begin(ours, x, jnp.asarray(1.0), g, None), kept, sched)
+                direction, theirs = reference.update(g, theirs, x)
+                np.testing.assert_array_equal(np.asarray(ours.direction), -np.asarray(direction))
+            assert int(ours.count) == int(theirs.count)
+            assert np.all(np.isfinite(np.asarray(ours.direction)))  # (after the poisoned row: skipped, not read)
+        assert jax.tree_util.tree_leaves(kept)[0].shape == (rows, dim)
+        assert not np.any(np.asarray(kept[0][memory:]))  # the rows beyond the memory are never written
+
+
+def test_refinements_of_several_memories_share_one_program(problem8, start, refined, count_compiles):
+    """``memory_capacity``: a refinement of memory m in a program of more rows gives the
+    program of m rows' answer bit for bit, and refinements of other memories run in that
+    program without a compile; the capacity is not part of a result's fingerprint (it
+    cannot change one), and it may not be below the memory."""
+    roomy = dataclasses.replace(QUICK, memory_capacity=200)
+    result, _ = jp.run_refine(roomy, problem8, start)
+    np.testing.assert_array_equal(result.best, refined[0].best)
+    assert int(result.evaluations) == int(refined[0].evaluations)
+    with count_compiles() as counter:
+        other, _ = jp.run_refine(dataclasses.replace(roomy, memory=200), problem8, start)
+    assert counter.count == 0
+    assert float(other.best_energy) != float(result.best_energy)  # (another memory: another run, same program)
+    assert settings(roomy) == settings(QUICK)
+    with pytest.raises(jp.ConfigError, match=r"search\.refine\.memory_capacity = 20 must be 0 or at least memory \(30\)"):
+        jp.search_spec({"name": "x", "strategy": "none", "refine": {**dataclasses.asdict(QUICK), "memory_capacity": 20}})

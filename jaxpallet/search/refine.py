@@ -99,6 +99,11 @@ class RefineSpec:
         unit of the decision vector: 1e-6 stops where a unit step would change the energy
         by about 1e-6 E0 (about 1 mJ on the paper's task), whatever the task or order.
       memory: the number of past gradients L-BFGS keeps (optax's default is 10).
+      memory_capacity: the memory rows the compiled program holds (0: ``memory``); a
+        schedule keeps ``memory`` of them and leaves the rest unused, with the same
+        arithmetic as a program of exactly ``memory`` rows, so that refinements of several
+        memories share one program (a sweep's: one compile a bucket, not three). Each step
+        costs a pass over all the rows (about 0.35 µs a row on this machine's CPU).
       al_rounds: augmented-Lagrangian rounds per stage under limits (each of up to
         ``iterations / al_rounds`` steps); without limits a stage is one plain minimisation.
       penalty: the initial penalty ρ of the augmented Lagrangian (on energies scaled by
@@ -109,8 +114,8 @@ class RefineSpec:
         refinement evaluates its current iterate exactly and stops (the online planner
         sets it from a call's deadline).
 
-    Only ``optimizer`` and ``memory`` shape the compiled program (:func:`engine_settings`);
-    every other value is an argument of it (:func:`schedule`).
+    Only ``optimizer`` and ``memory_capacity`` (else ``memory``) shape the compiled program
+    (:func:`engine_settings`); every other value is an argument of it (:func:`schedule`).
     """
 
     SETTING = "refinement setting"
@@ -126,11 +131,14 @@ class RefineSpec:
     penalty: float = field(1.0, rule=Real(above=0.0))
     penalty_growth: float = field(10.0, rule=Real(min=1.0))
     evaluations: int = field(0, rule=Whole(min=0), added="0.3.0")
+    memory_capacity: int = field(0, rule=Whole(min=0), fingerprinted=False)
 
     def check(self, prefix: str) -> None:
         """Rules between fields (``spec.from_config`` calls this last)."""
         if len(self.sign_widths) != len(self.abs_widths):
             raise invalid(prefix, self, "abs_widths", f"needs one width per stage, as sign_widths {self.sign_widths!r}")
+        if self.memory_capacity and self.memory_capacity < self.memory:
+            raise invalid(prefix, self, "memory_capacity", f"must be 0 or at least memory ({self.memory})")
 
     @property
     def stages(self) -> int:
@@ -143,7 +151,7 @@ class Schedule:
 
     widths: (capacity, 2) the (sgn, |·|) widths of each stage (padded with the last);
     stages: stages in use; iterations, tolerance, al_rounds, penalty, penalty_growth,
-    learning_rate: as in the spec; evaluations: the budget (a large number for none)."""
+    learning_rate, memory: as in the spec; evaluations: the budget (a large number for none)."""
 
     widths: jax.Array
     stages: jax.Array
@@ -154,6 +162,7 @@ class Schedule:
     penalty_growth: jax.Array
     learning_rate: jax.Array
     evaluations: jax.Array
+    memory: jax.Array
 
 
 def capacity(stages: int) -> int:
@@ -176,13 +185,14 @@ def schedule(spec: RefineSpec) -> Schedule:
         penalty_growth=np.asarray(spec.penalty_growth, float),
         learning_rate=np.asarray(spec.learning_rate, float),
         evaluations=np.asarray(spec.evaluations or UNBUDGETED, np.int32),
+        memory=np.asarray(spec.memory, np.int32),
     )
 
 
 def engine_settings(spec: RefineSpec) -> tuple[str, int]:
     """What of a spec the compiled program depends on: the optimizer, and L-BFGS's memory
-    (the shape of its buffers; Adam has none)."""
-    return spec.optimizer, spec.memory if spec.optimizer == "lbfgs" else 0
+    rows (the shape of its buffers: ``memory_capacity``, else ``memory``; Adam has none)."""
+    return spec.optimizer, (spec.memory_capacity or spec.memory) if spec.optimizer == "lbfgs" else 0
 
 
 @pytree_dataclass
@@ -277,7 +287,7 @@ class Stepper:
     - ``begin(state, x, value, grad, sched) -> state``: start a step from x, whose merit
       and gradient are known (it may only note that a step is to begin: ``settle`` does the
       rest);
-    - ``settle(state, memory) -> (state, memory)``: after each loop turn, outside
+    - ``settle(state, memory, sched) -> (state, memory)``: after each loop turn, outside
       the state machine's branches, whatever ``begin`` left to do with the memory;
     - ``point(state, x) -> point``: where the step's next evaluation is;
     - ``advance(state, evaluation, x) -> (state, finished, x_new, value_new, grad_new,
@@ -318,14 +328,18 @@ def _next_stepsize(ls: Any, increase_factor: float = 2.0) -> jax.Array:
 
 
 def _precondition(
-    updates: jax.Array, steps: jax.Array, changes: jax.Array, rhos: jax.Array, scale: jax.Array, index: jax.Array
+    updates: jax.Array, steps: jax.Array, changes: jax.Array, rhos: jax.Array, scale: jax.Array, index: jax.Array, size: jax.Array
 ) -> jax.Array:
     """optax's L-BFGS direction (``optax._src.transform._precondition_by_lbfgs``, the
     two-loop recursion, the same operations in the same order) over a memory whose unused
     rows (weight 0) are skipped rather than zero: a fresh minimisation resets the weights,
-    not the rows (with zero rows optax's pass leaves the vector as it is, and so does this)."""
+    not the rows (with zero rows optax's pass leaves the vector as it is, and so does this).
+    ``size``: the rows in use, a ring from ``index`` (the oldest); the rows beyond it are
+    never written, so they are skipped too, first, and the pairs are visited in the same
+    order as by a program of ``size`` rows."""
     m = rhos.shape[0]
-    indices = (index + jnp.arange(m)) % m
+    k = jnp.arange(m)
+    indices = jnp.where(k < size, (index + k) % size, k)
 
     def right_product(vec, i):
         alpha = jnp.where(rhos[i] == 0.0, 0.0, rhos[i] * optax.tree.real(optax.tree.vdot(steps[i], vec)))
@@ -388,11 +402,11 @@ def _lbfgs(memory: int) -> Stepper:
     def begin(s, x, value, grad, sched):
         return s.replace(pending=jnp.asarray(True), at=x, value=value, grad=grad)
 
-    def settle(s, mem):
+    def settle(s, mem, sched):
         # optax.scale_by_lbfgs's update_fn (its formulas in its order), the pair written in place
         steps, changes = mem
-        go, count, x, grad = s.pending, s.count, s.at, s.grad
-        index, previous = count % memory, (count - 1) % memory
+        go, count, x, grad, size = s.pending, s.count, s.at, s.grad, sched.memory
+        index, previous = count % size, (count - 1) % size
         diff_params, diff_updates = optax.tree.sub(x, s.params), optax.tree.sub(grad, s.updates)
         vdot = optax.tree.real(optax.tree.vdot(diff_updates, diff_params))
         weight = jnp.where(vdot == 0.0, 0.0, 1.0 / vdot)
@@ -407,7 +421,7 @@ def _lbfgs(memory: int) -> Stepper:
             scale = jnp.where(denominator > 0.0, numerator / denominator, 1.0)
             capped_inv_norm = jnp.minimum(1.0, 1.0 / optax.tree.norm(jax.lax.stop_gradient(grad)))
             scale = jnp.where(count > 0, scale, capped_inv_norm)
-            d = -_precondition(grad, steps, changes, weights, scale, index)
+            d = -_precondition(grad, steps, changes, weights, scale, index, size)
             ls = init_ls(d, x, value=s.value, grad=grad, initial_guess_strategy="one")
             count_next = _optax_numerics.safe_increment(count)
             s = s.replace(count=count_next, params=x, updates=grad, weights=weights, ls=ls, direction=d, grad_start=grad)
@@ -443,7 +457,7 @@ def _adam() -> Stepper:
         updates, s = transform.update(ev.grad, s, x)
         return s, jnp.asarray(True), x + updates, ev.merit, ev.grad, ev.grad
 
-    return Stepper(transform.init, lambda x: (), begin, lambda s, memory: (s, memory), lambda s, x: x, advance)
+    return Stepper(transform.init, lambda x: (), begin, lambda s, memory, sched: (s, memory), lambda s, x: x, advance)
 
 
 STEPPERS: dict[str, Callable[[int], Stepper]] = {"lbfgs": _lbfgs, "adam": lambda memory: _adam()}
@@ -579,7 +593,7 @@ def refine_program(optimizer: str, memory: int) -> Callable[[Problem, jax.Array,
             at = jnp.where(c.mode == Mode.STEP, stepper.point(c.opt, c.x), c.x)
             ev = _evaluate(problem, at, w, c.al.lam, c.al.rho, c.scale)
             c = jax.lax.switch(c.mode, transitions, c.replace(evaluations=c.evaluations + 1, memory=()), ev).replace(memory=c.memory)
-            opt, memory = stepper.settle(c.opt, c.memory)
+            opt, memory = stepper.settle(c.opt, c.memory, sched)
             return c.replace(opt=opt, memory=memory)
 
         def spent(c: Loop) -> Loop:  # the budget is spent: the current iterate's exact check ends it
