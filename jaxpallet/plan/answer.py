@@ -43,6 +43,7 @@ from jaxpallet.plan.runs import RunPlan
 from jaxpallet.records import LIMITS, Fallback, Feasibility, RunRecord, SearchInfo, Timing
 from jaxpallet.search.method import refine_info
 from jaxpallet.search.problem import Problem, resampled
+from jaxpallet.search.programs import in_parallel
 from jaxpallet.search.refine import run_refine
 
 TIGHTENINGS = 2
@@ -277,8 +278,10 @@ def checked_each(plan: RunPlan, problem: Problem, candidates: Sequence[Candidate
     searches' answers and a start (an order of the sweep over M): a search's answer just
     outside a bound between its samples is tightened, as ``optimize`` would tighten it,
     even where a higher candidate is within the limits. The answer counts every candidate's
-    measures, tightenings and their evaluations and time."""
-    answers = [checked_answer(plan, problem, [c], target=target) for c in candidates]
+    measures, tightenings and their evaluations and time. The candidates are decided on
+    the machine's cores at once (:func:`~jaxpallet.search.programs.in_parallel`: each
+    alone, so the same answers)."""
+    answers = in_parallel([functools.partial(checked_answer, plan, problem, [c], target=target) for c in candidates])
     if not answers:
         raise ValueError("checked_each needs at least one candidate")
     key = _ranking(problem)
