@@ -12,6 +12,12 @@ defaults:
 
 job: sweep
 
+# The gradient preset's refinement (memory 60, M = 3's search) in the program of 200 L-BFGS
+# rows the sweep's other refinements run in: the same answers, one program a bucket.
+search:
+  refine:
+    memory_capacity: 200
+
 # Rank populations in float64: the orders with an evolutionary stage are small (M <= 8, and
 # the best preset's CMA-ES member at M <= 4), where float32 saves little, and its rounding
 # sent CMA-ES into higher basins at M = 5 and 6 (922.415 / 885.239 J against 921.557 /

@@ -55,6 +55,7 @@ warm_refine:
   sign_widths: [0.05, 0.01]
   abs_widths: [0.05, 0.01]
   iterations: 50
+  memory_capacity: 200  # its memory (10) in the anchors' program of 200 rows: the same answers, one compile a bucket
   tolerance: 1.0e-6  # on |∇ merit|, merit = E / E0 (+ penalties): energy in units of the start's, per unit of z
 descend: true
 descend_misses: 2
