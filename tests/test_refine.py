@@ -195,7 +195,8 @@ def test_the_lbfgs_direction_is_optaxs_with_its_memory_kept_apart():
     optax's ``scale_by_lbfgs`` update bit for bit, through the ring buffer's wrap, a pair of
     zero curvature, and a fresh minimisation that leaves the old rows in place (one of them
     not finite: optax zeroes it, the engine must skip it); in a program of more rows than
-    the schedule's memory (``memory_capacity``) too."""
+    the schedule's memory (``memory_capacity``) too. Each side's step is compiled, as in a
+    refinement (and about ten times faster to test than op by op)."""
     import jax
     import optax
 
@@ -209,15 +210,18 @@ def test_the_lbfgs_direction_is_optaxs_with_its_memory_kept_apart():
     grads = [jnp.asarray(rng.standard_normal(dim)) for _ in range(9)]
     grads[4] = grads[3] + jnp.zeros(dim).at[0].set(1.0) * 0.0  # no gradient change: optax's weight 0
     poisoned = [*grads[:5], jnp.full(dim, jnp.nan), *grads[6:]]  # a non-finite gradient (into row 1), then a fresh start
+    theirs_update = jax.jit(reference.update)
     for rows in (memory, memory + 4):
         stepper = STEPPERS["lbfgs"](rows)
+        begin, settle = stepper.begin, stepper.settle
+        step = jax.jit(lambda ours, kept, x, g, begin=begin, settle=settle: settle(begin(ours, x, jnp.asarray(1.0), g, None), kept, sched))
         for sequence, fresh_at in ((grads, None), (grads, 5), (poisoned, 6)):
             ours, kept, theirs = stepper.init(points[0]), stepper.memory(points[0]), reference.init(points[0])
             for i, (x, g) in enumerate(zip(points, sequence, strict=True)):
                 if i == fresh_at:  # a new minimisation: optax's state afresh, ours keeps the stale rows
                     ours, theirs = stepper.init(x), reference.init(x)
-                ours, kept = stepper.settle(stepper.begin(ours, x, jnp.asarray(1.0), g, None), kept, sched)
-                direction, theirs = reference.update(g, theirs, x)
+                ours, kept = step(ours, kept, x, g)
+                direction, theirs = theirs_update(g, theirs, x)
                 np.testing.assert_array_equal(np.asarray(ours.direction), -np.asarray(direction))
             assert int(ours.count) == int(theirs.count)
             assert np.all(np.isfinite(np.asarray(ours.direction)))  # (after the poisoned row: skipped, not read)

@@ -281,9 +281,9 @@ def checked_each(plan: RunPlan, problem: Problem, candidates: Sequence[Candidate
     measures, tightenings and their evaluations and time. The candidates are decided on
     the machine's cores at once (:func:`~jaxpallet.search.programs.in_parallel`: each
     alone, so the same answers)."""
-    answers = in_parallel([functools.partial(checked_answer, plan, problem, [c], target=target) for c in candidates])
-    if not answers:
+    if not candidates:
         raise ValueError("checked_each needs at least one candidate")
+    answers = in_parallel([functools.partial(checked_answer, plan, problem, [c], target=target) for c in candidates])
     key = _ranking(problem)
     best = answers[min(range(len(answers)), key=lambda i: (key(answers[i].checked), i))]
     timing = functools.reduce(lambda a, b: a + b, (a.time for a in answers))
