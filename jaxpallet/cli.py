@@ -76,6 +76,14 @@ def run(cfg: DictConfig) -> Any:
     return jobs[job](cfg)
 
 
+def run_saved(path: str) -> int:
+    """Run the job of a composed config saved as YAML (a job's background pass,
+    :mod:`jaxpallet.jobs.background`); returns the exit status, as the command's."""
+    from omegaconf import OmegaConf
+
+    return exit_on_error(lambda: run(OmegaConf.load(path)))
+
+
 @hydra.main(version_base="1.3", config_path=str(CONFIG_DIR), config_name="config")
 def _hydra_main(cfg: DictConfig) -> None:
     for noisy in ("jax._src.xla_bridge", "matplotlib"):  # "no TPU", font-cache notices

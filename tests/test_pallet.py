@@ -225,10 +225,26 @@ QUICK_CLI = [
 
 @pytest.mark.slow  # an end-to-end run (a process of its own, or a whole job): make test-slow
 def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
+    """The command writes the first answer and leaves its improvement to a process of its
+    own, which writes the files again (every move as low as its first answer or lower); the
+    same command again reads every move back."""
+    import json
+
+    from jaxpallet.jobs import background
+
     args = [sys.executable, "-m", "jaxpallet", "experiment=pallet", *QUICK_CLI, f"output_dir={tmp_path}"]
     first = subprocess.run(args, capture_output=True, text=True, timeout=600)
     assert first.returncode == 0, first.stderr[-2000:]
-    assert "4/4 transfers planned" in first.stdout and "| paper |" in first.stdout
+    assert "4/4 transfers planned" in first.stdout and "| paper |" in first.stdout and "(the first answer)" in first.stdout
+    assert "improving it in the background (pid" in first.stdout and background.status(tmp_path)["state"] in ("running", "done")
+    answered = {(r["layer"], r["case"], r["leg"]): float(r["energy_opt_J"]) for r in csv.DictReader((tmp_path / "moves.csv").open())}
+    assert json.loads((tmp_path / "pallet.json").read_text())["stage"].startswith("first answer")
+    assert background.wait(tmp_path, timeout=600)["state"] == "done", (tmp_path / "background" / "log.txt").read_text()[-2000:]
+    improved = json.loads((tmp_path / "pallet.json").read_text())
+    assert improved["stage"] == "improved" and "(improved: " in (tmp_path / "background" / "log.txt").read_text()
+    rows = {(r["layer"], r["case"], r["leg"]): float(r["energy_opt_J"]) for r in csv.DictReader((tmp_path / "moves.csv").open())}
+    assert rows.keys() == answered.keys() and all(rows[k] <= answered[k] for k in rows)
+    assert sum(rows[k] < answered[k] for k in rows) <= len(improved["improved"]) <= len(rows)  # (moves.csv rounds to a µJ)
     for name in ("moves.csv", "pallet.json", "pallet_top.png", "pallet_layers.png", "pallet_3d.png"):
         assert (tmp_path / name).stat().st_size > 0, name
     lines = (tmp_path / "moves.csv").read_text().splitlines()
@@ -249,8 +265,8 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
     doc = json.loads((tmp_path / "pallet.json").read_text())
     assert set(doc["totals"]) >= {"paper", "shared_bus", "regenerative", "per_layer_J", "collisions", "worst_clearance_m"}
     assert len(doc["moves"]) == 4 and doc["cell"]["margin"] == 0.05 and doc["totals"]["collisions"]["opt"] == []
-    again = subprocess.run(args, capture_output=True, text=True, timeout=600)
-    assert again.returncode == 0 and "4 of 4 transfers read back" in again.stdout
+    again = subprocess.run([*args, "planning.background=false"], capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0 and again.stdout.count("4 of 4 transfers read back") == 2  # the first answer, the improvement
 
 
 @pytest.mark.slow
@@ -315,6 +331,52 @@ def test_a_transfer_is_read_back_only_under_the_same_atlas_refinement_and_accept
         assert all(fps(planning)[k] != same[k] for k in same), planning
     atlas.write_bytes(PACKAGED.read_bytes() + b"\0")  # a rebuilt atlas at the same path
     assert all(fps(base)[k] != same[k] for k in same)
+
+
+def test_each_move_keeps_the_better_of_its_first_answer_and_its_improvement(robot, quick_plan):
+    """``better_of``: a move keeps the answer within the limits first, then the lower
+    energy (a tie keeps the first answer); its answer without the cell the better of its
+    two; the improved keys are the moves whose improvement stands."""
+    from jaxpallet.cell.detour import law_record
+    from jaxpallet.cell.pallet import PalletPlan, better_of
+
+    moves = jp.transfers(robot, pallet(layers=1, rows=1, columns=2))[0][:3]
+    laws = {m.key: [law_record(quick_plan, robot, m.task, None, law) for law in ("poly345", "poly4567")] for m in moves}
+    assert all(a.total < b.total and a.feasible and b.feasible for a, b in laws.values())  # 3-4-5 costs less than 4-5-6-7
+    low = laws[moves[2].key][0]
+    broken = dataclasses.replace(low, limits=dataclasses.replace(low.limits, tolerance=-1.0))  # every ratio over 1 + tolerance
+    assert not broken.feasible and broken.total < laws[moves[2].key][1].total
+    as_move = lambda m, opt, free: Move(m, opt, *laws[m.key], free=free)
+    first = [as_move(moves[0], laws[moves[0].key][1], None), as_move(moves[1], laws[moves[1].key][0], laws[moves[1].key][1])]
+    first.append(as_move(moves[2], broken, None))
+    second = [as_move(moves[0], laws[moves[0].key][0], laws[moves[0].key][0])]
+    second += [as_move(moves[1], laws[moves[1].key][0], laws[moves[1].key][0]), as_move(moves[2], laws[moves[2].key][1], None)]
+    merged, kept = better_of(PalletPlan(first, {}, [], 1.0), PalletPlan(second, {}, [], 2.0))
+    assert kept == [moves[0].key, moves[2].key] and merged.planning_s == 3.0
+    by_key = {m.transfer.key: m for m in merged.moves}
+    assert by_key[moves[0].key].optimum is laws[moves[0].key][0] and by_key[moves[0].key].free is laws[moves[0].key][0]
+    assert by_key[moves[1].key].optimum is laws[moves[1].key][0] and by_key[moves[1].key].free is laws[moves[1].key][0]
+    assert by_key[moves[2].key].optimum is laws[moves[2].key][1]  # within the limits beats a lower energy that breaks one
+    with pytest.raises(ValueError, match="other moves"):
+        better_of(PalletPlan(first, {}, [], 1.0), PalletPlan(second[:2], {}, [], 2.0))
+
+
+def test_the_first_answer_is_the_fast_planning_and_the_improvement_the_pallet_s():
+    """experiment=pallet's first answer plans with experiment=pallet_fast's settings (the
+    same fingerprint: one reads the other's moves back), never the full search; its
+    improvement with experiment=pallet's own (the fingerprint of ``planning.first=null``)."""
+    from jaxpallet.cell.transfers import planning_fingerprint
+    from jaxpallet.cli import compose_config
+
+    planning = lambda *o: from_config(PlanningSpec, compose_config(list(o)).planning, "planning")
+    main, fast = planning("experiment=pallet"), planning("experiment=pallet_fast")
+    alone = planning("experiment=pallet", "planning.first=null")
+    assert main.first is not None and main.background and fast.first is None and alone.first is None
+    assert not main.first_pass.improve and main.first_pass.refined == 1 and main.first_pass.fresh
+    assert planning_fingerprint(main.first_pass) == planning_fingerprint(fast)
+    assert planning_fingerprint(main.improvement) == planning_fingerprint(alone) != planning_fingerprint(fast)
+    with pytest.raises(jp.ConfigError, match=r"planning\.first\.refined = 9"):
+        planning("experiment=pallet", "planning.first.refined=9")
 
 
 def test_a_case_too_tall_for_the_approach_to_clear_its_neighbours_is_one_line(robot):

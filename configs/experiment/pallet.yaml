@@ -2,14 +2,19 @@
 # A whole pallet: every transfer of the pattern optimised under the robot's default limits
 # (M = 8) and clear of the stack as it stands (cell/default: board, conveyor, the cases
 # placed before, 5 cm margin), each served from warm starts (the same move without the
-# cell, the atlas, the nearest transfers planned before), the full search for what the
-# warm-start rule rejects (experiment=pallet_fast: a fresh continuation instead, about three
-# times faster, some transfers higher); moves.csv, pallet.json, pallet_top.png,
-# pallet_layers.png, pallet_3d.png.
+# cell, the atlas, the nearest transfers planned before). First a first answer (planning.first:
+# one refined start a move, what the warm-start rule rejects served by a fresh continuation,
+# no full search), written; then, in a process of its own (planning.background), the
+# improvement: every move served again with the settings below, the full search for what
+# the rule rejects, each move keeping the better of its two answers, the files written
+# again (experiment=pallet_fast: the first answer alone); moves.csv, pallet.json,
+# pallet_top.png, pallet_layers.png, pallet_3d.png.
 #   python -m jaxpallet experiment=pallet
 #   python -m jaxpallet experiment=pallet planning.atlas=/path/to/atlas.npz
 #   python -m jaxpallet experiment=pallet pallet.retime=energy_per_cycle_time
 #   python -m jaxpallet experiment=pallet planning.warm=false planning.chunk=16   # every move by the full search, batched
+#   python -m jaxpallet experiment=pallet planning.background=false   # the improvement in the command, after the first answer
+#   python -m jaxpallet experiment=pallet planning.first=null         # no first answer: the settings below alone
 job: pallet
 defaults:
   - override /search: best
@@ -32,6 +37,12 @@ planning:
   fresh_samples: 300  # ... on this many midpoint cells
   fresh_refined: 1    # ... from the better of the two paths (2: from both)
   improve: true   # then the moves the rule still rejects: by the full search (what optimize runs), one a core (the better answer kept)
+  first:          # the first answer, written before the improvement (null: none): ...
+    refined: 1    # ... one refined start a move
+    rounds: 0     # ... no second round
+    fresh: true   # ... what the rule rejects by the fresh continuation, side by side (never the full search)
+    free_refine: {sign_widths: [0.3, 0.1, 0.03, 0.01], abs_widths: [0.3, 0.1, 0.03, 0.01], iterations: 150, memory: 60, tolerance: 1.0e-10, al_rounds: 3}  # ... the moves without the cell with half the steps
+  background: true  # the improvement in a process of its own, after the command has written the first answer (output/background/: log, status); false: in the command
   threads: null   # moves served side by side, one a thread (null: the machine's cores, at most 4)
   chunk: 16       # warm: false: transfers per compiled program
   vmap: 1         # ... of them side by side under vmap (1: one after another, fastest on a CPU)

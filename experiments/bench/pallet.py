@@ -8,7 +8,9 @@ Runs ``experiment=pallet`` (or ``--experiment pallet_fast``; the default pattern
 transfers with the cell, the robot's default limits, M = 8; ``--pallet`` overrides
 another pattern) into a fresh folder, with
 the compilation cache as it is (run it twice for the warm-cache figure), and reports the
-whole command's wall clock, its planning time, how each transfer was served, and each
+whole command's wall clock (the first answer, where the experiment writes one) and, where
+its improvement runs on in the background, the time from the start until that ends, their
+planning times, how each transfer was served, and each
 transfer's energy against ``jaxpallet.optimize`` (its default search, the ``best``
 preset) on the same move with the same cell and limits, and the price-of-clearance
 moves (planned without the cell) against the same move planned alone without it. The
@@ -35,6 +37,7 @@ import jaxpallet as jp
 from jaxpallet.cell.detour import clears
 from jaxpallet.cli import compose_config, run
 from jaxpallet.io.stores import RunStore, fingerprint
+from jaxpallet.jobs import background
 from jaxpallet.model.geometry import CellSpec
 from jaxpallet.model.load import robot_from_config
 from jaxpallet.spec import from_config
@@ -102,16 +105,30 @@ def main() -> None:
     t0 = time.perf_counter()
     result = run(compose_config(overrides))
     wall = time.perf_counter() - t0
+    stages = {"first": (result, wall)}
+    if background.status(folder) is not None:  # the improvement runs on: wait for it, then read the pallet back
+        state = background.wait(folder)
+        done = time.perf_counter() - t0
+        if state.get("state") != "done":
+            raise SystemExit(f"the background improvement did not finish: {state}")
+        stages["improved"] = (run(compose_config([*overrides, "planning.background=false"])), done)
     shutil.rmtree(folder, ignore_errors=True)
     ref, ref_free = references(robot, moves, stores[0], ""), references(robot, free_moves, stores[1], "@free")
+    summary = {"machine": machine(), "experiment": args.experiment, "pattern": args.pallet}
+    summary |= {stage: _summary(plan, seconds, ref, ref_free) for stage, (plan, seconds) in stages.items()}
+    Path(args.out).write_text(json.dumps(summary, indent=1))
+    for stage in stages:
+        _table(stage, summary[stage])
+
+
+def _summary(result, wall: float, ref: dict[str, float], ref_free: dict[str, float]) -> dict:
+    """One stage's figures: its wall clock from the command's start, the planning time, the
+    checks and every transfer's gap to the same move planned alone."""
     gaps = {m.transfer.key: 100.0 * (m.optimum.total / ref[m.transfer.key] - 1.0) for m in result.moves}
     free_gaps = {m.transfer.key: 100.0 * (m.free.total / ref_free[m.transfer.key] - 1.0) for m in result.moves if m.free is not None}
     starts = collections.Counter(_start_kind(m.optimum.search_info.started_from) for m in result.moves)
     searched = lambda records: sum("full search" in r.search_info.started_from for r in records)
-    summary = {
-        "machine": machine(),
-        "experiment": args.experiment,
-        "pattern": args.pallet,
+    return {
         "wall_s": wall,
         "planning_s": result.planning_s,
         "transfers": len(result.moves),
@@ -125,15 +142,17 @@ def main() -> None:
         "gaps": gaps,
         "free_gaps": free_gaps,
     }
-    Path(args.out).write_text(json.dumps(summary, indent=1))
-    s = summary
-    print(f"\n{machine()}; the whole command {s['wall_s']:.1f} s (planning {s['planning_s']:.1f} s)")
+
+
+def _table(stage: str, s: dict) -> None:
+    when = "the whole command" if stage == "first" else "the background improvement done"
+    print(f"\n{machine()}; {stage}: {when} {s['wall_s']:.1f} s from the start (planning {s['planning_s']:.1f} s)")
     print("| transfers | with | within limits | collisions | full searches | gap to alone: median | worst | above 0.1% | above 1% |")
     print("|---:|---|---:|---:|---:|---:|---:|---:|---:|")
     for what, g, n in (("the cell", s["cell"], s["full_searches"]), ("no cell (price of clearance)", s["free"], s["full_searches_free"])):
         print(f"| {s['transfers']} | {what} | {s['within_limits']} | {s['collisions']} | {n} | {g['median_pct']:+.3f}% | "
               f"{g['worst_pct']:+.3f}% ({g['worst']}) | {g['above_0.1pct']} | {g['above_1pct']} |")  # fmt: skip
-    print("started from: " + ", ".join(f"{k}: {v}" for k, v in starts.items()))
+    print("started from: " + ", ".join(f"{k}: {v}" for k, v in s["started"].items()))
 
 
 def _gaps(gaps: dict[str, float]) -> dict:

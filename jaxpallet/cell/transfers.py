@@ -66,6 +66,29 @@ SERVING = 3
 
 
 @dataclasses.dataclass(frozen=True)
+class FirstAnswer:
+    """How a pallet's first answer is planned (``planning.first``): the serving of
+    :class:`PlanningSpec` with these settings in place of its own and never the full search
+    (``improve: false``): a pallet ready to run in about a third of the time, which the
+    improvement (the planning's own settings) then brings to the planning's answers.
+
+    Attributes:
+      refined: the candidates refined a move (``planning.refined``'s place).
+      rounds: the rounds the moves the rule rejected are served again.
+      fresh: the moves the rule still rejects by the fresh continuation, side by side.
+      free_refine: the refinement of the moves planned without the cell (None: the
+        planning's ``free_refine``).
+    """
+
+    SETTING = "pallet first-answer setting"
+
+    refined: int = field(1, rule=Whole(min=1, max=32))
+    rounds: int = field(0, rule=Whole(min=0, max=10))
+    fresh: bool = field(True, rule=Flag())
+    free_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)))
+
+
+@dataclasses.dataclass(frozen=True)
 class PlanningSpec:
     """How a pallet's transfers are planned (the ``planning:`` block of experiment=pallet).
 
@@ -100,6 +123,11 @@ class PlanningSpec:
         move whose clearance costs more than ``accept`` stays flagged at its optimum).
         ``experiment=pallet_fast`` serves afresh instead of searching (one refined start,
         no second round): about three times faster, some transfers higher.
+      first: plan a first answer first (:class:`FirstAnswer`: no full search), write it,
+        then improve it with these settings, each move keeping the better of its two
+        answers (None: these settings alone); background: the improvement runs in a
+        process of its own after the command has written the first answer (false: in the
+        command, after the first answer).
       coarse: the midpoint cells of the grid a move is refined on (its answer is
         measured and checked on the plan's own grid and the dense grid).
     """
@@ -124,6 +152,22 @@ class PlanningSpec:
     fresh: bool = field(False, rule=Flag(), added="0.7.0")
     fresh_samples: int = field(300, rule=Whole(min=50, max=10000), added="0.7.0")
     fresh_refined: int = field(1, rule=Whole(min=1, max=2), added="0.7.0")
+    first: FirstAnswer | None = field(None, rule=Maybe(Nested(FirstAnswer)), added="0.8.0")
+    background: bool = field(False, rule=Flag(), fingerprinted=False, added="0.8.0")
+
+    @property
+    def first_pass(self) -> PlanningSpec:
+        """The planning of the first answer: these settings with ``first``'s in their place
+        and no full search (:class:`FirstAnswer`)."""
+        first = self.first or FirstAnswer()
+        free = first.free_refine or self.free_refine
+        how = {"refined": first.refined, "rounds": first.rounds, "fresh": first.fresh, "free_refine": free}
+        return dataclasses.replace(self, **how, improve=False, first=None, background=False)
+
+    @property
+    def improvement(self) -> PlanningSpec:
+        """The planning that improves a first answer: these settings, without ``first``."""
+        return dataclasses.replace(self, first=None, background=False)
 
     @property
     def free(self) -> PlanningSpec:
@@ -135,6 +179,8 @@ class PlanningSpec:
         """Rules between fields (``spec.from_config`` calls this last)."""
         if self.refined > self.candidates:
             raise invalid(prefix, self, "refined", f"refines more candidates than a move has ({self.candidates})")
+        if self.first is not None and self.first.refined > self.candidates:
+            raise invalid(f"{prefix}.first", self.first, "refined", f"refines more candidates than a move has ({self.candidates})")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -283,14 +329,14 @@ STRATEGY = "atlas + optax lbfgs"
 """What a served transfer's record names as its strategy."""
 
 
-def _rank(record: RunRecord) -> tuple[bool, float]:
-    """A move's record's :func:`~jaxpallet.plan.answer.feasibility_first` key."""
+def rank(record: RunRecord) -> tuple[bool, float]:
+    """A move's record's :func:`~jaxpallet.plan.answer.feasibility_first` key (lower: better)."""
     return feasibility_first(record.feasible, record.total, record.limits.worst.ratio)
 
 
 def _better(a: Served, b: Served) -> Served:
     """The better of two answers of one move (ties keep the first)."""
-    return b if _rank(b.record) < _rank(a.record) else a
+    return b if rank(b.record) < rank(a.record) else a
 
 
 def _atlas_files(planning: PlanningSpec) -> tuple[Path | None, Path | None]:
@@ -448,7 +494,7 @@ def _improved(plan: RunPlan, robot: Robot, moves: list, served: dict[str, Served
         before = served.get(m.key)
         if before is None:  # never served: no warm start reached it
             out[m.key] = (_searched(record, "no warm start: no atlas holds the move and no move of its leg was accepted"), z)
-        elif _rank(record) < _rank(before.record):
+        elif rank(record) < rank(before.record):
             why = f"{before.decision.reason}; served {before.record.total:.3f} J from {before.answer.source}"
             gap = before.record.search_info.expected_gap_pct
             out[m.key] = (_searched(record, why, served=before.decision.verdict, expected_gap_pct=gap), z)
