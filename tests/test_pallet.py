@@ -15,6 +15,7 @@ import pytest
 
 import jaxpallet as jp
 from jaxpallet.cell.pallet import Move, retime, vertical_segments
+from jaxpallet.cell.serve import Served
 from jaxpallet.cell.transfers import PlanningSpec
 from jaxpallet.model.cycle import line_motion
 from jaxpallet.model.pallet import approach
@@ -237,12 +238,14 @@ def test_pallet_experiment_writes_its_files_and_resumes(tmp_path):
     assert first.returncode == 0, first.stderr[-2000:]
     assert "4/4 transfers planned" in first.stdout and "| paper |" in first.stdout and "(the first answer)" in first.stdout
     assert "improving it in the background (pid" in first.stdout and background.status(tmp_path)["state"] in ("running", "done")
-    answered = {(r["layer"], r["case"], r["leg"]): float(r["energy_opt_J"]) for r in csv.DictReader((tmp_path / "moves.csv").open())}
+    moves_csv = lambda: (tmp_path / "moves.csv").read_text().splitlines()
+    energies = lambda: {(r["layer"], r["case"], r["leg"]): float(r["energy_opt_J"]) for r in csv.DictReader(moves_csv())}
+    answered = energies()
     assert json.loads((tmp_path / "pallet.json").read_text())["stage"].startswith("first answer")
     assert background.wait(tmp_path, timeout=600)["state"] == "done", (tmp_path / "background" / "log.txt").read_text()[-2000:]
     improved = json.loads((tmp_path / "pallet.json").read_text())
     assert improved["stage"] == "improved" and "(improved: " in (tmp_path / "background" / "log.txt").read_text()
-    rows = {(r["layer"], r["case"], r["leg"]): float(r["energy_opt_J"]) for r in csv.DictReader((tmp_path / "moves.csv").open())}
+    rows = energies()
     assert rows.keys() == answered.keys() and all(rows[k] <= answered[k] for k in rows)
     assert sum(rows[k] < answered[k] for k in rows) <= len(improved["improved"]) <= len(rows)  # (moves.csv rounds to a µJ)
     for name in ("moves.csv", "pallet.json", "pallet_top.png", "pallet_layers.png", "pallet_3d.png"):
@@ -288,6 +291,18 @@ def test_a_rejected_transfer_is_served_afresh_and_keeps_the_better_answer(robot,
         assert a.optimum.total <= b.optimum.total * (1 + 1e-12), a.transfer.key
     again = [s for s, m in zip(started, fresh.moves, strict=True) if "fresh continuation" in s]
     assert all(s.startswith(("poly345: fresh continuation (", "poly4567: fresh continuation (")) for s in again)
+    # planning.doubt = 0: every accepted answer below its prediction is served afresh too, and keeps the better answer
+    trusting = dataclasses.replace(strict, accept=1.0, fresh=False)
+    lines.clear()
+    doubting = jp.plan_pallet(
+        quick_plan, robot, spec, tmp_path / "doubt", planning=dataclasses.replace(trusting, doubt=0.0), progress=lines.append
+    )
+    trusted = jp.plan_pallet(quick_plan, robot, spec, tmp_path / "trust", planning=trusting)
+    below = {m.transfer.key for m in trusted.moves if m.optimum.search_info.expected_gap_pct < 0}
+    for a, b in zip(doubting.moves, trusted.moves, strict=True):
+        assert a.optimum.total <= b.optimum.total * (1 + 1e-12), a.transfer.key
+        assert "below the atlas's prediction" not in a.optimum.search_info.started_from or a.transfer.key in below
+    assert any(f"served afresh ({len(below)} of them more than 0% below" in line for line in lines) == bool(below)
 
 
 @pytest.mark.slow
@@ -326,6 +341,7 @@ def test_a_transfer_is_read_back_only_under_the_same_atlas_refinement_and_accept
         dataclasses.replace(base, refine=jp.RefineSpec(iterations=7)),
         dataclasses.replace(base, atlas=None),
         dataclasses.replace(base, warm=False),
+        dataclasses.replace(base, doubt=0.005),
     ]
     for planning in changed:
         assert all(fps(planning)[k] != same[k] for k in same), planning
@@ -359,6 +375,19 @@ def test_each_move_keeps_the_better_of_its_first_answer_and_its_improvement(robo
     assert by_key[moves[2].key].optimum is laws[moves[2].key][1]  # within the limits beats a lower energy that breaks one
     with pytest.raises(ValueError, match="other moves"):
         better_of(PalletPlan(first, {}, [], 1.0), PalletPlan(second[:2], {}, [], 2.0))
+
+
+def test_an_answer_far_below_its_prediction_is_doubted_and_only_then():
+    """``planning.doubt``: an accepted answer more than ``doubt`` below the atlas's
+    prediction is served afresh too; one within it, one the rule rejected (served afresh
+    anyway where ``fresh``), one without a prediction, or no ``doubt``, is not."""
+    from jaxpallet.cell.transfers import _doubted
+    from jaxpallet.cell.warm import Decision, Verdict
+
+    served = lambda verdict, excess: Served(None, None, Decision(verdict, excess))
+    assert _doubted(served(Verdict.ACCEPTED, -0.0051), 0.005)
+    assert not _doubted(served(Verdict.ACCEPTED, -0.0049), 0.005) and not _doubted(served(Verdict.ACCEPTED, -0.5), None)
+    assert not _doubted(served(Verdict.ACCEPTED, None), 0.005) and not _doubted(served(Verdict.BREAKS_LIMIT, -0.5), 0.005)
 
 
 def test_the_first_answer_is_the_fast_planning_and_the_improvement_the_pallet_s():

@@ -36,11 +36,13 @@ planning:
   fresh: false    # the moves the rule still rejects after the rounds: a fresh continuation from the polynomial paths (configs/refine/pallet_fresh.yaml), side by side (the better answer kept; on in experiment=pallet_fast)
   fresh_samples: 300  # ... on this many midpoint cells
   fresh_refined: 1    # ... from the better of the two paths (2: from both)
+  doubt: 0.005    # an accepted answer more than this below the atlas's prediction is also served afresh (the atlas does not know the move, its starts' basins are suspect), the better kept; null: never
   improve: true   # then the moves the rule still rejects: by the full search (what optimize runs), one a core (the better answer kept)
   first:          # the first answer, written before the improvement (null: none): ...
     refined: 1    # ... one refined start a move
     rounds: 0     # ... no second round
     fresh: true   # ... what the rule rejects by the fresh continuation, side by side (never the full search)
+    doubt: null   # ... no answer doubted
     free_refine: {sign_widths: [0.3, 0.1, 0.03, 0.01], abs_widths: [0.3, 0.1, 0.03, 0.01], iterations: 150, memory: 60, tolerance: 1.0e-10, al_rounds: 3}  # ... the moves without the cell with half the steps
   background: true  # the improvement in a process of its own, after the command has written the first answer (output/background/: log, status); false: in the command
   threads: null   # moves served side by side, one a thread (null: the machine's cores, at most 4)

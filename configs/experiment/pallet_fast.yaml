@@ -15,4 +15,5 @@ planning:
   free_refine: {sign_widths: [0.3, 0.1, 0.03, 0.01], abs_widths: [0.3, 0.1, 0.03, 0.01], iterations: 150, memory: 60, tolerance: 1.0e-10, al_rounds: 3}
   fresh: true
   improve: false
+  doubt: null
   first: null     # (these settings are the first answer of experiment=pallet: no improvement after them)

@@ -111,7 +111,9 @@ def main() -> None:
         done = time.perf_counter() - t0
         if state.get("state") != "done":
             raise SystemExit(f"the background improvement did not finish: {state}")
-        stages["improved"] = (run(compose_config([*overrides, "planning.background=false"])), done)
+        planned = json.loads((folder / "pallet.json").read_text())["planning_s"]  # (the improvement's own, before the reread)
+        again = run(compose_config([*overrides, "planning.background=false"]))  # every move read back
+        stages["improved"] = (dataclasses.replace(again, planning_s=planned), done)
     shutil.rmtree(folder, ignore_errors=True)
     ref, ref_free = references(robot, moves, stores[0], ""), references(robot, free_moves, stores[1], "@free")
     summary = {"machine": machine(), "experiment": args.experiment, "pattern": args.pallet}

@@ -78,6 +78,7 @@ class FirstAnswer:
       fresh: the moves the rule still rejects by the fresh continuation, side by side.
       free_refine: the refinement of the moves planned without the cell (None: the
         planning's ``free_refine``).
+      doubt: ``planning.doubt``'s place (None: no answer is doubted).
     """
 
     SETTING = "pallet first-answer setting"
@@ -86,6 +87,7 @@ class FirstAnswer:
     rounds: int = field(0, rule=Whole(min=0, max=10))
     fresh: bool = field(True, rule=Flag())
     free_refine: RefineSpec | None = field(None, rule=Maybe(Nested(RefineSpec)))
+    doubt: float | None = field(None, rule=Maybe(Real(min=0.0, max=1.0)))
 
 
 @dataclasses.dataclass(frozen=True)
@@ -123,6 +125,9 @@ class PlanningSpec:
         move whose clearance costs more than ``accept`` stays flagged at its optimum).
         ``experiment=pallet_fast`` serves afresh instead of searching (one refined start,
         no second round): about three times faster, some transfers higher.
+      doubt: an accepted answer more than this (relative) below the atlas's prediction is
+        served again by the fresh continuation too, keeping the better answer: the atlas
+        does not know the move, so the basins of its starts are suspect (None: never).
       first: plan a first answer first (:class:`FirstAnswer`: no full search), write it,
         then improve it with these settings, each move keeping the better of its two
         answers (None: these settings alone); background: the improvement runs in a
@@ -152,6 +157,7 @@ class PlanningSpec:
     fresh: bool = field(False, rule=Flag(), added="0.7.0")
     fresh_samples: int = field(300, rule=Whole(min=50, max=10000), added="0.7.0")
     fresh_refined: int = field(1, rule=Whole(min=1, max=2), added="0.7.0")
+    doubt: float | None = field(None, rule=Maybe(Real(min=0.0, max=1.0)), added="0.8.0")
     first: FirstAnswer | None = field(None, rule=Maybe(Nested(FirstAnswer)), added="0.8.0")
     background: bool = field(False, rule=Flag(), fingerprinted=False, added="0.8.0")
 
@@ -161,7 +167,7 @@ class PlanningSpec:
         and no full search (:class:`FirstAnswer`)."""
         first = self.first or FirstAnswer()
         free = first.free_refine or self.free_refine
-        how = {"refined": first.refined, "rounds": first.rounds, "fresh": first.fresh, "free_refine": free}
+        how = {"refined": first.refined, "rounds": first.rounds, "fresh": first.fresh, "free_refine": free, "doubt": first.doubt}
         return dataclasses.replace(self, **how, improve=False, first=None, background=False)
 
     @property
@@ -363,7 +369,9 @@ def planning_fingerprint(planning: PlanningSpec) -> str:
     content |= {"candidates": planning.candidates, "refined": planning.refined, "rounds": planning.rounds, "coarse": planning.coarse}
     content |= {} if back is None else {"return_atlas": back}
     content |= {"improve": planning.improve, "fresh": settings(FRESH) if planning.fresh else None}
-    content |= {"fresh_samples": planning.fresh_samples, "fresh_refined": planning.fresh_refined} if planning.fresh else {}
+    afresh = planning.fresh or planning.doubt is not None
+    content |= {"fresh_samples": planning.fresh_samples, "fresh_refined": planning.fresh_refined} if afresh else {}
+    content |= {} if planning.doubt is None else {"doubt": planning.doubt, "fresh_settings": settings(FRESH)}
     return "warm" + fingerprint(content, ())
 
 
@@ -424,7 +432,8 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
     (or that had no warm start) again, from the answers of the nearest moves of their leg
     accepted so far and their own answer; without an atlas the first move of each leg
     without a warm start by the full search (not counted as a round). Then
-    (``planning.fresh``) the moves still rejected by the fresh continuation, side by side
+    (``planning.fresh``) the moves still rejected, and (``planning.doubt``) the accepted
+    moves far below their prediction, by the fresh continuation, side by side
     (:func:`_served_afresh`), and (``planning.improve``) those still rejected by the full
     search, each keeping the better answer (:func:`_improved`; a move no warm start reached
     is searched whatever ``improve`` says); a move still rejected keeps its better answer,
@@ -456,10 +465,14 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
         done = f"{len(todo) - len(pending)}/{len(todo)}"
         progress(f"[pallet] round {round_ + 1}: {done} transfers{tag} accepted, {time.perf_counter() - t0:.1f} s")
         round_ += 1
-    if planning.fresh and pending:
-        afresh, pending = len(pending), _served_afresh(moves, pending, served, hints)
+    doubted = [m for m in todo if m.key in served and _doubted(served[m.key], planning.doubt)]
+    afresh = (pending if planning.fresh else []) + doubted
+    if afresh:
+        _served_afresh(moves, afresh, served, hints)
+        pending = [m for m in pending if not served[m.key].decision.accepted]  # (a doubted move stays accepted)
         done = f"{len(todo) - len(pending)}/{len(todo)}"
-        progress(f"[pallet] {afresh} transfers{tag} served afresh, {done} accepted, {time.perf_counter() - t0:.1f} s")
+        why = f" ({len(doubted)} of them more than {100 * planning.doubt:g}% below their prediction)" if doubted else ""
+        progress(f"[pallet] {len(afresh)} transfers{tag} served afresh{why}, {done} accepted, {time.perf_counter() - t0:.1f} s")
     searched = pending if planning.improve else [m for m in pending if m.key not in served]  # (a move with no answer is searched)
     improved = _improved(plan, robot, searched, served, planning.threads)
     if improved:
@@ -471,17 +484,25 @@ def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):
             yield m.key + tag, served[m.key].record, served[m.key].answer.z
 
 
-def _served_afresh(moves: WarmMoves, pending: list, served: dict[str, Served], hints: Mapping[str, Hint]) -> list:
+def _doubted(served: Served, doubt: float | None) -> bool:
+    """Whether an accepted answer lies more than ``doubt`` (relative; None: never) below
+    its prediction: the atlas does not know the move, so the basins of its starts are suspect."""
+    excess = served.decision.excess
+    return doubt is not None and served.decision.accepted and excess is not None and excess < -doubt
+
+
+def _served_afresh(moves: WarmMoves, pending: list, served: dict[str, Served], hints: Mapping[str, Hint]) -> None:
     """Serve ``pending`` again by the fresh continuation (:meth:`WarmMoves.fresh_call`, all
     side by side), each keeping the better of that and its served answer in ``served`` (a
-    fresh answer's ``started_from`` says why it ran); returns the moves still rejected."""
+    fresh answer's ``started_from`` says why it ran)."""
     calls = [moves.fresh_call(m, hints.get(m.key)) for m in pending]
     for m, one in zip(pending, moves.serve(calls, FRESH, moves.planning.fresh_refined), strict=True):
         before = served.get(m.key)
         why = NO_CANDIDATE.reason if before is None else before.decision.reason
+        if before is not None and before.decision.accepted:  # (a doubted answer: far below its prediction)
+            why = f"the warm answer is {-100 * before.decision.excess:.2f}% below the atlas's prediction"
         one = dataclasses.replace(one, record=_searched(one.record, why, how="fresh continuation"))
         served[m.key] = one if before is None else _better(before, one)
-    return [m for m in pending if not served[m.key].decision.accepted]
 
 
 def _improved(plan: RunPlan, robot: Robot, moves: list, served: dict[str, Served], threads: int | None) -> dict[str, tuple]:
