@@ -1,11 +1,13 @@
 # @package _global_
-# experiment=pallet planned for speed (about a minute warm on a 2-core machine instead of
-# about three): each move refines only its best warm start (the moves without the cell with
-# half the steps), no second round, and what the warm-start rule rejects is served by the
-# fresh continuation from the polynomial paths (configs/refine/pallet_fresh.yaml) instead of
-# the full search. The price: on the default pattern 49 of 80 transfers end higher than
-# experiment=pallet's (at most +0.51%, the pallet's total +0.03%), 24 lower; every transfer
-# within +0.6% of the same move planned alone by optimize (docs/guide/pallet.md).
+# experiment=pallet's first answer alone, with no improvement after it (about a minute warm on
+# a 2-core machine): each move refines only its best warm start (the moves without the cell
+# with half the steps), no second round, and what the warm-start rule rejects is served by
+# the fresh continuation from the polynomial paths (configs/refine/pallet_fresh.yaml)
+# instead of the full search. The same settings as experiment=pallet's planning.first, the
+# same fingerprint: either reads the other's moves back. The price: on the default pattern
+# 50 of 80 transfers end higher than experiment=pallet's improved answer (the pallet's total
+# +0.03%); every transfer within +0.6% of the same move planned alone by optimize
+# (docs/guide/pallet.md).
 #   python -m jaxpallet experiment=pallet_fast
 defaults:
   - pallet
