@@ -5,8 +5,9 @@
 # cell, the atlas, the nearest transfers planned before). First a first answer (planning.first:
 # one refined start a move, what the warm-start rule rejects served by a fresh continuation,
 # no full search), written; then, in a process of its own (planning.background), the
-# improvement: every move served again with the settings below, the full search for what
-# the rule rejects, each move keeping the better of its two answers, the files written
+# improvement: every move served again with the settings below, the fresh continuation for
+# answers far below the atlas's prediction (planning.doubt), the full search for what the
+# rule rejects, each move keeping the better of its two answers, the files written
 # again (experiment=pallet_fast: the first answer alone); moves.csv, pallet.json,
 # pallet_top.png, pallet_layers.png, pallet_3d.png.
 #   python -m jaxpallet experiment=pallet
