@@ -349,6 +349,24 @@ def test_a_transfer_is_read_back_only_under_the_same_atlas_refinement_and_accept
     assert all(fps(base)[k] != same[k] for k in same)
 
 
+def test_a_transfer_sees_the_stack_as_it_stands_its_complete_layers_as_one_box(robot):
+    """Each transfer's obstacles: the board and conveyor, then the stack as it stands
+    (complete layers one box, merged where they share a footprint, the cases of the layer
+    being built one by one), the same whether the layers' boxes are found anew or reused."""
+    from jaxpallet.model.geometry import CellSpec
+    from jaxpallet.model.pallet import stack_obstacles
+
+    spec = pallet(layers=3)
+    moves = jp.transfers(robot, spec, from_config(CellSpec, {}, "cell"))[0]
+    placed = {m.key: [p for p in jp.placements(spec) if (p.layer, p.case) <= (m.placement.layer, m.placement.case)] for m in moves}
+    for m in moves:
+        mine = placed[m.key] if m.leg == "return" else placed[m.key][:-1]
+        names = [b.name for b in m.cell.obstacles]
+        assert names[:2] == ["pallet board", "conveyor"] and list(m.cell.obstacles[2:]) == stack_obstacles(spec, mine), m.key
+    last = [b.name for b in moves[-1].cell.obstacles[2:]]  # the last return: two complete layers below, one complete now
+    assert last == ["layers 1-3"] and len(moves[-2].cell.obstacles) == 2 + 1 + 7  # the last loaded move: layers 1-2, 7 cases
+
+
 def test_each_move_keeps_the_better_of_its_first_answer_and_its_improvement(robot, quick_plan):
     """``better_of``: a move keeps the answer within the limits first, then the lower
     energy (a tie keeps the first answer); its answer without the cell the better of its

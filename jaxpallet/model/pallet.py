@@ -245,10 +245,13 @@ def _layer_block(spec: PalletSpec, layer: list[Placement]) -> Box | None:
     return Box.standing(centre, (float(size[0]), float(size[1]), float(spec.case[2])), top=top, yaw=yaw0, name=f"layer {layer[0].layer}")
 
 
-def stack_obstacles(spec: PalletSpec, placed: list[Placement]) -> list[Box]:
+def stack_obstacles(spec: PalletSpec, placed: list[Placement], blocks: dict[int, Box | None] | None = None) -> list[Box]:
     """The cases placed so far as obstacles: each complete layer as one box where its
     cases tile it (the stack is then a few boxes, not dozens), complete layers on one
-    footprint merged into one, the cases of an incomplete layer one by one."""
+    footprint merged into one, the cases of an incomplete layer one by one. ``blocks``:
+    the complete layers' boxes found before (layer -> box or None), filled as they are
+    found (a pallet's transfers see the same complete layers again and again)."""
+    blocks = {} if blocks is None else blocks
     by_layer: dict[int, list[Placement]] = {}
     for p in placed:
         by_layer.setdefault(p.layer, []).append(p)
@@ -256,7 +259,9 @@ def stack_obstacles(spec: PalletSpec, placed: list[Placement]) -> list[Box]:
     out: list[Box] = []
     merged: tuple[int, int] | None = None  # the layers the last box of ``out`` holds, if it is a block
     for k in sorted(by_layer):
-        block = _layer_block(spec, by_layer[k]) if len(by_layer[k]) == full else None
+        if len(by_layer[k]) == full and k not in blocks:
+            blocks[k] = _layer_block(spec, by_layer[k])
+        block = blocks[k] if len(by_layer[k]) == full else None
         if block is None:
             out.extend(case_box(spec, p) for p in by_layer[k])
             merged = None
@@ -301,7 +306,7 @@ def transfers(robot: Robot, spec: PalletSpec, cell: CellSpec | None = None) -> t
             f"{h - float(spec.case[2]):.3g} m above the cases beside its place, less than cell.margin = {cell.margin:g} m: "
             "no transfer can clear them (a higher approach, a lower case or a smaller margin)"
         )
-    out, skipped, placed = [], [], []
+    out, skipped, placed, blocks = [], [], [], {}
     fixed = [] if cell is None else fixed_obstacles(spec, cell)
     capacity = 8 * (-(-(len(fixed) + len(spec.layer_cases()) + 2) // 8))  # every transfer's cell in one shape
     for p in placements(spec):
@@ -324,7 +329,7 @@ def transfers(robot: Robot, spec: PalletSpec, cell: CellSpec | None = None) -> t
             seen = None
             if cell is not None:
                 box = tuple(float(x) for x in (carried if carried is not None else cell.gripper))
-                obstacles = tuple(fixed + stack_obstacles(spec, placed))
+                obstacles = tuple(fixed + stack_obstacles(spec, placed, blocks))
                 seen = Cell(obstacles=obstacles, carried=box, margin=cell.margin, floor=cell.floor, enforce=cell.enforce, capacity=capacity)
             out.append(Transfer(placement=p, leg=leg, task=task, cell=seen))
     if not out:
