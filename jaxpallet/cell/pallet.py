@@ -31,7 +31,7 @@ import numpy as np
 
 from jaxpallet.cell.detour import clear_polynomial, law_record
 from jaxpallet.cell.serve import cores
-from jaxpallet.cell.transfers import DEFAULT_PLANNING, Hint, PlanningSpec, plan_transfers, rank
+from jaxpallet.cell.transfers import DEFAULT_PLANNING, Hint, PlanningSpec, better_record, plan_transfers
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.stores import RunStore
 from jaxpallet.model.cycle import line_energy
@@ -281,12 +281,6 @@ def plan_pallet(
     return PalletPlan(moves=planned, segments=segments, skipped=skipped, planning_s=planning_s, retime=retiming)
 
 
-def _better_record(a: RunRecord | None, b: RunRecord | None) -> RunRecord | None:
-    """The better of two records of one move (:func:`~jaxpallet.cell.transfers.rank`; ties
-    and a missing second keep the first)."""
-    return a if b is None or (a is not None and rank(a) <= rank(b)) else b
-
-
 def better_of(first: PalletPlan, improved: PalletPlan) -> tuple[PalletPlan, list[str]]:
     """A pallet's first answer and its improvement (the same pattern planned twice) made
     one: each move the better of its two optima (within the limits first, then the lower
@@ -299,9 +293,9 @@ def better_of(first: PalletPlan, improved: PalletPlan) -> tuple[PalletPlan, list
     moves, kept = [], []
     for m in first.moves:
         other = ahead[m.transfer.key]
-        best = m if _better_record(m.optimum, other.optimum) is m.optimum else other
+        best = m if better_record(m.optimum, other.optimum) is m.optimum else other
         kept += [] if best is m else [m.transfer.key]
-        moves.append(dataclasses.replace(best, free=_better_record(m.free, other.free)))
+        moves.append(dataclasses.replace(best, free=better_record(m.free, other.free)))
     seconds = first.planning_s + improved.planning_s
     return dataclasses.replace(improved, moves=moves, planning_s=seconds), kept
 

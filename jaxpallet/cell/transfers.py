@@ -340,9 +340,15 @@ def rank(record: RunRecord) -> tuple[bool, float]:
     return feasibility_first(record.feasible, record.total, record.limits.worst.ratio)
 
 
+def better_record(a: RunRecord | None, b: RunRecord | None) -> RunRecord | None:
+    """The better of two records of one move by :func:`rank` (ties, and a missing second,
+    keep the first)."""
+    return a if b is None or (a is not None and rank(a) <= rank(b)) else b
+
+
 def _better(a: Served, b: Served) -> Served:
-    """The better of two answers of one move (ties keep the first)."""
-    return b if rank(b.record) < rank(a.record) else a
+    """The better of two answers of one move (:func:`better_record`: ties keep the first)."""
+    return a if better_record(a.record, b.record) is a.record else b
 
 
 def _atlas_files(planning: PlanningSpec) -> tuple[Path | None, Path | None]:
