@@ -55,8 +55,9 @@ def test_a_compile_log_counts_every_thread(count_compiles):
     from jaxpallet._compiles import compile_log
 
     unique = float(time.time_ns() % 1_000_003)  # a program no persistent cache holds
+    x = jnp.ones(17)  # (made outside the log: its own small program is not the one counted)
     with compile_log() as log:
-        thread = threading.Thread(target=lambda: jax.jit(lambda x: jnp.sin(x) * unique + 7.0).lower(jnp.ones(17)).compile())
+        thread = threading.Thread(target=lambda: jax.jit(lambda x: jnp.sin(x) * unique + 7.0).lower(x).compile())
         thread.start()
         thread.join()
     assert log.programs == 1 and log.compile_s > 0.0

@@ -124,6 +124,26 @@ def test_a_polynomial_law_through_the_column_is_lifted_by_the_lowest_detour_that
     assert lifted.total > plain.total  # the detour costs energy
 
 
+def test_both_polynomial_laws_with_or_without_a_detour_are_measured_by_one_program(robot, task):
+    """The law is an argument of the measures' program, not part of its shape: once the
+    3-4-5 law is measured, the 4-5-6-7 law compiles nothing, and its motion is the named law's (to rounding)."""
+    from jaxpallet.cell.detour import law_record
+    from jaxpallet.motion.polynomial import PROFILES, law_index, polynomial
+
+    column = jp.Box.standing((-0.19, 1.94), (0.6, 0.6, 0.7), top=0.70, name="column")
+    cell = jp.Cell(obstacles=(column,), carried=(0.3, 0.3, 0.15), margin=0.05)
+    plan = jp.run_plan(name="laws", law="poly345", samples=250)
+    law_record(plan, robot, task, cell, "poly345")
+    other = law_record(plan, robot, task, cell, "poly4567")
+    assert other.time.programs == 0 and other.law == "poly4567"
+    q0, qf, T = np.zeros(4), np.array([1.0, -0.5, 0.25, 2.0]), 1.5
+    t = np.linspace(0.0, T, 7)
+    for law in PROFILES:
+        named, indexed = polynomial(law, q0, qf, T, t), polynomial(law_index(law), q0, qf, T, t)
+        for field in ("q", "qd", "qdd", "jerk"):
+            np.testing.assert_allclose(np.asarray(getattr(indexed, field)), np.asarray(getattr(named, field)), rtol=1e-14, atol=1e-14)
+
+
 @pytest.mark.slow  # a whole job or a compile-heavy run of its own: make test-slow
 def test_a_result_with_a_cell_draws_its_obstacles_in_the_tool_path_figure(column_moves, tmp_path, monkeypatch):
     import jaxpallet.report.optimize as report

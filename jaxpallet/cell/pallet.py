@@ -31,14 +31,11 @@ import numpy as np
 
 from jaxpallet.cell.detour import clear_polynomial, law_record
 from jaxpallet.cell.serve import cores
-from jaxpallet.cell.transfers import DEFAULT_PLANNING, Hint, PlanningSpec, better_record, plan_transfers
+from jaxpallet.cell.transfers import DEFAULT_PLANNING, Hint, PlannedMoves, PlanningSpec, better_record, plan_transfers
 from jaxpallet.errors import ConfigError
 from jaxpallet.io.stores import RunStore
-from jaxpallet.model.cycle import line_energy
-from jaxpallet.model.drive import drive_energy
-from jaxpallet.model.energy import power
+from jaxpallet.model.cycle import line_drive
 from jaxpallet.model.geometry import CellSpec
-from jaxpallet.model.kinematics import forward_kinematics
 from jaxpallet.model.pallet import PalletSpec, Placement, Transfer, approach, transfers
 from jaxpallet.model.robot import Robot
 from jaxpallet.plan.runs import RunPlan
@@ -115,11 +112,8 @@ class PalletPlan:
 
 def segment(robot: Robot, p0, p1, duration: float, payload: float, law: str, efficiency: float) -> Segment:
     """One vertical segment's :class:`Segment`."""
-    _, grid, m = line_energy(robot, p0, p1, duration, payload, law=law)
-    tool = np.asarray(forward_kinematics(robot, m.q))
-    off = float(np.max(np.hypot(tool[:, 0] - float(p0[0]), tool[:, 1] - float(p0[1]))))
-    p = power(robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3], payload=payload)
-    return Segment(drive_energy(grid, p, efficiency), off, float(payload), float(duration))
+    drive, off = line_drive(robot, p0, p1, duration, payload, efficiency, law=law)
+    return Segment(drive, off, float(payload), float(duration))
 
 
 def pick_segments(robot: Robot, spec: PalletSpec, efficiency: float) -> dict[str, Segment]:
@@ -207,8 +201,11 @@ def retimed_transfers(
     for f in RETIME_FACTORS:
         timed = [_with_duration(m, f * spec.cycle.transfer) for m in moves]
         tag = f"@{f:g}T"
-        found, s = ({m.key + tag: records[m.key] for m in moves}, 0.0) if f == 1.0 else plan_at(timed, tag)
-        seconds += s
+        if f == 1.0:
+            found = {m.key + tag: records[m.key] for m in moves}
+        else:
+            done = plan_at(timed, tag)
+            found, seconds = done.records, seconds + done.seconds
         for m, t in zip(moves, timed, strict=True):
             rec = found[m.key + tag]
             candidates[m.key].append((float(t.task.duration), rec.total, rec.feasible))
@@ -246,19 +243,18 @@ def plan_pallet(
     store = RunStore(Path(folder) / "moves")
     progress(f"[pallet] {spec.name}: {len(moves) // 2} cases, {len(moves)} transfers of T = {spec.cycle.transfer:g} s, M = {plan.M}")
 
-    def plan_at(timed: list[Transfer], tag: str = "", hints=None, how: PlanningSpec = planning) -> tuple[dict[str, RunRecord], float]:
+    def plan_at(timed: list[Transfer], tag: str = "", hints=None, how: PlanningSpec = planning) -> PlannedMoves:
         return plan_transfers(plan, robot, timed, store, how, progress=progress, tag=tag, hints=hints)
 
     free: dict[str, RunRecord] = {}
     planning_s, hints = 0.0, None
     if cell is not None and planning.free_reference:  # first: each move's answer without the cell starts it with the cell
-        found, planning_s = plan_at([dataclasses.replace(m, cell=None) for m in moves], "@free", how=planning.free)
-        free = {m.key: found[m.key + "@free"] for m in moves}
+        found = plan_at([dataclasses.replace(m, cell=None) for m in moves], "@free", how=planning.free)
+        free, planning_s = {m.key: found.records[m.key + "@free"] for m in moves}, found.seconds
         if planning.warm:
-            zs = {m.key: store.load(m.key + "@free") for m in moves}
-            hints = {k: Hint(np.asarray(zs[k][1]), r.total, f"{k} without the cell") for k, r in free.items() if r.feasible and zs[k]}
-    records, seconds = plan_at(moves, hints=hints)
-    planning_s += seconds
+            hints = {k: Hint(found.z[k + "@free"], r.total, f"{k} without the cell") for k, r in free.items() if r.feasible}
+    optima = plan_at(moves, hints=hints)
+    records, planning_s = optima.records, planning_s + optima.seconds
     chosen, retiming = {m.key: m for m in moves}, None
     if spec.retime == "energy_per_cycle_time":
         chosen, records, retiming, seconds = retimed_transfers(plan, robot, spec, moves, records, plan_at)
@@ -268,8 +264,8 @@ def plan_pallet(
         t = chosen[m.key]
         p345, p4567 = (law_record(plan, robot, t.task, t.cell, law) for law in ("poly345", "poly4567"))
         clear = [clear_polynomial(plan, robot, t.task, t.cell, law, r) for law, r in (("poly345", p345), ("poly4567", p4567))]
-        found = None if retiming is not None else store.load(m.key)
-        return Move(t, records[m.key], p345, p4567, *clear, free=free.get(m.key), z=None if found is None else found[1])
+        z = None if retiming is not None else optima.z[m.key]
+        return Move(t, records[m.key], p345, p4567, *clear, free=free.get(m.key), z=z)
 
     efficiency = float(plan.energy.efficiency)
     cases = {f"L{m.placement.layer:02d}-C{m.placement.case:02d}": m.placement for m in moves}

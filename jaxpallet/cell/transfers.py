@@ -29,6 +29,7 @@ import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import NamedTuple
 
 import jax.numpy as jnp
 import numpy as np
@@ -388,6 +389,15 @@ def transfer_fingerprints(plan: RunPlan, robot: Robot, moves: list, planning: Pl
     return {m.key + tag: plan_fingerprint(move_plan(plan, m), robot, m.task) + how for m in moves}
 
 
+class PlannedMoves(NamedTuple):
+    """What :func:`plan_transfers` gives: each move's record and answer (its decision
+    vector), by key (with the tag), and the seconds spent planning now."""
+
+    records: dict[str, RunRecord]
+    z: dict[str, np.ndarray]
+    seconds: float
+
+
 def plan_transfers(
     plan: RunPlan,
     robot: Robot,
@@ -398,22 +408,22 @@ def plan_transfers(
     progress: Callable[[str], None] = lambda line: None,
     tag: str = "",
     hints: Mapping[str, Hint] | None = None,
-) -> tuple[dict[str, RunRecord], float]:
-    """The optimum of every move (key → record), each saved as it is planned; moves
-    already in ``store`` with the same settings are read back. ``hints``: per move key, the
-    same move planned without its cell (warm planning serves the move from it first, and
-    holds its answer to that energy). Returns the records and the seconds spent planning now."""
+) -> PlannedMoves:
+    """The optimum of every move, each saved as it is planned; moves already in ``store``
+    with the same settings are read back. ``hints``: per move key, the same move planned
+    without its cell (warm planning serves the move from it first, and holds its answer to
+    that energy). Returns the records, the answers and the seconds spent planning now."""
     fps = transfer_fingerprints(plan, robot, moves, planning, tag)
     if hints is not None:  # (an answer then depends on its hint: the move planned without the cell)
         hinted = {m.key + tag: hints[m.key] for m in moves if m.key in hints}
         fps = {k: fp + ("+" + fingerprint({}, np.asarray(hinted[k].z)) if k in hinted else "") for k, fp in fps.items()}
-    records, planned, todo = {}, [], []
+    records, zs, planned, todo = {}, {}, [], []
     for m in moves:
         found = store.load(m.key + tag, fps[m.key + tag])
         if found is None:
             todo.append(m)
             continue
-        records[m.key + tag] = found[0]
+        records[m.key + tag], zs[m.key + tag] = found[0], np.asarray(found[1])
         planned.append(Planned(m.key, m.leg, _features(robot, m.task), np.asarray(found[1])))
     if records:
         progress(f"[pallet] {len(records)} of {len(moves)} transfers{tag} read back from {store.folder}")
@@ -426,10 +436,10 @@ def plan_transfers(
     for key, record, z in some:
         record = dataclasses.replace(record, name=key)
         store.save(key, fps[key], record, z)
-        records[key] = record
+        records[key], zs[key] = record, np.asarray(z)
     if todo:
         progress(f"[pallet] {len(todo)}/{len(todo)} transfers{tag} planned, {time.perf_counter() - t0:.1f} s")
-    return records, time.perf_counter() - t0
+    return PlannedMoves(records, zs, time.perf_counter() - t0)
 
 
 def _warm_plan(plan, robot, todo, planned, planning, progress, tag, hints):

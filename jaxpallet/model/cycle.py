@@ -19,12 +19,14 @@ from functools import partial
 import jax
 import jax.numpy as jnp
 
-from jaxpallet.model.energy import Energy, energy
-from jaxpallet.model.kinematics import check_reachable, inverse_kinematics
+from jaxpallet.model.drive import drive_energy
+from jaxpallet.model.energy import power
+from jaxpallet.model.kinematics import check_reachable, forward_kinematics, inverse_kinematics
 from jaxpallet.model.robot import Robot
 from jaxpallet.motion.grid import TimeGrid
 from jaxpallet.motion.polynomial import PROFILES
 from jaxpallet.motion.sampled import Motion
+from jaxpallet.records import DriveEnergy
 
 
 @partial(jax.jit, static_argnames="law")
@@ -47,19 +49,32 @@ def line_motion(robot: Robot, p0: jax.Array, p1: jax.Array, duration: jax.Array,
     return Motion(q=q, qd=qd, qdd=qdd, jerk=jerk)
 
 
-def line_energy(
-    robot: Robot, p0, p1, duration: float, payload: float, samples: int = 400, law: str = "poly345"
-) -> tuple[Energy, TimeGrid, Motion]:
-    """The energy (fields (3,), J) of a straight-line segment, its grid and motion.
+@partial(jax.jit, static_argnames=("law", "samples"))
+def _line_drive(robot: Robot, p0, p1, duration, payload, efficiency, law: str, samples: int) -> tuple[DriveEnergy, jax.Array]:
+    grid = TimeGrid.midpoint(duration, samples)
+    m = line_motion(robot, p0, p1, duration, grid.t, law)
+    tool = forward_kinematics(robot, m.q)
+    off = jnp.max(jnp.hypot(tool[:, 0] - p0[0], tool[:, 1] - p0[1]))
+    p = power(robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3], payload=payload)
+    return drive_energy(grid, p, efficiency), off
+
+
+def line_drive(
+    robot: Robot, p0, p1, duration: float, payload: float, efficiency: float, samples: int = 400, law: str = "poly345"
+) -> tuple[DriveEnergy, float]:
+    """A straight-line segment's energy in every accounting of :mod:`jaxpallet.model.drive`
+    (host arrays, on a midpoint grid of ``samples`` cells) and the tool's largest distance
+    (m) from the vertical line through p0: one compiled program for every segment of a
+    law and grid.
 
     Raises:
       UnreachablePoseError: an end of the line is out of reach.
     """
     p0, p1 = jnp.asarray(p0, dtype=jnp.float64), jnp.asarray(p1, dtype=jnp.float64)
     check_reachable(robot, jnp.stack([p0, p1]))
-    grid = TimeGrid.midpoint(duration, samples)
-    m = line_motion(robot, p0, p1, jnp.asarray(duration, dtype=jnp.float64), grid.t, law)
-    return energy(robot, grid, m.q, m.qd, m.qdd, payload=payload), grid, m
+    args = (jnp.asarray(duration, dtype=jnp.float64), jnp.asarray(payload, dtype=jnp.float64), jnp.asarray(efficiency, dtype=jnp.float64))
+    drive, off = jax.device_get(_line_drive(robot, p0, p1, *args, law=law, samples=samples))
+    return drive, float(off)
 
 
-__all__ = ["line_energy", "line_motion"]
+__all__ = ["line_drive", "line_motion"]

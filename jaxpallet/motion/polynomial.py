@@ -42,8 +42,23 @@ PROFILES = {"poly345": poly345_profile, "poly4567": poly4567_profile}
 """The polynomial laws by name."""
 
 
-def polynomial(law: str, q0: jax.Array, qf: jax.Array, duration: jax.Array | float, t: jax.Array) -> Motion:
-    """The polynomial law ``law`` (a key of :data:`PROFILES`): θ(t) = θ0 + Δ p(t/T).
+def law_index(law: str) -> jax.Array:
+    """A law's place among :data:`PROFILES` as an array: the ``law`` argument of
+    :func:`profile` (and :func:`polynomial`, :func:`detoured`) as a traced value, so that
+    one compiled program serves both laws."""
+    return jnp.asarray(list(PROFILES).index(law), dtype=jnp.int32)
+
+
+def profile(law: str | jax.Array, s: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array, jax.Array]:
+    """The profile of ``law`` (a key of :data:`PROFILES`, or its :func:`law_index`) and its
+    first three s-derivatives at s."""
+    if isinstance(law, str):
+        return PROFILES[law](s)
+    return jax.lax.switch(law, list(PROFILES.values()), s)
+
+
+def polynomial(law: str | jax.Array, q0: jax.Array, qf: jax.Array, duration: jax.Array | float, t: jax.Array) -> Motion:
+    """The polynomial law ``law`` (a key of :data:`PROFILES`, or its :func:`law_index`): θ(t) = θ0 + Δ p(t/T).
 
     Args:
       q0, qf: (J,) joint angles at the start and end, rad.
@@ -54,7 +69,7 @@ def polynomial(law: str, q0: jax.Array, qf: jax.Array, duration: jax.Array | flo
       :class:`Motion` with fields (N, J).
     """
     s = (jnp.asarray(t) / duration)[:, None]
-    p, dp, ddp, dddp = PROFILES[law](s)
+    p, dp, ddp, dddp = profile(law, s)
     q0, delta = q0[None, :], (qf - q0)[None, :]
     return Motion(q=q0 + delta * p, qd=delta * dp / duration, qdd=delta * ddp / duration**2, jerk=delta * dddp / duration**3)
 
@@ -72,7 +87,7 @@ def bump_profile(s: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array, jax.Arr
     )
 
 
-def detoured(law: str, q0: jax.Array, qf: jax.Array, duration: jax.Array | float, t: jax.Array, bump: jax.Array) -> Motion:
+def detoured(law: str | jax.Array, q0: jax.Array, qf: jax.Array, duration: jax.Array | float, t: jax.Array, bump: jax.Array) -> Motion:
     """The polynomial law ``law`` plus a detour: θ(t) = θ0 + Δ p(s) + b(s) β, with the bump
     profile b (:func:`bump_profile`) and its size β (J,), rad (β = 0: the law itself). Rest
     to rest like the law; a β that lifts the tool at the middle carries it over obstacles."""

@@ -32,7 +32,7 @@ from jaxpallet.model.limits import LimitsSpec, check_peaks, clearance_peaks, mot
 from jaxpallet.model.robot import Robot
 from jaxpallet.model.task import Task, joint_boundary
 from jaxpallet.motion.grid import TimeGrid
-from jaxpallet.motion.polynomial import detoured, polynomial
+from jaxpallet.motion.polynomial import detoured, law_index, polynomial
 from jaxpallet.motion.sampled import jerk_measures, summary_of
 from jaxpallet.motion.synthesis import EMPTY_BASIS, synthesize, with_wrist
 from jaxpallet.motion.synthesis import boundary_error as family_boundary_error
@@ -128,7 +128,7 @@ def fourier_measures(problem: Problem, z: jax.Array, dense: int) -> Measures:
     )
 
 
-@partial(jax.jit, static_argnames=("law", "samples", "dense"))
+@partial(jax.jit, static_argnames=("samples", "dense"))
 def polynomial_measures(
     robot: Robot,
     q0: jax.Array,
@@ -136,16 +136,18 @@ def polynomial_measures(
     duration: jax.Array,
     payload: jax.Array,
     efficiency: jax.Array,
-    law: str,
+    law: jax.Array,
     samples: int,
     dense: int,
-    bump: jax.Array | None = None,
+    bump: jax.Array,
     cell: CellArrays | None = None,
 ) -> Measures:
-    """The :class:`Measures` of a polynomial law (3-4-5 or 4-5-6-7) of a task, with a
-    detour ``bump`` (4,) rad (None: none, :func:`~jaxpallet.motion.polynomial.detoured`),
-    and with a ``cell`` the clearance on the dense grid."""
-    beta = jnp.zeros_like(q0) if bump is None else bump
+    """The :class:`Measures` of a polynomial law of a task (``law``: its
+    :func:`~jaxpallet.motion.polynomial.law_index`, so that one program serves the 3-4-5
+    and 4-5-6-7 laws), with a detour ``bump`` (4,) rad (zeros: none,
+    :func:`~jaxpallet.motion.polynomial.detoured`), and with a ``cell`` the clearance on
+    the dense grid."""
+    beta = bump
 
     def on(grid: TimeGrid):
         m = detoured(law, q0, qf, duration, grid.t, beta)
@@ -216,9 +218,10 @@ def measure(
         q0, qf = joint_boundary(robot, task) if boundary is None else boundary
         dense = spec.dense_factor * plan.samples
         args = (task.duration, task.payload, jnp.asarray(plan.energy.efficiency))
-        bump = jnp.asarray(detour_bump(robot, plan.law, q0, qf, float(task.duration), plan.detour)) if plan.detour else None
+        bump = jnp.asarray(detour_bump(robot, plan.law, q0, qf, float(task.duration), plan.detour)) if plan.detour else jnp.zeros_like(q0)
         cell = None if plan.cell is None else plan.cell.arrays()
-        m = polynomial_measures(robot, q0, qf, *args, law=plan.law, samples=plan.samples, dense=dense, bump=bump, cell=cell)
+        law = law_index(plan.law)
+        m = polynomial_measures(robot, q0, qf, *args, law=law, samples=plan.samples, dense=dense, bump=bump, cell=cell)
         return jax.device_get(m), dense + 1
     dense = dense_cells(plan, problem)
     program = compiled(measures_program, (dense,), problem, jnp.asarray(z))
