@@ -18,6 +18,7 @@
 #   python -m jaxpallet experiment=pallet planning.first=null         # no first answer: the settings below alone
 job: pallet
 defaults:
+  - /refine@planning.first.free_refine: pallet_first_free  # the first answer's moves without the cell
   - override /search: best
   - override /cell: default
 trajectory:
@@ -44,7 +45,7 @@ planning:
     rounds: 0     # ... no second round
     fresh: true   # ... what the rule rejects by the fresh continuation, side by side (never the full search)
     doubt: null   # ... no answer doubted
-    free_refine: {sign_widths: [0.3, 0.1, 0.03, 0.01], abs_widths: [0.3, 0.1, 0.03, 0.01], iterations: 150, memory: 60, tolerance: 1.0e-10, al_rounds: 3}  # ... the moves without the cell with half the steps
+    # free_refine: the moves without the cell with half the steps (configs/refine/pallet_first_free.yaml, in the defaults above)
   background: true  # the improvement in a process of its own, after the command has written the first answer (output/background/: log, status); false: in the command
   threads: null   # moves served side by side, one a thread (null: the machine's cores, at most 4)
   chunk: 16       # warm: false: transfers per compiled program

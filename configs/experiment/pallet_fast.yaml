@@ -11,10 +11,10 @@
 #   python -m jaxpallet experiment=pallet_fast
 defaults:
   - pallet
+  - /refine@planning.free_refine: pallet_first_free  # the first answer's moves without the cell
 planning:
   refined: 1
   rounds: 0
-  free_refine: {sign_widths: [0.3, 0.1, 0.03, 0.01], abs_widths: [0.3, 0.1, 0.03, 0.01], iterations: 150, memory: 60, tolerance: 1.0e-10, al_rounds: 3}
   fresh: true
   improve: false
   doubt: null
