@@ -134,8 +134,10 @@ def test_both_polynomial_laws_with_or_without_a_detour_are_measured_by_one_progr
     cell = jp.Cell(obstacles=(column,), carried=(0.3, 0.3, 0.15), margin=0.05)
     plan = jp.run_plan(name="laws", law="poly345", samples=250)
     law_record(plan, robot, task, cell, "poly345")
-    other = law_record(plan, robot, task, cell, "poly4567")
-    assert other.time.programs == 0 and other.law == "poly4567"
+    law_record(plan, robot, task, cell, "poly345", 0.1)  # (the detour's lift: small programs of its own)
+    for detour in (0.0, 0.2):
+        other = law_record(plan, robot, task, cell, "poly4567", detour)
+        assert other.time.programs == 0 and other.law == "poly4567"
     q0, qf, T = np.zeros(4), np.array([1.0, -0.5, 0.25, 2.0]), 1.5
     t = np.linspace(0.0, T, 7)
     for law in PROFILES:

@@ -147,20 +147,19 @@ def polynomial_measures(
     and 4-5-6-7 laws), with a detour ``bump`` (4,) rad (zeros: none,
     :func:`~jaxpallet.motion.polynomial.detoured`), and with a ``cell`` the clearance on
     the dense grid."""
-    beta = bump
 
     def on(grid: TimeGrid):
-        m = detoured(law, q0, qf, duration, grid.t, beta)
+        m = detoured(law, q0, qf, duration, grid.t, bump)
         return m, energy(robot, grid, m.q, m.qd, m.qdd, payload=payload)
 
     grid = TimeGrid.midpoint(duration, samples)
     m, e = on(grid)
     p = power(robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3], payload=payload)
     peak, rms = jerk_measures(m.jerk, grid.weights)
-    ends = detoured(law, q0, qf, duration, jnp.stack([jnp.zeros(()), duration]), beta)
+    ends = detoured(law, q0, qf, duration, jnp.stack([jnp.zeros(()), duration]), bump)
     boundary = jnp.max(jnp.stack([jnp.max(jnp.abs(ends.q - jnp.stack([q0, qf]))), jnp.max(jnp.abs(ends.qd)), jnp.max(jnp.abs(ends.qdd))]))
     t = jnp.linspace(0.0, duration, dense + 1)
-    on_dense = detoured(law, q0, qf, duration, t, beta)
+    on_dense = detoured(law, q0, qf, duration, t, bump)
     peaks = motion_peaks(robot, t, on_dense, payload)
     if cell is not None:
         peaks = {**peaks, **clearance_peaks(cell, on_dense.q, forward_kinematics(robot, on_dense.q)[:, :3])}
