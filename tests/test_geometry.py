@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import jaxpallet as jp
-from jaxpallet.model.geometry import separations
+from jaxpallet.model.geometry import clearances, nearest_clearance, separations
 
 
 def _row(centre, size, yaw=0.0):
@@ -49,6 +49,22 @@ def test_the_separation_never_exceeds_the_distance_and_is_vectorised_exactly():
         dist = np.array([float(one_distance(a, b)) for b in many])
         assert np.all(sep <= dist + 1e-12)
         np.testing.assert_allclose(sep[dist < 0], dist[dist < 0], atol=1e-12)  # overlapping: both are the depth
+
+
+@pytest.mark.parametrize("floor", [0.0, None])
+@pytest.mark.parametrize("count", [0, 3])
+def test_the_nearest_clearance_is_the_least_with_its_gradient(floor, count):
+    """A search's clearance: the least of every obstacle's and the floor's (padding
+    included), the gradient that of the least (unique at a random pose) alone."""
+    rng = np.random.default_rng(count)
+    boxes = [jp.Box(tuple(rng.uniform(-1, 1, 3)), tuple(rng.uniform(0.2, 0.8, 3)), float(rng.uniform(-3, 3))) for _ in range(count)]
+    cell = jp.Cell(obstacles=tuple(boxes), carried=(0.4, 0.3, 0.2), floor=floor).arrays()
+    least = jax.jit(jax.value_and_grad(lambda p: jnp.min(clearances(cell, (p[0], p[1], p[2]), p[3]))))
+    nearest = jax.jit(jax.value_and_grad(lambda p: nearest_clearance(cell, (p[0], p[1], p[2]), p[3])))
+    for p in rng.uniform([-2, -2, 0, -3], [2, 2, 2, 3], (40, 4)):
+        (value, grad), (want, want_grad) = nearest(jnp.asarray(p)), least(jnp.asarray(p))
+        assert float(value) == float(want)
+        np.testing.assert_allclose(grad, want_grad, rtol=1e-12, atol=1e-15)
 
 
 def test_a_pose_outside_the_joint_ranges_is_one_line(robot):

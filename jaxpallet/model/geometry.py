@@ -326,6 +326,22 @@ def clearances(cell: CellArrays, tool: Sequence[jax.Array], yaw: jax.Array, exac
     return jnp.concatenate([to_boxes, (box[2] - box[5] - cell.floor)[None]])
 
 
+def nearest_clearance(cell: CellArrays, tool: Sequence[jax.Array], yaw: jax.Array) -> jax.Array:
+    """The least of :func:`clearances` (separating-axis values) at one sample, m, with the
+    gradient of the nearest obstacle's (or the floor's) alone: the same value, found among
+    all K + 1 without a gradient, then that one measured again with it. Where two are
+    equally near the gradient is one of theirs (the minimum's subgradient) rather than
+    their mean. A pallet move's fresh continuation (300 cells, 16 boxes) then costs 0.67 ms
+    an evaluation against 0.80 ms with the minimum's gradient through every obstacle
+    (experiments/results/clearance_gradient_ab.txt)."""
+    every = clearances(cell, [jax.lax.stop_gradient(t) for t in tool], jax.lax.stop_gradient(yaw))
+    i = jnp.argmin(every)
+    k = jnp.minimum(i, every.shape[0] - 2)  # (the floor is the last)
+    box = carried_box(cell, tool, yaw)
+    to_box = jnp.where(jnp.asarray(cell.active)[k] > 0.5, separations(jnp.asarray(cell.boxes)[k][None], box)[0], FAR)
+    return jnp.where(i == every.shape[0] - 1, box[2] - box[5] - cell.floor, to_box)
+
+
 __all__ = [
     "CLEARANCE_UNIT",
     "GRIPPER",
@@ -340,6 +356,7 @@ __all__ = [
     "carried_box",
     "check_ranges",
     "clearances",
+    "nearest_clearance",
     "range_angles",
     "range_excess",
     "separations",

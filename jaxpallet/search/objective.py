@@ -32,7 +32,7 @@ from jaxpallet.model.drive import DriveEnergy, drive_energy, objective_power
 from jaxpallet.model.dynamics import torque_terms
 from jaxpallet.model.energy import Energy, Power, energy_from_power, power_terms
 from jaxpallet.model.friction import moving_joints
-from jaxpallet.model.geometry import CLEARANCE_UNIT, clearances, range_excess
+from jaxpallet.model.geometry import CLEARANCE_UNIT, nearest_clearance, range_excess
 from jaxpallet.model.joints import stack_joints
 from jaxpallet.model.kinematics import arm_plane_points
 from jaxpallet.model.limits import sample_ratios
@@ -193,7 +193,7 @@ def _clearance_row(problem: Problem, q) -> jax.Array:
     :data:`CLEARANCE_STRIDE`-th sample (the problem has a cell to clear)."""
     (x, y, z), yaw = tool_path(problem, q)
     cell, k = problem.cell, CLEARANCE_STRIDE
-    nearest = jax.vmap(lambda a, b, c, d: jnp.min(clearances(cell, (a, b, c), d)))(x[::k], y[::k], z[::k], yaw[::k])
+    nearest = jax.vmap(lambda a, b, c, d: nearest_clearance(cell, (a, b, c), d))(x[::k], y[::k], z[::k], yaw[::k])
     return (cell.margin - nearest) * (1.0 / CLEARANCE_UNIT)
 
 
