@@ -8,9 +8,10 @@ default pallet's stack as it stands when the move runs, the plan's limits, from 
 polynomial path) of each move, with the clearance row of the search's constraints
 (``search/objective._clearance_row``: the least clearance at every third sample) taken
 
-- **every**: as ``jnp.min`` of :func:`jaxpallet.model.geometry.clearances`, whose gradient
-  runs through every obstacle and the floor (the way before ``nearest_clearance``);
-- **nearest**: by :func:`jaxpallet.model.geometry.nearest_clearance` (what the package
+- **every**: as ``jnp.min`` of :func:`jaxpallet.model.geometry.clearances`
+  (``_clearance_row(..., gradient=False)``, what values alone use), whose gradient runs
+  through every obstacle and the floor (the refinement's way before ``nearest_clearance``);
+- **nearest**: by :func:`jaxpallet.model.geometry.nearest_clearance` (what the refinement
   runs): the same value, the gradient of the nearest alone.
 
 Both programs are compiled first; then the moves run in turn, the two ways interleaved
@@ -39,7 +40,6 @@ import jaxpallet.search.objective as objective
 from jaxpallet.cell.transfers import FRESH, PlanningSpec, WarmMoves
 from jaxpallet.cli import compose_config
 from jaxpallet.model.drive import EnergySpec
-from jaxpallet.model.geometry import CLEARANCE_UNIT, clearances
 from jaxpallet.model.limits import limits_from_config
 from jaxpallet.plan.runs import make_plan
 from jaxpallet.search.problem import for_one
@@ -47,14 +47,6 @@ from jaxpallet.search.refine import engine_settings, refine_program, schedule
 from jaxpallet.spec import from_config, plain
 
 MOVES = ["L05-C06-loaded", "L05-C01-loaded", "L04-C03-loaded", "L05-C08-return", "L03-C05-loaded", "L05-C04-loaded"]
-
-
-def every_row(problem, q):
-    """The clearance row with the minimum's gradient through every obstacle."""
-    (x, y, z), yaw = objective.tool_path(problem, q)
-    cell, k = problem.cell, objective.CLEARANCE_STRIDE
-    least = jax.vmap(lambda a, b, c, d: jnp.min(clearances(cell, (a, b, c), d)))(x[::k], y[::k], z[::k], yaw[::k])
-    return (cell.margin - least) * (1.0 / CLEARANCE_UNIT)
 
 
 def fresh_calls(keys: list[str]):
@@ -77,6 +69,7 @@ def main() -> None:
     args = ap.parse_args()
     calls = fresh_calls(args.moves)
     programs, nearest_row = {}, objective._clearance_row
+    every_row = lambda problem, q, gradient=True: nearest_row(problem, q, gradient=False)
     for way, row in (("every", every_row), ("nearest", nearest_row)):
         objective._clearance_row = row  # (traced now: each program keeps its own row)
         programs[way] = jax.jit(refine_program(*engine_settings(FRESH)))

@@ -331,8 +331,8 @@ def nearest_clearance(cell: CellArrays, tool: Sequence[jax.Array], yaw: jax.Arra
     gradient of the nearest obstacle's (or the floor's) alone: the same value, found among
     all K + 1 without a gradient, then that one measured again with it. Where two are
     equally near the gradient is one of theirs (the minimum's subgradient) rather than
-    their mean. A pallet move's fresh continuation (300 cells, 16 boxes) then costs 0.67 ms
-    an evaluation against 0.80 ms with the minimum's gradient through every obstacle
+    their mean. A pallet move's fresh continuation (300 cells, 16 boxes) then costs 0.66 ms
+    an evaluation against 0.79 ms with the minimum's gradient through every obstacle
     (experiments/results/clearance_gradient_ab.txt)."""
     every = clearances(cell, [jax.lax.stop_gradient(t) for t in tool], jax.lax.stop_gradient(yaw))
     i = jnp.argmin(every)

@@ -32,7 +32,7 @@ from jaxpallet.model.drive import DriveEnergy, drive_energy, objective_power
 from jaxpallet.model.dynamics import torque_terms
 from jaxpallet.model.energy import Energy, Power, energy_from_power, power_terms
 from jaxpallet.model.friction import moving_joints
-from jaxpallet.model.geometry import CLEARANCE_UNIT, nearest_clearance, range_excess
+from jaxpallet.model.geometry import CLEARANCE_UNIT, clearances, nearest_clearance, range_excess
 from jaxpallet.model.joints import stack_joints
 from jaxpallet.model.kinematics import arm_plane_points
 from jaxpallet.model.limits import sample_ratios
@@ -188,12 +188,17 @@ def _cell_rows(problem: Problem, q) -> jax.Array:
     return jnp.concatenate(rows)
 
 
-def _clearance_row(problem: Problem, q) -> jax.Array:
+def _clearance_row(problem: Problem, q, gradient: bool = True) -> jax.Array:
     """(margin − clearance) / :data:`~jaxpallet.model.geometry.CLEARANCE_UNIT` at every
-    :data:`CLEARANCE_STRIDE`-th sample (the problem has a cell to clear)."""
+    :data:`CLEARANCE_STRIDE`-th sample (the problem has a cell to clear). ``gradient``: the
+    clearance as :func:`~jaxpallet.model.geometry.nearest_clearance` takes it (its gradient
+    the nearest obstacle's alone: the refinement's); else the least of
+    :func:`~jaxpallet.model.geometry.clearances` (the same values, no second look at the
+    nearest: for values alone)."""
     (x, y, z), yaw = tool_path(problem, q)
     cell, k = problem.cell, CLEARANCE_STRIDE
-    nearest = jax.vmap(lambda a, b, c, d: nearest_clearance(cell, (a, b, c), d))(x[::k], y[::k], z[::k], yaw[::k])
+    least = nearest_clearance if gradient else lambda cell, tool, yaw: jnp.min(clearances(cell, tool, yaw))
+    nearest = jax.vmap(lambda a, b, c, d: least(cell, (a, b, c), d))(x[::k], y[::k], z[::k], yaw[::k])
     return (cell.margin - nearest) * (1.0 / CLEARANCE_UNIT)
 
 
@@ -229,7 +234,7 @@ def _value_and_violation(problem: Problem, z: jax.Array) -> tuple[jax.Array, jax
     rms = (jnp.sqrt(m / problem.family.duration) / bounds.rms_torque[j] - 1.0 for j, m in enumerate(mean_square))
     worst = functools.reduce(jnp.maximum, rms, worst)
     if problem.clearance:
-        worst = jnp.maximum(worst, jnp.max(_clearance_row(problem, q)))
+        worst = jnp.maximum(worst, jnp.max(_clearance_row(problem, q, gradient=False)))
     return value, jnp.maximum(worst, 0.0)
 
 
