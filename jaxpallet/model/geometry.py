@@ -333,7 +333,7 @@ def nearest_clearance(cell: CellArrays, tool: Sequence[jax.Array], yaw: jax.Arra
     equally near the gradient is one of theirs (the minimum's subgradient) rather than
     their mean. A pallet move's fresh continuation (300 cells, 16 boxes) then costs 0.66 ms
     an evaluation against 0.79 ms with the minimum's gradient through every obstacle
-    (experiments/results/clearance_gradient_ab.txt)."""
+    (experiments/results/clearance_gradient.txt)."""
     every = clearances(cell, [jax.lax.stop_gradient(t) for t in tool], jax.lax.stop_gradient(yaw))
     i = jnp.argmin(every)
     k = jnp.minimum(i, every.shape[0] - 2)  # (the floor is the last)
