@@ -31,7 +31,8 @@ class CompileLog:
     programs: XLA programs compiled (not found in the persistent cache); compile_s: their
     backend compile seconds; cache_hits: programs loaded from the persistent cache instead,
     cache_s: the seconds loading them took; trace_s: seconds tracing Python functions to
-    jaxprs and lowering them to MLIR (every jit's first call, hit or not)."""
+    jaxprs and lowering them to MLIR (every jit's first call, hit or not); names, loaded:
+    (program, seconds) of each program compiled, and of each loaded from the cache."""
 
     programs: int = 0
     compile_s: float = 0.0
@@ -39,6 +40,7 @@ class CompileLog:
     cache_s: float = 0.0
     trace_s: float = 0.0
     names: list[tuple[str, float]] = dataclasses.field(default_factory=list)
+    loaded: list[tuple[str, float]] = dataclasses.field(default_factory=list)
 
     def describe(self) -> str:
         """``compiled 3 programs in 12.1 s, 5 from the cache``."""
@@ -66,6 +68,7 @@ def _on_duration(event: str, seconds: float, **kwargs) -> None:
                 if hit:
                     log.cache_hits += 1
                     log.cache_s += seconds
+                    log.loaded.append((name, seconds))
                 else:
                     log.programs += 1
                     log.compile_s += seconds
