@@ -142,9 +142,9 @@ def test_a_polynomial_law_through_the_column_is_lifted_by_the_lowest_detour_that
 
 def test_both_polynomial_laws_with_or_without_a_detour_are_measured_by_one_program(robot, task):
     """The law is an argument of the measures' program, not part of its shape: once the
-    3-4-5 law is measured, the 4-5-6-7 law compiles no measures program of its own, with
-    or without a detour (the lift's small operations, run one by one, compile where no
-    test of the worker has run them), and its motion is the named law's (to rounding)."""
+    3-4-5 law is measured (and lifted), the 4-5-6-7 law compiles nothing, with or without
+    a detour, neither compiles nor loads a measures program of its own, and its motion is
+    the named law's (to rounding)."""
     from jaxpallet._compiles import compile_log
     from jaxpallet.cell.detour import law_record
     from jaxpallet.motion.polynomial import PROFILES, law_index, polynomial
@@ -153,11 +153,12 @@ def test_both_polynomial_laws_with_or_without_a_detour_are_measured_by_one_progr
     cell = jp.Cell(obstacles=(column,), carried=(0.3, 0.3, 0.15), margin=0.05)
     plan = jp.run_plan(name="laws", law="poly345", samples=250)
     law_record(plan, robot, task, cell, "poly345")
-    law_record(plan, robot, task, cell, "poly345", 0.1)  # (the detour's lift: small programs of its own)
+    law_record(plan, robot, task, cell, "poly345", 0.1)  # (the detour's lift: a small program of its own, for both laws)
     for detour in (0.0, 0.2):
         with compile_log() as log:
             other = law_record(plan, robot, task, cell, "poly4567", detour)
-        assert not [name for name, _ in log.names + log.loaded if "polynomial_measures" in name] and other.law == "poly4567"
+        assert other.time.programs == 0 and other.law == "poly4567"
+        assert not [name for name, _ in log.names + log.loaded if "polynomial_measures" in name]
     q0, qf, T = np.zeros(4), np.array([1.0, -0.5, 0.25, 2.0]), 1.5
     t = np.linspace(0.0, T, 7)
     for law in PROFILES:

@@ -174,13 +174,23 @@ def polynomial_measures(
     )
 
 
+@jax.jit
+def _middle_lifted(robot: Robot, law: jax.Array, q0: jax.Array, qf: jax.Array, duration: jax.Array, height: jax.Array):
+    """A polynomial law's joints at the middle of the move and the tool's pose there lifted
+    by ``height``: one program for both laws (``law``: their index)."""
+    q_mid = polynomial(law, q0, qf, duration, jnp.reshape(0.5 * duration, (1,))).q[0]
+    return q_mid, forward_kinematics(robot, q_mid) + jnp.stack([0.0, 0.0, height, 0.0])
+
+
 def detour_bump(robot: Robot, law: str, q0: jax.Array, qf: jax.Array, duration: float, height: float) -> np.ndarray:
     """The detour (4,) rad that lifts a polynomial law's tool by ``height`` m at the middle
-    of the move (the same waist and yaw: only the arm joints change)."""
-    q_mid = polynomial(law, q0, qf, duration, jnp.asarray([0.5 * float(duration)])).q[0]
-    pose = np.asarray(forward_kinematics(robot, q_mid))
-    q_up = inverse_kinematics(robot, jnp.asarray(pose + np.array([0.0, 0.0, float(height), 0.0])))
-    return np.asarray(q_up - q_mid)
+    of the move (the same waist and yaw: only the arm joints change).
+
+    Raises:
+      UnreachablePoseError: the lifted pose is out of reach."""
+    f64 = lambda x: jnp.asarray(x, dtype=jnp.float64)
+    q_mid, pose = _middle_lifted(robot, law_index(law), f64(q0), f64(qf), f64(duration), f64(height))
+    return np.asarray(inverse_kinematics(robot, pose)) - np.asarray(q_mid)
 
 
 def measures_program(dense: int):
