@@ -171,15 +171,18 @@ def test_page_in_headless_chromium(tmp_path, robot, small_pallet):
     with playwright.sync_playwright() as pw:
         browser = pw.chromium.launch(executable_path=CHROMIUM, args=BROWSER_ARGS)
         page = browser.new_page(viewport={"width": 1400, "height": 900})
+        # the page draws with software WebGL: 6 s to load alone, 14 s beside three busy cores,
+        # over 30 s beside CI's other worker; so each wait is for the page's state, not its speed
+        page.set_default_timeout(240_000)
         page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
         page.on("pageerror", lambda e: errors.append(str(e)))
-        page.goto(path.as_uri())
-        page.wait_for_function("document.body.dataset.ready === '1'", timeout=60_000)
+        page.goto(path.as_uri(), wait_until="domcontentloaded")
+        page.wait_for_function("document.body.dataset.ready === '1'")
         names = page.evaluate("document.getElementById('view3d').data.map(t => t.name)")
         assert names[:2] == ["robot", "tool point"] and {"board", "conveyor", "next"} <= set(names), names
         # play advances the time shown
         page.click("#play")
-        page.wait_for_function("Number(document.body.dataset.frame) > 5", timeout=20_000)
+        page.wait_for_function("Number(document.body.dataset.frame) > 5")
         page.click("#play")
         assert float(page.evaluate("document.body.dataset.time")) > 0.0
         assert page.inner_text("#clock").startswith("t = ") and not page.inner_text("#clock").startswith("t = 0.000")
