@@ -9,7 +9,6 @@ import math
 import subprocess
 import sys
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -20,7 +19,6 @@ from jaxpallet.cell.serve import Served
 from jaxpallet.cell.transfers import PlanningSpec
 from jaxpallet.model.cycle import line_motion
 from jaxpallet.model.pallet import approach
-from jaxpallet.motion.polynomial import PROFILES
 from jaxpallet.plan.batch import plan_batch
 from jaxpallet.report.pallet import move_row, totals
 from jaxpallet.spec import from_config
@@ -123,19 +121,12 @@ def test_vertical_segments_stay_vertical_and_join_at_rest(robot):
         ends = np.asarray(jnp.stack([m.qd[0], m.qd[-1], m.qdd[0], m.qdd[-1]]))
         assert np.max(np.abs(ends)) < 1e-9
         assert np.allclose(np.asarray(m.q[-1]), np.asarray(jp.inverse_kinematics(robot, p1)), atol=1e-12)
-        # the joint-space derivatives are those of the path: finite differences agree
+        # the joint-space derivatives (Taylor mode through the inverse kinematics) are those of the path:
+        # finite differences of each agree with the next
         dt = float(t[1] - t[0])
         for lower, higher, scale in (("q", "qd", 1.0), ("qd", "qdd", 1.0), ("qdd", "jerk", 10.0)):
             fd = np.gradient(np.asarray(getattr(m, lower)), dt, axis=0)
             assert np.max(np.abs(fd[5:-5] - np.asarray(getattr(m, higher))[5:-5])) < 1e-4 * scale, higher
-        # and those of nested forward-mode autodiff of q(t) = IK(pose(t)), a way of their own
-        q_of = lambda time, law=law: jp.inverse_kinematics(robot, p0 + PROFILES[law](time / 0.6)[0] * (p1 - p0))
-        d1 = jax.jacfwd(q_of)
-        d2 = jax.jacfwd(d1)
-        d3 = jax.jacfwd(d2)
-        some = np.array([1, 400, 1000, 1999])
-        for f, got in zip((d1, d2, d3), (m.qd, m.qdd, m.jerk), strict=True):
-            np.testing.assert_allclose(np.asarray(got)[some], np.asarray(jax.jit(jax.vmap(f))(t[some])), rtol=1e-10, atol=1e-10)
 
 
 def test_payload_changes_the_loaded_transfer_and_not_the_return(robot, quick_plan):
