@@ -23,7 +23,7 @@ import numpy as np
 from jaxpallet._pytree import pytree_dataclass
 from jaxpallet.model.drive import drive_energy
 from jaxpallet.model.dynamics import torque_terms
-from jaxpallet.model.energy import Power, energy, energy_from_power, power, power_terms
+from jaxpallet.model.energy import Power, energy_from_power, power_terms
 from jaxpallet.model.friction import moving_joints
 from jaxpallet.model.geometry import CellArrays
 from jaxpallet.model.joints import as_joints, stack_joints
@@ -77,54 +77,84 @@ def feasibility(problem: Problem, z: jax.Array, spec: LimitsSpec) -> Feasibility
     return check_peaks(problem.robot, spec, problem.q0, problem.qf, float(problem.family.duration), peaks, dense + 2)
 
 
-@partial(jax.jit, static_argnames="dense")
-def fourier_measures(problem: Problem, z: jax.Array, dense: int) -> Measures:
-    """The :class:`Measures` of a Fourier decision vector: on the problem's grid, on twice
-    its samples, and on the dense grid of ``dense`` cells (and both ends).
+def _measured(
+    robot: Robot,
+    payload: jax.Array,
+    efficiency: jax.Array,
+    duration: jax.Array,
+    grids: tuple,
+    weights: tuple[jax.Array, jax.Array],
+    t_dense: jax.Array,
+    q_dense: jax.Array,
+    boundary: jax.Array,
+    cell: CellArrays | None,
+) -> Measures:
+    """The :class:`Measures` of a motion of ``duration`` sampled on three grids, ``grids`` =
+    (q, q̇, q̈, jerk) of joints 1-3 on each: the report grid (quadrature ``weights[0]``), twice its
+    samples (``weights[1]``) and the dense grid at times ``t_dense`` (the trapezoid rule;
+    ``q_dense`` (K, 4), with the wrist, for the ranges and the clearance).
 
     The model runs once over all three grids' samples side by side, and every measure is a
     weighted sum or a masked peak over them (a grid's quadrature weights, zero on the
     others'): XLA makes one loop of it, with one copy of the model in the program. A joint
     that holds still on a grid has no friction there."""
-    fam, N = problem.family, problem.grid.size
-    c = coefficients(problem, z)
-    report = synthesize(fam, problem.basis, c, N, problem.synthesis)
-    twice = synthesize(fam, EMPTY_BASIS, c, 2 * N, "fft")
-    t_dense, on_dense = dense_series(fam, c, dense)
-    grids = (report, twice, on_dense)
     sizes = [g[0].shape[0] for g in grids]
     where = lambda i, w: jnp.concatenate([w if j == i else jnp.zeros((k,)) for j, k in enumerate(sizes)])
-    w_report = where(0, problem.grid.weights)
-    w_twice = where(1, TimeGrid.midpoint(fam.duration, 2 * N).weights)
+    w_report, w_twice = where(0, weights[0]), where(1, weights[1])
     w_dense = where(2, trapezoid_weights(t_dense))
-    on_report, on_twice_grid, on_dense_grid = (where(i, jnp.ones((k,))) > 0.5 for i, k in enumerate(sizes))
+    on_report, on_dense_grid = (where(i, jnp.ones((sizes[i],))) > 0.5 for i in (0, 2))
     moving = jnp.concatenate([jnp.broadcast_to(moving_joints(g[1]), (k, 3)) for g, k in zip(grids, sizes, strict=True)])
     q, qd, qdd, jerk = (jnp.concatenate([g[i] for g in grids]) for i in range(4))
 
     def sample(a, b, c, m):
         a, b, c = as_joints(a), as_joints(b), as_joints(c)
-        tau = torque_terms(problem.robot, a, b, c, payload=problem.payload, moving=m)
-        powers = power_terms(problem.robot, tau["total"], tau["friction"], b)
+        tau = torque_terms(robot, a, b, c, payload=payload, moving=m)
+        powers = power_terms(robot, tau["total"], tau["friction"], b)
         return stack_joints(tau["total"]), {k: stack_joints(v) for k, v in powers.items()}
 
     tau, p = jax.vmap(sample)(q, qd, qdd, moving)
     p = Power(**p)
     all_samples = TimeGrid(t=jnp.zeros_like(w_report), weights=w_report)
-    peak, rms = jerk_measures(report[3], problem.grid.weights)
-    del on_twice_grid
-    wrist = polynomial(problem.wrist, problem.q0[3:], problem.qf[3:], fam.duration, t_dense).q
-    q_dense = jnp.concatenate([on_dense[0], wrist], axis=-1)
-    peaks = {**peaks_of(problem.robot, qd, tau, jerk, w_dense, fam.duration, mask=on_dense_grid), **range_peaks(q_dense)}
-    if problem.cell is not None:
-        peaks = {**peaks, **clearance_peaks(problem.cell, q_dense, forward_kinematics(problem.robot, q_dense)[:, :3])}
+    peak, rms = jerk_measures(grids[0][3], weights[0])
+    peaks = {**peaks_of(robot, qd, tau, jerk, w_dense, duration, mask=on_dense_grid), **range_peaks(q_dense)}
+    if cell is not None:
+        peaks = {**peaks, **clearance_peaks(cell, q_dense, forward_kinematics(robot, q_dense)[:, :3])}
     return Measures(
         energy=energy_from_power(all_samples, p),
         total_2n=jnp.sum(energy_from_power(all_samples.replace(weights=w_twice), p).total),
-        drive=drive_energy(all_samples, p, problem.efficiency, mask=on_report),
+        drive=drive_energy(all_samples, p, efficiency, mask=on_report),
         jerk_peak=peak,
         jerk_rms=rms,
-        boundary_error=family_boundary_error(fam, z.reshape(3, -1), problem.q0[:3], problem.qf[:3]),
+        boundary_error=boundary,
         peaks=peaks,
+    )
+
+
+@partial(jax.jit, static_argnames="dense")
+def fourier_measures(problem: Problem, z: jax.Array, dense: int) -> Measures:
+    """The :class:`Measures` of a Fourier decision vector: on the problem's grid, on twice
+    its samples, and on the dense grid of ``dense`` cells (and both ends), the model once
+    over all of them (:func:`_measured`)."""
+    fam, N = problem.family, problem.grid.size
+    c = coefficients(problem, z)
+    report = synthesize(fam, problem.basis, c, N, problem.synthesis)
+    twice = synthesize(fam, EMPTY_BASIS, c, 2 * N, "fft")
+    t_dense, on_dense = dense_series(fam, c, dense)
+    wrist = polynomial(problem.wrist, problem.q0[3:], problem.qf[3:], fam.duration, t_dense).q
+    weights = (problem.grid.weights, TimeGrid.midpoint(fam.duration, 2 * N).weights)
+    boundary = family_boundary_error(fam, z.reshape(3, -1), problem.q0[:3], problem.qf[:3])
+    q_dense = jnp.concatenate([on_dense[0], wrist], axis=-1)
+    return _measured(
+        problem.robot,
+        problem.payload,
+        problem.efficiency,
+        fam.duration,
+        (report, twice, on_dense),
+        weights,
+        t_dense,
+        q_dense,
+        boundary,
+        problem.cell,
     )
 
 
@@ -146,32 +176,21 @@ def polynomial_measures(
     :func:`~jaxpallet.motion.polynomial.law_index`, so that one program serves the 3-4-5
     and 4-5-6-7 laws), with a detour ``bump`` (4,) rad (zeros: none,
     :func:`~jaxpallet.motion.polynomial.detoured`), and with a ``cell`` the clearance on
-    the dense grid."""
-
-    def on(grid: TimeGrid):
-        m = detoured(law, q0, qf, duration, grid.t, bump)
-        return m, energy(robot, grid, m.q, m.qd, m.qdd, payload=payload)
-
-    grid = TimeGrid.midpoint(duration, samples)
-    m, e = on(grid)
-    p = power(robot, m.q[:, :3], m.qd[:, :3], m.qdd[:, :3], payload=payload)
-    peak, rms = jerk_measures(m.jerk, grid.weights)
-    ends = detoured(law, q0, qf, duration, jnp.stack([jnp.zeros(()), duration]), bump)
-    boundary = jnp.max(jnp.stack([jnp.max(jnp.abs(ends.q - jnp.stack([q0, qf]))), jnp.max(jnp.abs(ends.qd)), jnp.max(jnp.abs(ends.qdd))]))
-    t = jnp.linspace(0.0, duration, dense + 1)
-    on_dense = detoured(law, q0, qf, duration, t, bump)
-    peaks = motion_peaks(robot, t, on_dense, payload)
-    if cell is not None:
-        peaks = {**peaks, **clearance_peaks(cell, on_dense.q, forward_kinematics(robot, on_dense.q)[:, :3])}
-    return Measures(
-        energy=e,
-        total_2n=jnp.sum(on(TimeGrid.midpoint(duration, 2 * samples))[1].total),
-        drive=drive_energy(grid, p, efficiency),
-        jerk_peak=peak,
-        jerk_rms=rms,
-        boundary_error=boundary,
-        peaks=peaks,
+    the dense grid (``dense`` equal steps, both ends included); the model once over all
+    grids (:func:`_measured`)."""
+    grid, twice = TimeGrid.midpoint(duration, samples), TimeGrid.midpoint(duration, 2 * samples)
+    t_dense = jnp.linspace(0.0, duration, dense + 1)
+    ends = jnp.stack([jnp.zeros(()), duration])
+    sizes = (samples, 2 * samples, dense + 1, 2)
+    m = detoured(law, q0, qf, duration, jnp.concatenate([grid.t, twice.t, t_dense, ends]), bump)
+    cut = np.cumsum(sizes)[:-1].tolist()
+    on_report, on_twice, on_dense, at_ends = zip(*(jnp.split(x, cut) for x in (m.q, m.qd, m.qdd, m.jerk)), strict=True)
+    boundary = jnp.max(
+        jnp.stack([jnp.max(jnp.abs(at_ends[0] - jnp.stack([q0, qf]))), jnp.max(jnp.abs(at_ends[1])), jnp.max(jnp.abs(at_ends[2]))])
     )
+    arms = lambda g: tuple(x[:, :3] for x in g)
+    grids = (arms(on_report), arms(on_twice), arms(on_dense))
+    return _measured(robot, payload, efficiency, duration, grids, (grid.weights, twice.weights), t_dense, on_dense[0], boundary, cell)
 
 
 @jax.jit
