@@ -111,6 +111,7 @@ def test_vertical_segments_stay_vertical_and_join_at_rest(robot):
     place = jp.placements(spec)[-1]  # the top layer: the highest reach
     for name, seg in vertical_segments(robot, spec, place, 0.9).items():
         assert seg.off_vertical_m < 1e-3, name
+        assert np.isfinite(float(seg.energy.paper)) and float(seg.energy.paper) > 0.0, name  # the pick point lies on x = 0
     p0, p1 = jnp.asarray(place.pose), jnp.asarray(approach(place.pose, 0.3))
     for law in ("poly345", "poly4567"):
         t = jnp.linspace(0.0, 0.6, 2001)
@@ -121,8 +122,7 @@ def test_vertical_segments_stay_vertical_and_join_at_rest(robot):
         ends = np.asarray(jnp.stack([m.qd[0], m.qd[-1], m.qdd[0], m.qdd[-1]]))
         assert np.max(np.abs(ends)) < 1e-9
         assert np.allclose(np.asarray(m.q[-1]), np.asarray(jp.inverse_kinematics(robot, p1)), atol=1e-12)
-        # the joint-space derivatives (Taylor mode through the inverse kinematics) are those of the path:
-        # finite differences of each agree with the next
+        # the joint-space derivatives are those of the path: finite differences of each agree with the next
         dt = float(t[1] - t[0])
         for lower, higher, scale in (("q", "qd", 1.0), ("qd", "qdd", 1.0), ("qdd", "jerk", 10.0)):
             fd = np.gradient(np.asarray(getattr(m, lower)), dt, axis=0)

@@ -6,13 +6,10 @@ rest-to-rest time scaling s(t) (3-4-5, or 4-5-6-7 for zero jerk at the ends):
 
     pose(t) = p0 + s(t/T) (p1 − p0),    q(t) = IK(pose(t)),
 
-so the tool stays on the line (to rounding) and q̇, q̈ and the jerk are 0, 0 and finite at
-both ends: the segment joins a rest-to-rest transfer with continuous position, velocity and
-acceleration. They are the time derivatives of q(t), the pose's own (the profile's closed-form
-derivatives along the line) carried through the inverse kinematics in Taylor mode
-(:func:`jax.experimental.jet`, one pass to third order). Three nested ``jacfwd`` give the
-same to 1e-14 relative, and the segment's program took twice as long to compile with them.
-Its energy is the paper's model on a midpoint grid, with the payload it carries.
+so the tool stays on the line (to rounding) and q̇, q̈ and the jerk, the time derivatives
+of q(t) taken by forward-mode autodiff, are 0, 0 and finite at both ends: the segment joins
+a rest-to-rest transfer with continuous position, velocity and acceleration. Its energy is
+the paper's model on a midpoint grid, with the payload it carries.
 """
 
 from __future__ import annotations
@@ -21,8 +18,6 @@ from functools import partial
 
 import jax
 import jax.numpy as jnp
-from jax import lax
-from jax.experimental import jet
 
 from jaxpallet.model.drive import drive_energy
 from jaxpallet.model.energy import power
@@ -33,9 +28,6 @@ from jaxpallet.motion.polynomial import PROFILES
 from jaxpallet.motion.sampled import Motion
 from jaxpallet.records import DriveEnergy
 
-if lax.acos_p not in jet.jet_rules:  # the inverse kinematics' elbow angle; d acos(x)/dx = -1/sqrt(1 - x²)
-    jet.def_deriv(lax.acos_p, lambda x: -lax.rsqrt(1.0 - x * x))
-
 
 @partial(jax.jit, static_argnames="law")
 def line_motion(robot: Robot, p0: jax.Array, p1: jax.Array, duration: jax.Array, t: jax.Array, law: str = "poly345") -> Motion:
@@ -43,15 +35,17 @@ def line_motion(robot: Robot, p0: jax.Array, p1: jax.Array, duration: jax.Array,
 
     The poses must be reachable all along (the caller checks both ends; the workspace is
     convex in height at fixed radius, so a vertical line between reachable points is too).
-    Before 0 and after ``duration`` the tool rests at p0 and p1.
     """
-    s = t / duration
-    p, *ds = PROFILES[law](jnp.clip(s, 0.0, 1.0))
-    moving = ((s >= 0.0) & (s <= 1.0))[:, None]
-    line = p1 - p0
-    pose = p0[None, :] + p[:, None] * line[None, :]
-    rates = [jnp.where(moving, d[:, None] * line[None, :] / duration**k, 0.0) for k, d in enumerate(ds, start=1)]  # d^k pose / dt^k
-    q, (qd, qdd, jerk) = jet.jet(lambda x: inverse_kinematics(robot, x), (pose,), (rates,))  # traced: no reach check
+
+    def q_of(time):
+        s = PROFILES[law](jnp.clip(time / duration, 0.0, 1.0))[0]
+        return inverse_kinematics(robot, p0 + s * (p1 - p0))  # traced: no reach check here
+
+    d1 = jax.jacfwd(q_of)
+    d2 = jax.jacfwd(d1)
+    d3 = jax.jacfwd(d2)
+    one = lambda time: (q_of(time), d1(time), d2(time), d3(time))
+    q, qd, qdd, jerk = jax.vmap(one)(t)
     return Motion(q=q, qd=qd, qdd=qdd, jerk=jerk)
 
 
